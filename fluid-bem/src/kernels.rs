@@ -1,0 +1,122 @@
+//! Axisymmetric ring-source kernels of the 3D Laplace equation.
+//!
+//! For a source ring through (r, z) with unit normal (n_r, n_z) and a field point (r0, z0),
+//! with A = (r + r0)^2 + (z - z0)^2, B = (r - r0)^2 + (z - z0)^2, m = 4 r r0 / A and
+//! m1 = 1 - m = B / A, the azimuthal integrals are
+//!   G    = int_0^{2 pi} dtheta / |x - y|            = 4 K(m) / sqrt(A),
+//!   dG/dn = int_0^{2 pi} n . grad_y (1/|x - y|) dtheta = -(n_r t_r + n_z t_z),
+//!   t_r = 2 / (r sqrt(A)) [K + (r^2 - r0^2 - (z - z0)^2) E / B],  t_z = 4 (z - z0) E / (B sqrt(A)).
+//! The functions here return both multiplied by the source radius r (the surface measure is
+//! r ds dtheta), which removes the 1/r of t_r on the axis.
+
+use crate::elliptic::{complete_k_e_from_m1, log_split_from_m1};
+
+/// A point of a source meridian: position and unit normal (into the liquid).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SourcePoint {
+    pub r: f64,
+    pub z: f64,
+    pub nr: f64,
+    pub nz: f64,
+}
+
+impl SourcePoint {
+    /// The mirror image in the wall z = 0.
+    #[inline]
+    pub fn mirrored(self) -> Self {
+        SourcePoint { r: self.r, z: -self.z, nr: self.nr, nz: -self.nz }
+    }
+}
+
+/// r G and r dG/dn for given values of the two elliptic integrals (linear in them).
+#[inline]
+fn ring_from_k_e(k: f64, e: f64, s: SourcePoint, r0: f64, z0: f64, a: f64, b: f64) -> (f64, f64) {
+    let sa = a.sqrt();
+    let dz = s.z - z0;
+    let rg = 4.0 * s.r * k / sa;
+    let rtr = 2.0 / sa * (k + (s.r * s.r - r0 * r0 - dz * dz) / b * e);
+    let rtz = s.r * dz * 4.0 * e / (b * sa);
+    (rg, -(s.nr * rtr + s.nz * rtz))
+}
+
+#[inline]
+fn a_b(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
+    let dz = s.z - z0;
+    let a = (s.r + r0) * (s.r + r0) + dz * dz;
+    let b = (s.r - r0) * (s.r - r0) + dz * dz;
+    (a, b)
+}
+
+/// `(r G, r dG/dn)` at a regular (non-coincident) point.
+#[inline]
+pub fn ring(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
+    let (a, b) = a_b(s, r0, z0);
+    let (k, e) = complete_k_e_from_m1((b / a).min(1.0));
+    ring_from_k_e(k, e, s, r0, z0, a, b)
+}
+
+/// The kernels split about their logarithmic singularity:
+/// `(r G, r dG/dn) = smooth + log_coefficient * ln(m1)`, with both parts smooth.
+/// Returns `(smooth, log_coefficient, ln(m1))`.
+#[inline]
+pub fn ring_log_split(s: SourcePoint, r0: f64, z0: f64) -> ((f64, f64), (f64, f64), f64) {
+    let (a, b) = a_b(s, r0, z0);
+    let m1 = (b / a).min(1.0);
+    let sp = log_split_from_m1(m1);
+    let smooth = ring_from_k_e(sp.smooth_k, sp.smooth_e, s, r0, z0, a, b);
+    let logc = ring_from_k_e(sp.log_k, sp.log_e, s, r0, z0, a, b);
+    (smooth, logc, m1.ln())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use std::f64::consts::PI;
+
+    /// Brute-force azimuthal integration of 1/|x - y| and n . grad_y (1/|x - y|), times r.
+    fn brute(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
+        let n = 4000;
+        let (mut g, mut h) = (0.0, 0.0);
+        for i in 0..n {
+            let th = 2.0 * PI * (i as f64 + 0.5) / n as f64;
+            let (c, sn) = (th.cos(), th.sin());
+            let y = [s.r * c, s.r * sn, s.z];
+            let ny = [s.nr * c, s.nr * sn, s.nz];
+            let d = [y[0] - r0, y[1], y[2] - z0];
+            let dist = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            g += 1.0 / dist;
+            // grad_y (1/|x-y|) = -(y - x)/|y - x|^3
+            h += -(ny[0] * d[0] + ny[1] * d[1] + ny[2] * d[2]) / dist.powi(3);
+        }
+        let w = 2.0 * PI / n as f64;
+        (s.r * g * w, s.r * h * w)
+    }
+
+    #[test]
+    fn kernels_match_brute_force_azimuthal_quadrature() {
+        let cases = [
+            (SourcePoint { r: 0.7, z: 0.2, nr: 0.6, nz: 0.8 }, 0.3, -0.4),
+            (SourcePoint { r: 1.2, z: -0.5, nr: -0.28, nz: 0.96 }, 0.9, 0.1),
+            (SourcePoint { r: 0.05, z: 0.9, nr: 0.05, nz: (1.0f64 - 0.0025).sqrt() }, 0.0, 1.0),
+            (SourcePoint { r: 2.0, z: 0.0, nr: 1.0, nz: 0.0 }, 1.5, 0.3),
+        ];
+        for (s, r0, z0) in cases {
+            let (g, h) = ring(s, r0, z0);
+            let (gb, hb) = brute(s, r0, z0);
+            assert_relative_eq!(g, gb, max_relative = 1e-11);
+            assert_relative_eq!(h, hb, max_relative = 1e-10, epsilon = 1e-12);
+            let ((gs, hs), (gl, hl), lnm1) = ring_log_split(s, r0, z0);
+            assert_relative_eq!(gs + gl * lnm1, g, max_relative = 1e-12);
+            assert_relative_eq!(hs + hl * lnm1, h, max_relative = 1e-11, epsilon = 1e-13);
+        }
+    }
+
+    #[test]
+    fn on_axis_limit() {
+        // field point on the axis: G = 2 pi / distance
+        let s = SourcePoint { r: 0.6, z: 0.8, nr: 0.6, nz: 0.8 };
+        let (g, _) = ring(s, 0.0, 0.0);
+        assert_relative_eq!(g, 0.6 * 2.0 * PI / 1.0, max_relative = 1e-14);
+    }
+}

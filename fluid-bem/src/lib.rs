@@ -1,0 +1,14 @@
+//! Axisymmetric boundary-element solver for a gas bubble in a potential-flow liquid near rigid,
+//! moving or (through the coupling protocol) deformable bodies.
+//!
+//! Numerical kernels (`elliptic`, `quadrature`, `spline`, `kernels`, `mesh`, `bem`, `dynamics`,
+//! `rayleigh_plesset`) do no I/O; files are read and written only by `io` and the binary.
+
+pub mod bem;
+pub mod elliptic;
+pub mod kernels;
+pub mod mesh;
+pub mod quadrature;
+pub mod spline;
+pub mod ode;
+pub mod rayleigh_plesset;

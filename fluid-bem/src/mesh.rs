@@ -1,0 +1,308 @@
+//! Meridian surfaces: the bubble and the bodies as chains of spline pieces through nodes.
+//!
+//! Nodes are numbered globally, surface by surface, from the top axis point down to the bottom
+//! axis point, so that the liquid lies to the left of the direction of travel in the (r, z)
+//! plane and the normal `n = (-z', r') / |x'|` points into the liquid. A surface is one or more
+//! pieces; consecutive pieces share their corner node (the potential is continuous there, the
+//! normal and the normal velocity are not).
+
+use crate::kernels::SourcePoint;
+use crate::quadrature::cached_legendre;
+use crate::spline::{self, CardinalSpline, EndCondition};
+
+/// How a piece ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EndType {
+    /// On the symmetry axis (r = 0): r is odd and everything else even about it.
+    Axis,
+    /// A corner of the meridian (a plate edge).
+    Corner,
+}
+
+/// Which datum the boundary integral equation takes as known on a surface.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BoundaryKind {
+    /// Potential known (bubble surface), normal velocity solved for.
+    Dirichlet,
+    /// Normal velocity known (wetted surface of a body), potential solved for.
+    Neumann,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct PieceSpec {
+    /// First and last global node ids (inclusive, contiguous).
+    pub first: usize,
+    pub last: usize,
+    pub ends: [EndType; 2],
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceSpec {
+    pub name: String,
+    pub kind: BoundaryKind,
+    pub first: usize,
+    pub last: usize,
+    pub pieces: Vec<PieceSpec>,
+}
+
+/// The node numbering and piece structure; fixed between redistributions.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Topology {
+    pub surfaces: Vec<SurfaceSpec>,
+    pub n_nodes: usize,
+}
+
+impl Topology {
+    /// Appends a surface of `n_nodes` nodes; `corners` are surface-local node indices that
+    /// split it into pieces. The first and last nodes are on the axis.
+    pub fn push_surface(&mut self, name: &str, kind: BoundaryKind, n_nodes: usize, corners: &[usize]) -> usize {
+        assert!(n_nodes >= 3, "a surface needs at least three nodes");
+        let first = self.n_nodes;
+        let last = first + n_nodes - 1;
+        let mut cuts: Vec<usize> = vec![0];
+        cuts.extend(corners.iter().copied().filter(|&c| c > 0 && c < n_nodes - 1));
+        cuts.push(n_nodes - 1);
+        cuts.dedup();
+        let pieces = cuts
+            .windows(2)
+            .map(|w| PieceSpec {
+                first: first + w[0],
+                last: first + w[1],
+                ends: [
+                    if w[0] == 0 { EndType::Axis } else { EndType::Corner },
+                    if w[1] == n_nodes - 1 { EndType::Axis } else { EndType::Corner },
+                ],
+            })
+            .collect();
+        self.surfaces.push(SurfaceSpec { name: name.to_string(), kind, first, last, pieces });
+        self.n_nodes += n_nodes;
+        self.surfaces.len() - 1
+    }
+
+    /// Boundary kind of every node.
+    pub fn node_kinds(&self) -> Vec<BoundaryKind> {
+        let mut k = vec![BoundaryKind::Neumann; self.n_nodes];
+        for s in &self.surfaces {
+            for v in &mut k[s.first..=s.last] {
+                *v = s.kind;
+            }
+        }
+        k
+    }
+}
+
+/// A precomputed regular quadrature point of a segment.
+#[derive(Clone, Copy, Debug)]
+pub struct QuadPoint {
+    pub src: SourcePoint,
+    /// Gauss weight times |dx/dxi| times the segment's parameter length.
+    pub w: f64,
+    /// Spline shape weights (f_k, f_k+1, M_k, M_k+1) at the point.
+    pub shape: [f64; 4],
+}
+
+/// One spline piece evaluated for the current node positions.
+#[derive(Clone, Debug)]
+pub struct Piece {
+    pub surface: usize,
+    pub first: usize,
+    pub ends: [EndType; 2],
+    /// Spline basis for functions odd about an axis end (r).
+    pub odd: CardinalSpline,
+    /// Spline basis for functions even about an axis end (z, potential, normal velocity).
+    pub even: CardinalSpline,
+    pub r: Vec<f64>,
+    pub z: Vec<f64>,
+    pub mr: Vec<f64>,
+    pub mz: Vec<f64>,
+    /// Regular quadrature points per segment.
+    pub quad: Vec<Vec<QuadPoint>>,
+}
+
+fn end_condition(end: EndType, odd: bool) -> EndCondition {
+    match (end, odd) {
+        (EndType::Axis, true) => EndCondition::Natural,
+        (EndType::Axis, false) => EndCondition::ZeroSlope,
+        (EndType::Corner, _) => EndCondition::ParabolicRunout,
+    }
+}
+
+impl Piece {
+    pub fn len(&self) -> usize {
+        self.r.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.r.is_empty()
+    }
+
+    pub fn segments(&self) -> usize {
+        self.r.len() - 1
+    }
+
+    /// Global node id of local node j.
+    #[inline]
+    pub fn node(&self, j: usize) -> usize {
+        self.first + j
+    }
+
+    /// Source point and |dx/dxi| at local coordinate t of segment k.
+    #[inline]
+    pub fn point(&self, k: usize, t: f64) -> (SourcePoint, f64) {
+        let h = self.even.h(k);
+        let (r, dr, _) = spline::eval(&self.r, &self.mr, k, t, h);
+        let (z, dz, _) = spline::eval(&self.z, &self.mz, k, t, h);
+        let j = (dr * dr + dz * dz).sqrt();
+        (SourcePoint { r, z, nr: -dz / j, nz: dr / j }, j)
+    }
+
+    /// Position, unit tangent (direction of travel), unit normal and meridional curvature at
+    /// local node j (one-sided at the piece ends).
+    pub fn node_frame(&self, j: usize) -> NodeFrame {
+        let (k, t) = if j + 1 < self.len() { (j, 0.0) } else { (j - 1, 1.0) };
+        let h = self.even.h(k);
+        let (_, dr, ddr) = spline::eval(&self.r, &self.mr, k, t, h);
+        let (_, dz, ddz) = spline::eval(&self.z, &self.mz, k, t, h);
+        let jac = (dr * dr + dz * dz).sqrt();
+        let kappa = (dz * ddr - dr * ddz) / jac.powi(3);
+        NodeFrame {
+            r: self.r[j],
+            z: self.z[j],
+            tr: dr / jac,
+            tz: dz / jac,
+            nr: -dz / jac,
+            nz: dr / jac,
+            jacobian: jac,
+            meridional_curvature: kappa,
+        }
+    }
+
+    /// Derivative along the arc length of a nodal function `f` (even about axis ends) at
+    /// local node j, and its second arc-length derivative.
+    pub fn arc_derivatives(&self, f: &[f64], m: &[f64], j: usize) -> (f64, f64) {
+        let (k, t) = if j + 1 < self.len() { (j, 0.0) } else { (j - 1, 1.0) };
+        let h = self.even.h(k);
+        let (_, df, ddf) = spline::eval(f, m, k, t, h);
+        let (_, dr, ddr) = spline::eval(&self.r, &self.mr, k, t, h);
+        let (_, dz, ddz) = spline::eval(&self.z, &self.mz, k, t, h);
+        let jac = (dr * dr + dz * dz).sqrt();
+        let djac = (dr * ddr + dz * ddz) / jac;
+        // d/ds = (1/J) d/dxi;  d2/ds2 = (f'' J - f' J') / J^3
+        (df / jac, (ddf * jac - df * djac) / jac.powi(3))
+    }
+
+    /// Integral over the piece of `f(point, |dx/dxi|) dxi` by Gauss-Legendre with `n` points
+    /// per segment.
+    pub fn integrate<F: FnMut(SourcePoint, f64, usize, f64) -> f64>(&self, n: usize, mut f: F) -> f64 {
+        let rule = cached_legendre(n);
+        let mut sum = 0.0;
+        for k in 0..self.segments() {
+            let h = self.even.h(k);
+            for (t, w) in rule.nodes.iter().zip(&rule.weights) {
+                let (p, jac) = self.point(k, *t);
+                sum += w * h * f(p, jac, k, *t);
+            }
+        }
+        sum
+    }
+}
+
+/// Local geometry at a node.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NodeFrame {
+    pub r: f64,
+    pub z: f64,
+    pub tr: f64,
+    pub tz: f64,
+    pub nr: f64,
+    pub nz: f64,
+    pub jacobian: f64,
+    /// Curvature of the meridian, positive for a sphere seen from outside (1/R).
+    pub meridional_curvature: f64,
+}
+
+/// All pieces for the current node positions.
+#[derive(Clone, Debug)]
+pub struct Geometry {
+    pub pieces: Vec<Piece>,
+    pub r: Vec<f64>,
+    pub z: Vec<f64>,
+}
+
+/// Error from an impossible meridian (coincident nodes, NaN coordinates).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    #[error("surface '{surface}': nodes {a} and {b} coincide or are not finite (r = {r}, z = {z})")]
+    DegenerateSegment { surface: String, a: usize, b: usize, r: f64, z: f64 },
+}
+
+impl Geometry {
+    /// Builds splines and regular quadrature points (`regular_points` per segment).
+    pub fn new(topology: &Topology, r: &[f64], z: &[f64], regular_points: usize) -> Result<Self, GeometryError> {
+        assert_eq!(r.len(), topology.n_nodes);
+        assert_eq!(z.len(), topology.n_nodes);
+        let rule = cached_legendre(regular_points);
+        let mut pieces = Vec::new();
+        for (si, s) in topology.surfaces.iter().enumerate() {
+            for p in &s.pieces {
+                let pr = r[p.first..=p.last].to_vec();
+                let pz = z[p.first..=p.last].to_vec();
+                let mut knots = Vec::with_capacity(pr.len());
+                knots.push(0.0);
+                for j in 1..pr.len() {
+                    let d = ((pr[j] - pr[j - 1]).powi(2) + (pz[j] - pz[j - 1]).powi(2)).sqrt();
+                    if !(d > 0.0 && d.is_finite()) {
+                        return Err(GeometryError::DegenerateSegment {
+                            surface: s.name.clone(),
+                            a: p.first + j - 1,
+                            b: p.first + j,
+                            r: pr[j],
+                            z: pz[j],
+                        });
+                    }
+                    knots.push(knots[j - 1] + d);
+                }
+                let odd = CardinalSpline::new(&knots, end_condition(p.ends[0], true), end_condition(p.ends[1], true));
+                let even = CardinalSpline::new(&knots, end_condition(p.ends[0], false), end_condition(p.ends[1], false));
+                let mr = odd.second_derivatives(&pr);
+                let mz = even.second_derivatives(&pz);
+                let mut piece = Piece {
+                    surface: si,
+                    first: p.first,
+                    ends: p.ends,
+                    odd,
+                    even,
+                    r: pr,
+                    z: pz,
+                    mr,
+                    mz,
+                    quad: Vec::new(),
+                };
+                piece.quad = (0..piece.segments())
+                    .map(|k| {
+                        let h = piece.even.h(k);
+                        rule.nodes
+                            .iter()
+                            .zip(&rule.weights)
+                            .map(|(&t, &w)| {
+                                let (src, jac) = piece.point(k, t);
+                                QuadPoint { src, w: w * jac * h, shape: spline::value_weights(t, h) }
+                            })
+                            .collect()
+                    })
+                    .collect();
+                pieces.push(piece);
+            }
+        }
+        Ok(Geometry { pieces, r: r.to_vec(), z: z.to_vec() })
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.r.len()
+    }
+
+    /// Pieces of surface `s`.
+    pub fn surface_pieces(&self, s: usize) -> impl Iterator<Item = &Piece> {
+        self.pieces.iter().filter(move |p| p.surface == s)
+    }
+}
