@@ -12,3 +12,6 @@ pub mod quadrature;
 pub mod spline;
 pub mod ode;
 pub mod rayleigh_plesset;
+pub mod dynamics;
+pub mod scene;
+pub mod io;

@@ -1,0 +1,3 @@
+//! The `bubblefsi` coordinator: case files, runs, studies and plots.
+
+pub mod plot;

@@ -1,0 +1,3 @@
+//! File input and output. Only this module (and the binaries) touch the file system.
+
+pub mod vtk;

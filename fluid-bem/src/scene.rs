@@ -1,0 +1,254 @@
+//! The nondimensional problem: bubble, liquid, wall, bodies, probes and numerical settings.
+//! Lengths are in R_max, pressures in P_o (ambient at the initial bubble centre), time in
+//! R_max sqrt(rho / P_o). The case file is resolved into a `Scene` by `crate::case`.
+
+use crate::bem::{QuadratureOptions, Wall};
+
+/// The bubble's physics (all nondimensional).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BubbleSpec {
+    pub initial_radius: f64,
+    /// Initial centre on the axis.
+    pub center_z: f64,
+    /// P_g0 / P_o.
+    pub strength: f64,
+    pub polytropic_index: f64,
+    /// P_v / P_o.
+    pub vapour_pressure: f64,
+    /// sigma / (P_o R_max).
+    pub surface_tension: f64,
+    /// Number of segments of the meridian.
+    pub segments: usize,
+    /// Initial potential on the surface (0: at rest).
+    pub initial_potential: f64,
+}
+
+/// Meridian of a body, from its top axis point to its bottom axis point (liquid outside).
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodyGeometry {
+    pub r: Vec<f64>,
+    pub z: Vec<f64>,
+    /// Indices of corner nodes (plate edges).
+    pub corners: Vec<usize>,
+}
+
+impl BodyGeometry {
+    /// Sphere of radius `a` centred at `zc` on the axis, nodes equally spaced in polar angle.
+    pub fn sphere(zc: f64, a: f64, segments: usize) -> Self {
+        let n = segments;
+        let th: Vec<f64> = (0..=n).map(|i| std::f64::consts::PI * i as f64 / n as f64).collect();
+        BodyGeometry {
+            r: th.iter().enumerate().map(|(i, t)| if i == 0 || i == n { 0.0 } else { a * t.sin() }).collect(),
+            z: th.iter().map(|t| zc + a * t.cos()).collect(),
+            corners: vec![],
+        }
+    }
+
+    /// Disk of radius `a` and thickness `h` whose bottom face is at `z_bottom`. Face nodes are
+    /// graded towards the axis region and the edge (cosine spacing on each face), with
+    /// `face_segments` per face and `edge_segments` on the rim.
+    pub fn disk(z_bottom: f64, a: f64, h: f64, face_segments: usize, edge_segments: usize, axis_fraction: f64) -> Self {
+        let mut r = Vec::new();
+        let mut z = Vec::new();
+        let face = |n: usize| -> Vec<f64> {
+            // from the axis to the edge: dense near both ends
+            (0..=n)
+                .map(|i| {
+                    let s = i as f64 / n as f64;
+                    let fine = 0.5 * (1.0 - (std::f64::consts::PI * s).cos());
+                    (axis_fraction * s + (1.0 - axis_fraction) * fine) * a
+                })
+                .collect()
+        };
+        let f = face(face_segments);
+        for v in &f {
+            r.push(*v);
+            z.push(z_bottom + h);
+        }
+        for i in 1..edge_segments {
+            r.push(a);
+            z.push(z_bottom + h - h * i as f64 / edge_segments as f64);
+        }
+        for v in f.iter().rev() {
+            r.push(*v);
+            z.push(z_bottom);
+        }
+        let c1 = face_segments;
+        let c2 = face_segments + edge_segments;
+        BodyGeometry { r, z, corners: vec![c1, c2] }
+    }
+
+    pub fn len(&self) -> usize {
+        self.r.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.r.is_empty()
+    }
+
+    /// Volume enclosed by the polygonal meridian revolved about the axis (Pappus per segment).
+    pub fn polygon_volume(&self) -> f64 {
+        let mut v = 0.0;
+        for i in 0..self.len() - 1 {
+            let (r1, z1, r2, z2) = (self.r[i], self.z[i], self.r[i + 1], self.z[i + 1]);
+            // -pi * int r^2 dz along the path (top to bottom)
+            v -= std::f64::consts::PI * (z2 - z1) * (r1 * r1 + r1 * r2 + r2 * r2) / 3.0;
+        }
+        v
+    }
+}
+
+/// Positions, velocities and accelerations of a body's wetted-surface nodes.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Kinematics {
+    pub r: Vec<f64>,
+    pub z: Vec<f64>,
+    pub vr: Vec<f64>,
+    pub vz: Vec<f64>,
+    pub ar: Vec<f64>,
+    pub az: Vec<f64>,
+}
+
+/// What moves a body's wetted surface. The fluid process asks for the surface state at any
+/// time inside a step; a fixed body, a prescribed motion and (later) the structure process
+/// behind the coupling protocol all answer through this trait.
+pub trait BodyMotion: Send + Sync + std::fmt::Debug {
+    fn kinematics(&self, t: f64, reference: &BodyGeometry) -> Kinematics;
+    /// True if the surface never moves (its operators can be cached).
+    fn is_fixed(&self) -> bool {
+        false
+    }
+}
+
+/// A body held fixed.
+#[derive(Clone, Debug, Default)]
+pub struct Fixed;
+
+impl BodyMotion for Fixed {
+    fn kinematics(&self, _t: f64, g: &BodyGeometry) -> Kinematics {
+        let n = g.len();
+        Kinematics { r: g.r.clone(), z: g.z.clone(), vr: vec![0.0; n], vz: vec![0.0; n], ar: vec![0.0; n], az: vec![0.0; n] }
+    }
+    fn is_fixed(&self) -> bool {
+        true
+    }
+}
+
+/// Rigid translation along the axis with a piecewise-linear velocity history
+/// `(times[i], velocities[i])` (zero before the first time, held after the last).
+#[derive(Clone, Debug)]
+pub struct PrescribedTranslation {
+    pub times: Vec<f64>,
+    pub velocities: Vec<f64>,
+}
+
+impl PrescribedTranslation {
+    /// (displacement, velocity, acceleration) at t.
+    pub fn state(&self, t: f64) -> (f64, f64, f64) {
+        let (ts, vs) = (&self.times, &self.velocities);
+        if ts.is_empty() || t <= ts[0] {
+            return (0.0, 0.0, 0.0);
+        }
+        let mut disp = 0.0;
+        for i in 0..ts.len() {
+            if i + 1 == ts.len() || t <= ts[i + 1] {
+                if i + 1 == ts.len() {
+                    // before ts[0] the body is at rest; the first sample's velocity jumps in
+                    return (disp + vs[i] * (t - ts[i]), vs[i], 0.0);
+                }
+                let a = (vs[i + 1] - vs[i]) / (ts[i + 1] - ts[i]);
+                let dt = t - ts[i];
+                return (disp + vs[i] * dt + 0.5 * a * dt * dt, vs[i] + a * dt, a);
+            }
+            disp += 0.5 * (vs[i] + vs[i + 1]) * (ts[i + 1] - ts[i]);
+        }
+        unreachable!()
+    }
+}
+
+impl BodyMotion for PrescribedTranslation {
+    fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
+        let n = g.len();
+        let (d, v, a) = self.state(t);
+        Kinematics {
+            r: g.r.clone(),
+            z: g.z.iter().map(|z| z + d).collect(),
+            vr: vec![0.0; n],
+            vz: vec![v; n],
+            ar: vec![0.0; n],
+            az: vec![a; n],
+        }
+    }
+}
+
+/// A body in the scene.
+#[derive(Debug)]
+pub struct Body {
+    pub name: String,
+    pub geometry: BodyGeometry,
+    pub motion: Box<dyn BodyMotion>,
+}
+
+/// Where a pressure probe reads.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ProbeLocation {
+    /// A node of a body's wetted surface.
+    BodyNode { body: usize, node: usize },
+    /// A point of the liquid (or of the infinite wall).
+    Liquid { r: f64, z: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Probe {
+    pub name: String,
+    pub location: ProbeLocation,
+}
+
+/// Numerical settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Numerics {
+    pub quadrature: QuadratureOptions,
+    /// Local error tolerance of the Dormand-Prince 5(4) step on positions and potential.
+    pub tolerance: f64,
+    /// Largest change of potential allowed in a step at any node.
+    pub dphi_max: f64,
+    pub dt_max: f64,
+    pub dt_initial: f64,
+    /// Redistribute the bubble nodes at equal arc length when the longest segment exceeds this
+    /// ratio times the shortest.
+    pub redistribute_ratio: f64,
+    /// Apply 5-point smoothing (Longuet-Higgins & Cokelet) every this many steps (0: never).
+    pub smoothing_interval: usize,
+    /// Jet impact is declared when the axial gap between the poles falls below this.
+    pub jet_gap: f64,
+    pub max_steps: usize,
+}
+
+impl Default for Numerics {
+    fn default() -> Self {
+        Numerics {
+            quadrature: QuadratureOptions::default(),
+            tolerance: 1e-7,
+            dphi_max: 0.1,
+            dt_max: 0.02,
+            dt_initial: 1e-6,
+            redistribute_ratio: 2.0,
+            smoothing_interval: 0,
+            jet_gap: 0.02,
+            max_steps: 200_000,
+        }
+    }
+}
+
+/// The whole nondimensional problem.
+#[derive(Debug)]
+pub struct Scene {
+    pub bubble: BubbleSpec,
+    /// Buoyancy parameter squared, rho g R_max / P_o (0: no gravity).
+    pub gravity: f64,
+    pub wall: Wall,
+    pub bodies: Vec<Body>,
+    pub probes: Vec<Probe>,
+    pub numerics: Numerics,
+    pub end_time: f64,
+}
