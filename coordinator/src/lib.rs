@@ -1,3 +1,24 @@
-//! The `bubblefsi` coordinator: case files, runs, studies and plots.
+//! The `bubblefsi` coordinator: case files, runs, studies and plots. The command
+//! implementations live in `io` (they read case files and write run directories); the
+//! numerical work is in `fluid_bem`.
 
+pub mod io;
 pub mod plot;
+
+/// A failed command: bad input (exit status 2) or a run that did not complete (1).
+#[derive(Debug, thiserror::Error)]
+pub enum CommandError {
+    #[error("{0}")]
+    Input(String),
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl CommandError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CommandError::Input(_) => 2,
+            CommandError::Failed(_) => 1,
+        }
+    }
+}

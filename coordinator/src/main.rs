@@ -1,1 +1,101 @@
-fn main() {}
+//! `bubblefsi`: command line of the bubble-structure interaction code.
+
+use clap::{Parser, Subcommand};
+use coordinator::CommandError;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "bubblefsi",
+    version,
+    about = "Bubble dynamics near structures: BEM fluid, FE structure, coupled"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a case file; results go to results/<name>/ unless --out is given.
+    Run {
+        case: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a case file and print the resolved scene with its derived scales.
+    Check { case: PathBuf },
+    /// Run a case on a ladder of resolutions and write study.csv and an error-vs-run-time plot.
+    Study {
+        case: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Number of resolution levels (2 to 6).
+        #[arg(long, default_value_t = 4)]
+        levels: usize,
+    },
+}
+
+fn init_logging(log_file: Option<PathBuf>) {
+    use tracing_subscriber::prelude::*;
+    let filter = tracing_subscriber::EnvFilter::try_from_env("BUBBLEFSI_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let stderr = tracing_subscriber::fmt::layer()
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .without_time();
+    let file = log_file.and_then(|p| {
+        if let Some(d) = p.parent() {
+            std::fs::create_dir_all(d).ok()?;
+        }
+        std::fs::File::create(&p).ok()
+    });
+    let file_layer = file.map(|f| {
+        tracing_subscriber::fmt::layer()
+            .with_writer(std::sync::Mutex::new(f))
+            .with_ansi(false)
+            .with_target(false)
+    });
+    let _ = tracing_subscriber::registry()
+        .with(filter)
+        .with(stderr)
+        .with(file_layer)
+        .try_init();
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result: Result<(), CommandError> = match cli.command {
+        Command::Run { case, out, quiet } => {
+            // the log goes into the run directory, which depends on the case's name
+            let dir = out.clone().or_else(|| {
+                coordinator::io::load_case(&case)
+                    .ok()
+                    .map(|r| coordinator::io::run::default_dir(&r.case.name))
+            });
+            init_logging(dir.map(|d| d.join("run.log")));
+            coordinator::io::run::run(&case, out.as_deref(), quiet)
+                .map(|(dir, _)| println!("{}", dir.join("summary.json").display()))
+        }
+        Command::Check { case } => {
+            init_logging(None);
+            coordinator::io::check::check(&case).map(|text| print!("{text}"))
+        }
+        Command::Study { case, out, levels } => {
+            init_logging(None);
+            coordinator::io::study::study(&case, out.as_deref(), levels)
+                .map(|dir| println!("{}", dir.join("study.csv").display()))
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

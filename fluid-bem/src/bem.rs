@@ -32,7 +32,12 @@ pub struct QuadratureOptions {
 
 impl Default for QuadratureOptions {
     fn default() -> Self {
-        QuadratureOptions { regular_points: 6, singular_points: 8, near_ratio: 1.0, max_depth: 24 }
+        QuadratureOptions {
+            regular_points: 6,
+            singular_points: 8,
+            near_ratio: 1.0,
+            max_depth: 24,
+        }
     }
 }
 
@@ -75,13 +80,27 @@ fn transform(src: SourcePoint, mirrored: bool) -> SourcePoint {
 fn dist_point_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     let (dx, dz) = (b.0 - a.0, b.1 - a.1);
     let l2 = dx * dx + dz * dz;
-    let t = if l2 > 0.0 { (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     ((a.0 + t * dx - p.0).powi(2) + (a.1 + t * dz - p.1).powi(2)).sqrt()
 }
 
 /// Regular integration of [t0, t1] of segment k, bisected near the field point.
 #[allow(clippy::too_many_arguments)]
-fn regular(piece: &Piece, k: usize, t0: f64, t1: f64, x0: (f64, f64), mirrored: bool, depth: u32, q: &QuadratureOptions, m: &mut Moments) {
+fn regular(
+    piece: &Piece,
+    k: usize,
+    t0: f64,
+    t1: f64,
+    x0: (f64, f64),
+    mirrored: bool,
+    depth: u32,
+    q: &QuadratureOptions,
+    m: &mut Moments,
+) {
     let sgn = if mirrored { -1.0 } else { 1.0 };
     let pos = |t: f64| {
         let (p, _) = piece.point(k, t);
@@ -103,7 +122,13 @@ fn regular(piece: &Piece, k: usize, t0: f64, t1: f64, x0: (f64, f64), mirrored: 
                 let t = t0 + (t1 - t0) * x;
                 let (src, jac) = piece.point(k, t);
                 let (rg, rh) = ring(transform(src, mirrored), x0.0, x0.1);
-                add_point(m, rg, rh, w * (t1 - t0) * h * jac, &spline::value_weights(t, h));
+                add_point(
+                    m,
+                    rg,
+                    rh,
+                    w * (t1 - t0) * h * jac,
+                    &spline::value_weights(t, h),
+                );
             }
         }
     } else {
@@ -119,7 +144,14 @@ fn regular(piece: &Piece, k: usize, t0: f64, t1: f64, x0: (f64, f64), mirrored: 
 /// rule; the rest regularly. (The split's coefficients, -K(m1)/pi and -(K(m1) - E(m1))/pi, are
 /// themselves log-singular on the axis, m1 -> 1, so the split must not reach a segment's
 /// axis end.)
-fn singular(piece: &Piece, k: usize, end: usize, x0: (f64, f64), q: &QuadratureOptions, m: &mut Moments) {
+fn singular(
+    piece: &Piece,
+    k: usize,
+    end: usize,
+    x0: (f64, f64),
+    q: &QuadratureOptions,
+    m: &mut Moments,
+) {
     const SINGULAR_FRACTION: f64 = 0.5;
     let a = SINGULAR_FRACTION;
     let h = piece.even.h(k);
@@ -132,7 +164,13 @@ fn singular(piece: &Piece, k: usize, end: usize, x0: (f64, f64), q: &QuadratureO
         let ((gs, hs), (gl, hl), ln_m1) = ring_log_split(src, x0.0, x0.1);
         // ln m1 = [ln m1 - 2 ln u] + 2 ln u; the bracket is smooth.
         let lsm = ln_m1 - 2.0 * u.ln();
-        add_point(m, gs + gl * lsm, hs + hl * lsm, a * w * h * jac, &spline::value_weights(t, h));
+        add_point(
+            m,
+            gs + gl * lsm,
+            hs + hl * lsm,
+            a * w * h * jac,
+            &spline::value_weights(t, h),
+        );
     }
     let lg = cached_log(q.singular_points);
     for (u, w) in lg.nodes.iter().zip(&lg.weights) {
@@ -140,7 +178,13 @@ fn singular(piece: &Piece, k: usize, end: usize, x0: (f64, f64), q: &QuadratureO
         let (src, jac) = piece.point(k, t);
         let (_, (gl, hl), _) = ring_log_split(src, x0.0, x0.1);
         // integral_0^1 2 c(u) ln u du = -2 sum w_log c(u_q)
-        add_point(m, -2.0 * gl, -2.0 * hl, a * w * h * jac, &spline::value_weights(t, h));
+        add_point(
+            m,
+            -2.0 * gl,
+            -2.0 * hl,
+            a * w * h * jac,
+            &spline::value_weights(t, h),
+        );
     }
     let (t0, t1) = if end == 0 { (a, 1.0) } else { (0.0, 1.0 - a) };
     regular(piece, k, t0, t1, x0, false, 1, q, m);
@@ -155,7 +199,13 @@ enum Field {
 
 /// One row of the operators for the field point `x0`: (H row over nodes, G rows per piece),
 /// without the free term.
-fn row(geom: &Geometry, field: Field, x0: (f64, f64), wall: Wall, q: &QuadratureOptions) -> (Vec<f64>, Vec<Vec<f64>>) {
+fn row(
+    geom: &Geometry,
+    field: Field,
+    x0: (f64, f64),
+    wall: Wall,
+    q: &QuadratureOptions,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
     let mut h_row = vec![0.0; geom.n_nodes()];
     let mut g_rows = Vec::with_capacity(geom.pieces.len());
     let on_axis = x0.0 <= 1e-12;
@@ -220,7 +270,11 @@ pub fn assemble(geom: &Geometry, wall: Wall, q: &QuadratureOptions) -> Operators
         })
         .collect();
     let mut h = Vec::with_capacity(n * n);
-    let mut g: Vec<Vec<f64>> = geom.pieces.iter().map(|p| Vec::with_capacity(n * p.len())).collect();
+    let mut g: Vec<Vec<f64>> = geom
+        .pieces
+        .iter()
+        .map(|p| Vec::with_capacity(n * p.len()))
+        .collect();
     for (hr, gr) in rows {
         h.extend_from_slice(&hr);
         for (p, v) in gr.into_iter().enumerate() {
@@ -231,7 +285,14 @@ pub fn assemble(geom: &Geometry, wall: Wall, q: &QuadratureOptions) -> Operators
 }
 
 /// Potential at a point of the liquid from the boundary data (4 pi phi = H phi - G psi).
-pub fn potential_at(geom: &Geometry, wall: Wall, q: &QuadratureOptions, x0: (f64, f64), phi: &[f64], psi: &[Vec<f64>]) -> f64 {
+pub fn potential_at(
+    geom: &Geometry,
+    wall: Wall,
+    q: &QuadratureOptions,
+    x0: (f64, f64),
+    phi: &[f64],
+    psi: &[Vec<f64>],
+) -> f64 {
     let (h, g) = row(geom, Field::Point, x0, wall, q);
     let mut v: f64 = h.iter().zip(phi).map(|(a, b)| a * b).sum();
     for (gp, sp) in g.iter().zip(psi) {
@@ -274,13 +335,23 @@ impl MixedSystem {
             Some((p, l)) => ops.g[p][i * geom.pieces[p].len() + l],
             None => -ops.h[i * n + j],
         });
-        MixedSystem { lu: a.partial_piv_lu(), kinds, dirichlet_piece }
+        MixedSystem {
+            lu: a.partial_piv_lu(),
+            kinds,
+            dirichlet_piece,
+        }
     }
 
     /// Solves for the unknown half of the data. `phi` holds the known potential on Dirichlet
     /// nodes (other entries ignored) and receives the potential on Neumann nodes; `psi[p]`
     /// holds the known normal velocity on Neumann pieces and receives it on Dirichlet pieces.
-    pub fn solve(&self, ops: &Operators, geom: &Geometry, phi: &mut [f64], psi: &mut [Vec<f64>]) -> Result<(), SolveError> {
+    pub fn solve(
+        &self,
+        ops: &Operators,
+        geom: &Geometry,
+        phi: &mut [f64],
+        psi: &mut [Vec<f64>],
+    ) -> Result<(), SolveError> {
         let n = ops.n;
         let mut rhs = Mat::<f64>::zeros(n, 1);
         for i in 0..n {
@@ -325,7 +396,10 @@ mod tests {
         let mut t = Topology::default();
         t.push_surface("s", kind, n_seg + 1, &[]);
         let th: Vec<f64> = (0..=n_seg).map(|i| PI * i as f64 / n_seg as f64).collect();
-        let r: Vec<f64> = th.iter().map(|a| if *a == 0.0 || *a == PI { 0.0 } else { a.sin() }).collect();
+        let r: Vec<f64> = th
+            .iter()
+            .map(|a| if *a == 0.0 || *a == PI { 0.0 } else { a.sin() })
+            .collect();
         let z: Vec<f64> = th.iter().map(|a| zc + a.cos()).collect();
         let g = Geometry::new(&t, &r, &z, 6).unwrap();
         (t, g, th)
@@ -392,7 +466,10 @@ mod tests {
         t2.push_surface("a", BoundaryKind::Dirichlet, n_seg + 1, &[]);
         t2.push_surface("b", BoundaryKind::Dirichlet, n_seg + 1, &[]);
         let th: Vec<f64> = (0..=n_seg).map(|i| PI * i as f64 / n_seg as f64).collect();
-        let mut r: Vec<f64> = th.iter().map(|a| if *a == 0.0 || *a == PI { 0.0 } else { a.sin() }).collect();
+        let mut r: Vec<f64> = th
+            .iter()
+            .map(|a| if *a == 0.0 || *a == PI { 0.0 } else { a.sin() })
+            .collect();
         let mut z: Vec<f64> = th.iter().map(|a| 2.0 + a.cos()).collect();
         r.extend(r.clone());
         z.extend(th.iter().map(|a| -2.0 + a.cos()));
@@ -417,7 +494,11 @@ mod convergence {
         let mut t = Topology::default();
         t.push_surface("s", BoundaryKind::Dirichlet, n_seg + 1, &[]);
         let th: Vec<f64> = (0..=n_seg).map(|i| PI * i as f64 / n_seg as f64).collect();
-        let r: Vec<f64> = th.iter().enumerate().map(|(i, a)| if i == 0 || i == n_seg { 0.0 } else { a.sin() }).collect();
+        let r: Vec<f64> = th
+            .iter()
+            .enumerate()
+            .map(|(i, a)| if i == 0 || i == n_seg { 0.0 } else { a.sin() })
+            .collect();
         let z: Vec<f64> = th.iter().map(|a| a.cos()).collect();
         let g = Geometry::new(&t, &r, &z, 6).unwrap();
         let q = QuadratureOptions::default();

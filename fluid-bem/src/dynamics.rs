@@ -74,6 +74,8 @@ pub struct Diagnostics {
     pub t: f64,
     pub dt: f64,
     pub volume: f64,
+    /// dV/dt, the flux of the normal velocity through the bubble surface.
+    pub volume_rate: f64,
     pub equivalent_radius: f64,
     pub z_top: f64,
     pub z_bottom: f64,
@@ -129,6 +131,7 @@ pub struct Simulation {
     body_work: f64,
     last_power: f64,
     last_dt: f64,
+    initial_energy: f64,
     pressures: Option<Pressures>,
 }
 
@@ -145,12 +148,21 @@ impl Simulation {
         let mut body_offsets = Vec::new();
         for body in &scene.bodies {
             body_offsets.push(topology.n_nodes);
-            topology.push_surface(&body.name, BoundaryKind::Neumann, body.geometry.len(), &body.geometry.corners);
+            topology.push_surface(
+                &body.name,
+                BoundaryKind::Neumann,
+                body.geometry.len(),
+                &body.geometry.corners,
+            );
         }
         let mut y = vec![0.0; 3 * nb];
         for i in 0..nb {
             let th = PI * i as f64 / b.segments as f64;
-            y[i] = if i == 0 || i == nb - 1 { 0.0 } else { b.initial_radius * th.sin() };
+            y[i] = if i == 0 || i == nb - 1 {
+                0.0
+            } else {
+                b.initial_radius * th.sin()
+            };
             y[nb + i] = b.center_z + b.initial_radius * th.cos();
             y[2 * nb + i] = b.initial_potential;
         }
@@ -173,13 +185,19 @@ impl Simulation {
             body_work: 0.0,
             last_power: 0.0,
             last_dt: 0.0,
+            initial_energy: 0.0,
             pressures: None,
         };
         let (k0, snap) = sim.evaluate(0.0, &y)?;
         sim.k0 = k0;
         sim.snap = snap;
         sim.refresh_pressures()?;
-        sim.last_power = sim.pressures.as_ref().map(|p| p.powers.iter().sum()).unwrap_or(0.0);
+        sim.last_power = sim
+            .pressures
+            .as_ref()
+            .map(|p| p.powers.iter().sum())
+            .unwrap_or(0.0);
+        sim.initial_energy = sim.diagnostics().total_energy;
         Ok(sim)
     }
 
@@ -207,6 +225,11 @@ impl Simulation {
     /// Total number of boundary nodes.
     pub fn n_nodes(&self) -> usize {
         self.topology.n_nodes
+    }
+
+    /// Total energy at t = 0 (for the drift).
+    pub fn initial_energy(&self) -> f64 {
+        self.initial_energy
     }
 
     pub fn initial_volume(&self) -> f64 {
@@ -245,7 +268,13 @@ impl Simulation {
                 return Err(SimError::NotFinite { t, node: i % nb });
             }
         }
-        let geom = Geometry::new(&self.topology, &r, &z, sc.numerics.quadrature.regular_points).map_err(|source| SimError::Geometry { t, source })?;
+        let geom = Geometry::new(
+            &self.topology,
+            &r,
+            &z,
+            sc.numerics.quadrature.regular_points,
+        )
+        .map_err(|source| SimError::Geometry { t, source })?;
         let ops = assemble(&geom, self.wall(), &sc.numerics.quadrature);
         let system = MixedSystem::new(&ops, &geom, &self.topology);
         let mut phi = vec![0.0; nn];
@@ -263,7 +292,9 @@ impl Simulation {
                 psi[p][j] = kin[bi].vr[g] * f.nr + kin[bi].vz[g] * f.nz;
             }
         }
-        system.solve(&ops, &geom, &mut phi, &mut psi).map_err(|source| SimError::Solve { t, source })?;
+        system
+            .solve(&ops, &geom, &mut phi, &mut psi)
+            .map_err(|source| SimError::Solve { t, source })?;
 
         // bubble kinematics
         let bp = &geom.pieces[0];
@@ -290,7 +321,11 @@ impl Simulation {
             if pole {
                 vr = 0.0;
             }
-            let curvature = if pole { 2.0 * f.meridional_curvature } else { f.meridional_curvature + f.nr / f.r };
+            let curvature = if pole {
+                2.0 * f.meridional_curvature
+            } else {
+                f.meridional_curvature + f.nr / f.r
+            };
             let p_liquid = b.vapour_pressure + gas_pressure - b.surface_tension * curvature;
             let u2 = vr * vr + vz * vz;
             let d = 1.0 + 0.5 * u2 - p_liquid - sc.gravity * (f.z - zref);
@@ -306,26 +341,55 @@ impl Simulation {
                 return Err(SimError::NotFinite { t, node: j % nb });
             }
         }
-        let snap = Snapshot { t, geom, ops, system, phi, psi, ur, uz, dphidt, volume, area, gas_pressure, bodies: kin };
+        let snap = Snapshot {
+            t,
+            geom,
+            ops,
+            system,
+            phi,
+            psi,
+            ur,
+            uz,
+            dphidt,
+            volume,
+            area,
+            gas_pressure,
+            bodies: kin,
+        };
         Ok((dy, snap))
     }
 
     /// Advances one accepted step. Returns the event that ends the run, if one happened.
     pub fn step(&mut self) -> Result<Option<Event>, SimError> {
         if self.steps >= self.scene.numerics.max_steps {
-            return Err(SimError::MaxSteps { steps: self.steps, t: self.snap.t });
+            return Err(SimError::MaxSteps {
+                steps: self.steps,
+                t: self.snap.t,
+            });
         }
         let num = self.scene.numerics.clone();
         let t = self.snap.t;
         let n = self.y.len();
         let nb = self.n_bubble;
         let dphi_rate = self.k0[2 * nb..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let dt_phi = if dphi_rate > 0.0 { num.dphi_max / dphi_rate } else { num.dt_max };
-        let mut dt = self.dt.min(num.dt_max).min(dt_phi).min((self.scene.end_time - t).max(1e-14));
+        let dt_phi = if dphi_rate > 0.0 {
+            num.dphi_max / dphi_rate
+        } else {
+            num.dt_max
+        };
+        let mut dt = self
+            .dt
+            .min(num.dt_max)
+            .min(dt_phi)
+            .min((self.scene.end_time - t).max(1e-14));
         let mut last_problem = String::new();
         loop {
             if dt < 1e-12 {
-                return Err(SimError::StepUnderflow { t, dt, reason: last_problem });
+                return Err(SimError::StepUnderflow {
+                    t,
+                    dt,
+                    reason: last_problem,
+                });
             }
             let mut k: Vec<Vec<f64>> = vec![self.k0.clone()];
             let mut stage_snap = None;
@@ -388,7 +452,11 @@ impl Simulation {
         // after the step
         let power_before = self.last_power;
         self.refresh_pressures()?;
-        let power = self.pressures.as_ref().map(|p| p.powers.iter().sum()).unwrap_or(0.0);
+        let power = self
+            .pressures
+            .as_ref()
+            .map(|p| p.powers.iter().sum())
+            .unwrap_or(0.0);
         self.body_work += 0.5 * (power_before + power) * self.last_dt;
         self.last_power = power;
         if let Some(ev) = self.detect_event() {
@@ -412,7 +480,11 @@ impl Simulation {
         let closing = s.uz[nb - 1] - s.uz[0];
         if gap < self.scene.numerics.jet_gap && closing > 0.0 {
             let from_bottom = s.uz[nb - 1] > -s.uz[0];
-            let (tip, other) = if from_bottom { (nb - 1, 0) } else { (0, nb - 1) };
+            let (tip, other) = if from_bottom {
+                (nb - 1, 0)
+            } else {
+                (0, nb - 1)
+            };
             return Some(Event::JetImpact {
                 time: t + gap.max(0.0) / closing,
                 jet_speed: s.uz[tip].abs(),
@@ -424,16 +496,26 @@ impl Simulation {
             return Some(Event::PinchOff { time: t, node: j });
         }
         if self.scene.wall == Wall::PlaneZ0 && z.iter().any(|&v| v < 0.0) {
-            return Some(Event::Contact { time: t, what: "the wall".into() });
+            return Some(Event::Contact {
+                time: t,
+                what: "the wall".into(),
+            });
         }
         for (bi, body) in self.scene.bodies.iter().enumerate() {
             let k = &s.bodies[bi];
             let tol = 1e-3;
             for j in 0..nb {
                 for m in 0..k.r.len() - 1 {
-                    let d = point_segment_distance((r[j], z[j]), (k.r[m], k.z[m]), (k.r[m + 1], k.z[m + 1]));
+                    let d = point_segment_distance(
+                        (r[j], z[j]),
+                        (k.r[m], k.z[m]),
+                        (k.r[m + 1], k.z[m + 1]),
+                    );
                     if d < tol {
-                        return Some(Event::Contact { time: t, what: format!("body '{}'", body.name) });
+                        return Some(Event::Contact {
+                            time: t,
+                            what: format!("body '{}'", body.name),
+                        });
                     }
                 }
             }
@@ -444,9 +526,14 @@ impl Simulation {
     fn maybe_redistribute(&mut self) -> Result<(), SimError> {
         let nb = self.n_bubble;
         let bp = &self.snap.geom.pieces[0];
-        let lens: Vec<f64> = (0..bp.segments()).map(|k| segment_arc_length(bp, k)).collect();
-        let (mn, mx) = lens.iter().fold((f64::MAX, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
-        let smooth_now = self.scene.numerics.smoothing_interval > 0 && self.steps % self.scene.numerics.smoothing_interval == 0;
+        let lens: Vec<f64> = (0..bp.segments())
+            .map(|k| segment_arc_length(bp, k))
+            .collect();
+        let (mn, mx) = lens
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
+        let smooth_now = self.scene.numerics.smoothing_interval > 0
+            && self.steps % self.scene.numerics.smoothing_interval == 0;
         if mx <= self.scene.numerics.redistribute_ratio * mn && !smooth_now {
             return Ok(());
         }
@@ -460,7 +547,10 @@ impl Simulation {
         let mut y = self.y.clone();
         for j in 1..nb - 1 {
             let target = total * j as f64 / (nb - 1) as f64;
-            let k = cum.partition_point(|&c| c <= target).saturating_sub(1).min(lens.len() - 1);
+            let k = cum
+                .partition_point(|&c| c <= target)
+                .saturating_sub(1)
+                .min(lens.len() - 1);
             // Newton for the local t with arc length (target - cum[k])
             let h = bp.even.h(k);
             let mut tt = ((target - cum[k]) / lens[k]).clamp(0.0, 1.0);
@@ -533,8 +623,12 @@ impl Simulation {
             let phil: Vec<f64> = (0..piece.len()).map(|j| s.phi[piece.node(j)]).collect();
             let mphi = piece.even.second_derivatives(&phil);
             let mpsi = piece.even.second_derivatives(&s.psi[p]);
-            let vrl: Vec<f64> = (0..piece.len()).map(|j| kin.vr[piece.node(j) - off]).collect();
-            let vzl: Vec<f64> = (0..piece.len()).map(|j| kin.vz[piece.node(j) - off]).collect();
+            let vrl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vr[piece.node(j) - off])
+                .collect();
+            let vzl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vz[piece.node(j) - off])
+                .collect();
             let mvr = piece.odd.second_derivatives(&vrl);
             let mvz = piece.even.second_derivatives(&vzl);
             for j in 0..piece.len() {
@@ -546,7 +640,11 @@ impl Simulation {
                 let kappa = f.meridional_curvature;
                 let htt = phiss + kappa * ps;
                 let hnt = psis - kappa * phis;
-                let hqq = if f.r > 1e-12 { (f.tr * phis + f.nr * ps) / f.r } else { htt };
+                let hqq = if f.r > 1e-12 {
+                    (f.tr * phis + f.nr * ps) / f.r
+                } else {
+                    htt
+                };
                 let hnn = -htt - hqq;
                 let (vr, vz) = (kin.vr[g], kin.vz[g]);
                 let vt = vr * f.tr + vz * f.tz;
@@ -560,8 +658,14 @@ impl Simulation {
                 base[p][j] = 1.0 - sc.gravity * (f.z - zref) - 0.5 * (phis * phis + ps * ps);
             }
         }
-        s.system.solve(&s.ops, &s.geom, &mut phit, &mut psit).map_err(|source| SimError::Solve { t: s.t, source })?;
-        let mut bodies: Vec<Vec<f64>> = sc.bodies.iter().map(|b| vec![0.0; b.geometry.len()]).collect();
+        s.system
+            .solve(&s.ops, &s.geom, &mut phit, &mut psit)
+            .map_err(|source| SimError::Solve { t: s.t, source })?;
+        let mut bodies: Vec<Vec<f64>> = sc
+            .bodies
+            .iter()
+            .map(|b| vec![0.0; b.geometry.len()])
+            .collect();
         let mut counts: Vec<Vec<f64>> = bodies.clone();
         let mut forces_z = vec![0.0; sc.bodies.len()];
         let mut powers = vec![0.0; sc.bodies.len()];
@@ -571,7 +675,9 @@ impl Simulation {
             }
             let bi = piece.surface - 1;
             let off = self.body_offsets[bi];
-            let pl: Vec<f64> = (0..piece.len()).map(|j| base[p][j] - phit[piece.node(j)]).collect();
+            let pl: Vec<f64> = (0..piece.len())
+                .map(|j| base[p][j] - phit[piece.node(j)])
+                .collect();
             for j in 0..piece.len() {
                 bodies[bi][piece.node(j) - off] += pl[j];
                 counts[bi][piece.node(j) - off] += 1.0;
@@ -579,8 +685,12 @@ impl Simulation {
             // force and power by spline quadrature of the pressure over the piece
             let mp = piece.even.second_derivatives(&pl);
             let kin = &s.bodies[bi];
-            let vzl: Vec<f64> = (0..piece.len()).map(|j| kin.vz[piece.node(j) - off]).collect();
-            let vrl: Vec<f64> = (0..piece.len()).map(|j| kin.vr[piece.node(j) - off]).collect();
+            let vzl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vz[piece.node(j) - off])
+                .collect();
+            let vrl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vr[piece.node(j) - off])
+                .collect();
             let mvz = piece.even.second_derivatives(&vzl);
             let mvr = piece.odd.second_derivatives(&vrl);
             forces_z[bi] -= piece.integrate(6, |src, jac, k, t| {
@@ -611,13 +721,22 @@ impl Simulation {
                     let d = 1e-4;
                     let f = |x: (f64, f64)| potential_at(&s.geom, wall, q, x, &s.phi, &s.psi);
                     let dz = (f((r, z + d)) - f((r, z - d))) / (2.0 * d);
-                    let dr = if r > d { (f((r + d, z)) - f((r - d, z))) / (2.0 * d) } else { 0.0 };
+                    let dr = if r > d {
+                        (f((r + d, z)) - f((r - d, z))) / (2.0 * d)
+                    } else {
+                        0.0
+                    };
                     1.0 - sc.gravity * (z - zref) - pt - 0.5 * (dr * dr + dz * dz)
                 }
             };
             probes.push(v);
         }
-        Ok(Pressures { bodies, probes, forces_z, powers })
+        Ok(Pressures {
+            bodies,
+            probes,
+            forces_z,
+            powers,
+        })
     }
 
     /// Added mass of each body for rigid axial translation (the axial force per unit axial
@@ -628,7 +747,8 @@ impl Simulation {
         let mut out = Vec::new();
         for bi in 0..self.scene.bodies.len() {
             let mut phit = vec![0.0; nn];
-            let mut psit: Vec<Vec<f64>> = s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
+            let mut psit: Vec<Vec<f64>> =
+                s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
             for (p, piece) in s.geom.pieces.iter().enumerate() {
                 if piece.surface == bi + 1 {
                     for j in 0..piece.len() {
@@ -636,7 +756,9 @@ impl Simulation {
                     }
                 }
             }
-            s.system.solve(&s.ops, &s.geom, &mut phit, &mut psit).map_err(|source| SimError::Solve { t: s.t, source })?;
+            s.system
+                .solve(&s.ops, &s.geom, &mut phit, &mut psit)
+                .map_err(|source| SimError::Solve { t: s.t, source })?;
             let mut m = 0.0;
             for piece in s.geom.pieces.iter().filter(|p| p.surface == bi + 1) {
                 let pl: Vec<f64> = (0..piece.len()).map(|j| phit[piece.node(j)]).collect();
@@ -673,6 +795,11 @@ impl Simulation {
                     2.0 * PI * a * c * src.r * jac
                 });
         }
+        let mpsi = bp.even.second_derivatives(&s.psi[0]);
+        let volume_rate = bp.integrate(6, |src, jac, k, t| {
+            let (a, _, _) = spline::eval(&s.psi[0], &mpsi, k, t, bp.even.h(k));
+            2.0 * PI * a * src.r * jac
+        });
         let mphi = bp.even.second_derivatives(phi);
         let kelvin = -bp.integrate(6, |src, jac, k, t| {
             let (a, _, _) = spline::eval(phi, &mphi, k, t, bp.even.h(k));
@@ -680,7 +807,9 @@ impl Simulation {
         });
         let zc = b.center_z;
         // first moment int (z - z_c) dV = -pi int r^2 (z - zc) z' dxi, z' = -n_r J
-        let moment = bp.integrate(6, |src, jac, _, _| PI * src.r * src.r * (src.z - zc) * src.nr * jac);
+        let moment = bp.integrate(6, |src, jac, _, _| {
+            PI * src.r * src.r * (src.z - zc) * src.nr * jac
+        });
         let v = s.volume;
         let k = b.polytropic_index;
         let gas_energy = if (k - 1.0).abs() < 1e-12 {
@@ -695,11 +824,15 @@ impl Simulation {
         let req = (3.0 * v / (4.0 * PI)).cbrt();
         // centroid on the axis
         let zcen = moment / v + zc;
-        let sph = (0..nb).map(|j| (hypot(r[j], z[j] - zcen) - req).abs()).fold(0.0, f64::max) / req;
+        let sph = (0..nb)
+            .map(|j| (hypot(r[j], z[j] - zcen) - req).abs())
+            .fold(0.0, f64::max)
+            / req;
         Diagnostics {
             t: s.t,
             dt: self.last_dt,
             volume: v,
+            volume_rate,
             equivalent_radius: req,
             z_top: z[0],
             z_bottom: z[nb - 1],
@@ -717,7 +850,11 @@ impl Simulation {
             total_energy: total,
             sphericity_error: sph,
             gas_pressure: s.gas_pressure,
-            probe_pressures: self.pressures.as_ref().map(|p| p.probes.clone()).unwrap_or_default(),
+            probe_pressures: self
+                .pressures
+                .as_ref()
+                .map(|p| p.probes.clone())
+                .unwrap_or_default(),
         }
     }
 }
@@ -725,14 +862,22 @@ impl Simulation {
 fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
     let (dx, dz) = (b.0 - a.0, b.1 - a.1);
     let l2 = dx * dx + dz * dz;
-    let t = if l2 > 0.0 { (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0) } else { 0.0 };
+    let t = if l2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (a.0 + t * dx - p.0).hypot(a.1 + t * dz - p.1)
 }
 
 fn partial_arc_length(piece: &Piece, k: usize, t_end: f64) -> f64 {
     let rule = crate::quadrature::cached_legendre(8);
     let h = piece.even.h(k);
-    rule.nodes.iter().zip(&rule.weights).map(|(x, w)| w * t_end * h * piece.point(k, x * t_end).1).sum()
+    rule.nodes
+        .iter()
+        .zip(&rule.weights)
+        .map(|(x, w)| w * t_end * h * piece.point(k, x * t_end).1)
+        .sum()
 }
 
 fn segment_arc_length(piece: &Piece, k: usize) -> f64 {
@@ -748,12 +893,23 @@ fn smooth_five_point(v: &mut [f64]) {
     }
     let get = |w: &[f64], i: isize| -> f64 {
         let m = n as isize - 1;
-        let j = if i < 0 { -i } else if i > m { 2 * m - i } else { i };
+        let j = if i < 0 {
+            -i
+        } else if i > m {
+            2 * m - i
+        } else {
+            i
+        };
         w[j as usize]
     };
     let old = v.to_vec();
     for i in 0..n as isize {
-        v[i as usize] = (-get(&old, i - 2) + 4.0 * get(&old, i - 1) + 10.0 * get(&old, i) + 4.0 * get(&old, i + 1) - get(&old, i + 2)) / 16.0;
+        v[i as usize] = (-get(&old, i - 2)
+            + 4.0 * get(&old, i - 1)
+            + 10.0 * get(&old, i)
+            + 4.0 * get(&old, i + 1)
+            - get(&old, i + 2))
+            / 16.0;
     }
 }
 
@@ -762,7 +918,11 @@ fn unsafe_placeholder() -> Snapshot {
     let mut t = Topology::default();
     t.push_surface("p", BoundaryKind::Dirichlet, 3, &[]);
     let geom = Geometry::new(&t, &[0.0, 1.0, 0.0], &[1.0, 0.0, -1.0], 2).expect("placeholder");
-    let ops = Operators { n: 3, h: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0], g: vec![vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]] };
+    let ops = Operators {
+        n: 3,
+        h: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        g: vec![vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]],
+    };
     let system = MixedSystem::new(&ops, &geom, &t);
     Snapshot {
         t: 0.0,

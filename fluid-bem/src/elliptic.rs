@@ -124,7 +124,11 @@ mod tests {
         }
         // K(1/2) = Gamma(1/4)^2 / (4 sqrt(pi)) (A&S 17.3.?), Gamma(1/4) = 3.6256099082219083119
         let g = 3.625_609_908_221_908_f64;
-        assert_relative_eq!(complete_k_e(0.5).0, g * g / (4.0 * PI.sqrt()), max_relative = 1e-14);
+        assert_relative_eq!(
+            complete_k_e(0.5).0,
+            g * g / (4.0 * PI.sqrt()),
+            max_relative = 1e-14
+        );
     }
 
     #[test]

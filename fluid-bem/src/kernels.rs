@@ -24,7 +24,12 @@ impl SourcePoint {
     /// The mirror image in the wall z = 0.
     #[inline]
     pub fn mirrored(self) -> Self {
-        SourcePoint { r: self.r, z: -self.z, nr: self.nr, nz: -self.nz }
+        SourcePoint {
+            r: self.r,
+            z: -self.z,
+            nr: self.nr,
+            nz: -self.nz,
+        }
     }
 }
 
@@ -96,10 +101,46 @@ mod tests {
     #[test]
     fn kernels_match_brute_force_azimuthal_quadrature() {
         let cases = [
-            (SourcePoint { r: 0.7, z: 0.2, nr: 0.6, nz: 0.8 }, 0.3, -0.4),
-            (SourcePoint { r: 1.2, z: -0.5, nr: -0.28, nz: 0.96 }, 0.9, 0.1),
-            (SourcePoint { r: 0.05, z: 0.9, nr: 0.05, nz: (1.0f64 - 0.0025).sqrt() }, 0.0, 1.0),
-            (SourcePoint { r: 2.0, z: 0.0, nr: 1.0, nz: 0.0 }, 1.5, 0.3),
+            (
+                SourcePoint {
+                    r: 0.7,
+                    z: 0.2,
+                    nr: 0.6,
+                    nz: 0.8,
+                },
+                0.3,
+                -0.4,
+            ),
+            (
+                SourcePoint {
+                    r: 1.2,
+                    z: -0.5,
+                    nr: -0.28,
+                    nz: 0.96,
+                },
+                0.9,
+                0.1,
+            ),
+            (
+                SourcePoint {
+                    r: 0.05,
+                    z: 0.9,
+                    nr: 0.05,
+                    nz: (1.0f64 - 0.0025).sqrt(),
+                },
+                0.0,
+                1.0,
+            ),
+            (
+                SourcePoint {
+                    r: 2.0,
+                    z: 0.0,
+                    nr: 1.0,
+                    nz: 0.0,
+                },
+                1.5,
+                0.3,
+            ),
         ];
         for (s, r0, z0) in cases {
             let (g, h) = ring(s, r0, z0);
@@ -115,7 +156,12 @@ mod tests {
     #[test]
     fn on_axis_limit() {
         // field point on the axis: G = 2 pi / distance
-        let s = SourcePoint { r: 0.6, z: 0.8, nr: 0.6, nz: 0.8 };
+        let s = SourcePoint {
+            r: 0.6,
+            z: 0.8,
+            nr: 0.6,
+            nz: 0.8,
+        };
         let (g, _) = ring(s, 0.0, 0.0);
         assert_relative_eq!(g, 0.6 * 2.0 * PI / 1.0, max_relative = 1e-14);
     }

@@ -5,13 +5,17 @@
 //! `rayleigh_plesset`) do no I/O; files are read and written only by `io` and the binary.
 
 pub mod bem;
+pub mod case;
+pub mod driver;
+pub mod dynamics;
 pub mod elliptic;
+pub mod io;
 pub mod kernels;
 pub mod mesh;
-pub mod quadrature;
-pub mod spline;
 pub mod ode;
+pub mod quadrature;
 pub mod rayleigh_plesset;
-pub mod dynamics;
 pub mod scene;
-pub mod io;
+pub mod similitude;
+pub mod spline;
+pub mod summary;

@@ -55,12 +55,23 @@ pub struct Topology {
 impl Topology {
     /// Appends a surface of `n_nodes` nodes; `corners` are surface-local node indices that
     /// split it into pieces. The first and last nodes are on the axis.
-    pub fn push_surface(&mut self, name: &str, kind: BoundaryKind, n_nodes: usize, corners: &[usize]) -> usize {
+    pub fn push_surface(
+        &mut self,
+        name: &str,
+        kind: BoundaryKind,
+        n_nodes: usize,
+        corners: &[usize],
+    ) -> usize {
         assert!(n_nodes >= 3, "a surface needs at least three nodes");
         let first = self.n_nodes;
         let last = first + n_nodes - 1;
         let mut cuts: Vec<usize> = vec![0];
-        cuts.extend(corners.iter().copied().filter(|&c| c > 0 && c < n_nodes - 1));
+        cuts.extend(
+            corners
+                .iter()
+                .copied()
+                .filter(|&c| c > 0 && c < n_nodes - 1),
+        );
         cuts.push(n_nodes - 1);
         cuts.dedup();
         let pieces = cuts
@@ -69,12 +80,26 @@ impl Topology {
                 first: first + w[0],
                 last: first + w[1],
                 ends: [
-                    if w[0] == 0 { EndType::Axis } else { EndType::Corner },
-                    if w[1] == n_nodes - 1 { EndType::Axis } else { EndType::Corner },
+                    if w[0] == 0 {
+                        EndType::Axis
+                    } else {
+                        EndType::Corner
+                    },
+                    if w[1] == n_nodes - 1 {
+                        EndType::Axis
+                    } else {
+                        EndType::Corner
+                    },
                 ],
             })
             .collect();
-        self.surfaces.push(SurfaceSpec { name: name.to_string(), kind, first, last, pieces });
+        self.surfaces.push(SurfaceSpec {
+            name: name.to_string(),
+            kind,
+            first,
+            last,
+            pieces,
+        });
         self.n_nodes += n_nodes;
         self.surfaces.len() - 1
     }
@@ -153,13 +178,25 @@ impl Piece {
         let (r, dr, _) = spline::eval(&self.r, &self.mr, k, t, h);
         let (z, dz, _) = spline::eval(&self.z, &self.mz, k, t, h);
         let j = (dr * dr + dz * dz).sqrt();
-        (SourcePoint { r, z, nr: -dz / j, nz: dr / j }, j)
+        (
+            SourcePoint {
+                r,
+                z,
+                nr: -dz / j,
+                nz: dr / j,
+            },
+            j,
+        )
     }
 
     /// Position, unit tangent (direction of travel), unit normal and meridional curvature at
     /// local node j (one-sided at the piece ends).
     pub fn node_frame(&self, j: usize) -> NodeFrame {
-        let (k, t) = if j + 1 < self.len() { (j, 0.0) } else { (j - 1, 1.0) };
+        let (k, t) = if j + 1 < self.len() {
+            (j, 0.0)
+        } else {
+            (j - 1, 1.0)
+        };
         let h = self.even.h(k);
         let (_, dr, ddr) = spline::eval(&self.r, &self.mr, k, t, h);
         let (_, dz, ddz) = spline::eval(&self.z, &self.mz, k, t, h);
@@ -180,7 +217,11 @@ impl Piece {
     /// Derivative along the arc length of a nodal function `f` (even about axis ends) at
     /// local node j, and its second arc-length derivative.
     pub fn arc_derivatives(&self, f: &[f64], m: &[f64], j: usize) -> (f64, f64) {
-        let (k, t) = if j + 1 < self.len() { (j, 0.0) } else { (j - 1, 1.0) };
+        let (k, t) = if j + 1 < self.len() {
+            (j, 0.0)
+        } else {
+            (j - 1, 1.0)
+        };
         let h = self.even.h(k);
         let (_, df, ddf) = spline::eval(f, m, k, t, h);
         let (_, dr, ddr) = spline::eval(&self.r, &self.mr, k, t, h);
@@ -193,7 +234,11 @@ impl Piece {
 
     /// Integral over the piece of `f(point, |dx/dxi|) dxi` by Gauss-Legendre with `n` points
     /// per segment.
-    pub fn integrate<F: FnMut(SourcePoint, f64, usize, f64) -> f64>(&self, n: usize, mut f: F) -> f64 {
+    pub fn integrate<F: FnMut(SourcePoint, f64, usize, f64) -> f64>(
+        &self,
+        n: usize,
+        mut f: F,
+    ) -> f64 {
         let rule = cached_legendre(n);
         let mut sum = 0.0;
         for k in 0..self.segments() {
@@ -232,13 +277,26 @@ pub struct Geometry {
 /// Error from an impossible meridian (coincident nodes, NaN coordinates).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GeometryError {
-    #[error("surface '{surface}': nodes {a} and {b} coincide or are not finite (r = {r}, z = {z})")]
-    DegenerateSegment { surface: String, a: usize, b: usize, r: f64, z: f64 },
+    #[error(
+        "surface '{surface}': nodes {a} and {b} coincide or are not finite (r = {r}, z = {z})"
+    )]
+    DegenerateSegment {
+        surface: String,
+        a: usize,
+        b: usize,
+        r: f64,
+        z: f64,
+    },
 }
 
 impl Geometry {
     /// Builds splines and regular quadrature points (`regular_points` per segment).
-    pub fn new(topology: &Topology, r: &[f64], z: &[f64], regular_points: usize) -> Result<Self, GeometryError> {
+    pub fn new(
+        topology: &Topology,
+        r: &[f64],
+        z: &[f64],
+        regular_points: usize,
+    ) -> Result<Self, GeometryError> {
         assert_eq!(r.len(), topology.n_nodes);
         assert_eq!(z.len(), topology.n_nodes);
         let rule = cached_legendre(regular_points);
@@ -262,8 +320,16 @@ impl Geometry {
                     }
                     knots.push(knots[j - 1] + d);
                 }
-                let odd = CardinalSpline::new(&knots, end_condition(p.ends[0], true), end_condition(p.ends[1], true));
-                let even = CardinalSpline::new(&knots, end_condition(p.ends[0], false), end_condition(p.ends[1], false));
+                let odd = CardinalSpline::new(
+                    &knots,
+                    end_condition(p.ends[0], true),
+                    end_condition(p.ends[1], true),
+                );
+                let even = CardinalSpline::new(
+                    &knots,
+                    end_condition(p.ends[0], false),
+                    end_condition(p.ends[1], false),
+                );
                 let mr = odd.second_derivatives(&pr);
                 let mz = even.second_derivatives(&pz);
                 let mut piece = Piece {
@@ -286,7 +352,11 @@ impl Geometry {
                             .zip(&rule.weights)
                             .map(|(&t, &w)| {
                                 let (src, jac) = piece.point(k, t);
-                                QuadPoint { src, w: w * jac * h, shape: spline::value_weights(t, h) }
+                                QuadPoint {
+                                    src,
+                                    w: w * jac * h,
+                                    shape: spline::value_weights(t, h),
+                                }
                             })
                             .collect()
                     })
@@ -294,7 +364,11 @@ impl Geometry {
                 pieces.push(piece);
             }
         }
-        Ok(Geometry { pieces, r: r.to_vec(), z: z.to_vec() })
+        Ok(Geometry {
+            pieces,
+            r: r.to_vec(),
+            z: z.to_vec(),
+        })
     }
 
     pub fn n_nodes(&self) -> usize {

@@ -151,7 +151,12 @@ mod tests {
         for n in [1, 2, 5, 8, 16] {
             let r = gauss_legendre(n);
             for p in 0..(2 * n) {
-                let q: f64 = r.nodes.iter().zip(&r.weights).map(|(x, w)| w * x.powi(p as i32)).sum();
+                let q: f64 = r
+                    .nodes
+                    .iter()
+                    .zip(&r.weights)
+                    .map(|(x, w)| w * x.powi(p as i32))
+                    .sum();
                 assert_relative_eq!(q, 1.0 / (p as f64 + 1.0), max_relative = 1e-13);
             }
         }
@@ -164,7 +169,12 @@ mod tests {
             let r = gauss_log(n);
             assert!(r.nodes.iter().all(|&x| x > 0.0 && x < 1.0));
             for p in 0..(2 * n) {
-                let q: f64 = r.nodes.iter().zip(&r.weights).map(|(x, w)| w * x.powi(p as i32)).sum();
+                let q: f64 = r
+                    .nodes
+                    .iter()
+                    .zip(&r.weights)
+                    .map(|(x, w)| w * x.powi(p as i32))
+                    .sum();
                 let exact = 1.0 / (p as f64 + 1.0).powi(2);
                 assert_relative_eq!(q, exact, max_relative = 1e-12);
             }

@@ -28,9 +28,35 @@ pub struct RpSolution {
     pub min: Option<(f64, f64)>,
 }
 
+impl RpSolution {
+    /// Radius at time t by cubic Hermite interpolation of the recorded steps (clamped to the
+    /// recorded interval).
+    pub fn radius_at(&self, t: f64) -> f64 {
+        let n = self.t.len();
+        if n < 2 {
+            return self.radius.first().copied().unwrap_or(f64::NAN);
+        }
+        let i = self.t.partition_point(|&x| x < t).clamp(1, n - 1);
+        let (t0, t1) = (self.t[i - 1], self.t[i]);
+        let h = t1 - t0;
+        let s = ((t - t0) / h).clamp(0.0, 1.0);
+        let (r0, r1, v0, v1) = (
+            self.radius[i - 1],
+            self.radius[i],
+            self.velocity[i - 1],
+            self.velocity[i],
+        );
+        (2.0 * s.powi(3) - 3.0 * s * s + 1.0) * r0
+            + (s.powi(3) - 2.0 * s * s + s) * h * v0
+            + (-2.0 * s.powi(3) + 3.0 * s * s) * r1
+            + (s.powi(3) - s * s) * h * v1
+    }
+}
+
 impl RayleighPlesset {
     fn accel(&self, r: f64, v: f64) -> f64 {
-        let p = self.vapour_pressure + self.strength * (self.initial_radius / r).powf(3.0 * self.polytropic_index)
+        let p = self.vapour_pressure
+            + self.strength * (self.initial_radius / r).powf(3.0 * self.polytropic_index)
             - 2.0 * self.surface_tension / r
             - 1.0;
         (p - 1.5 * v * v) / r
@@ -93,8 +119,19 @@ impl RayleighPlesset {
 /// Largest radius reached from rest at R0 (dimensional or not, any consistent units), from the
 /// energy balance of the gas work against the far-field pressure and surface tension:
 /// (P_o - P_v)(R^3 - R0^3) + 3 sigma (R^2 - R0^2) = P_g0 R0^(3k) (R0^(3-3k) - R^(3-3k)) / (k - 1).
-pub fn max_radius_from_energy(initial_radius: f64, gas_pressure: f64, far_pressure_minus_vapour: f64, surface_tension: f64, k: f64) -> Option<f64> {
-    let (r0, pg, dp, s) = (initial_radius, gas_pressure, far_pressure_minus_vapour, surface_tension);
+pub fn max_radius_from_energy(
+    initial_radius: f64,
+    gas_pressure: f64,
+    far_pressure_minus_vapour: f64,
+    surface_tension: f64,
+    k: f64,
+) -> Option<f64> {
+    let (r0, pg, dp, s) = (
+        initial_radius,
+        gas_pressure,
+        far_pressure_minus_vapour,
+        surface_tension,
+    );
     let gas_work = |r: f64| {
         if (k - 1.0).abs() < 1e-12 {
             3.0 * pg * r0.powi(3) * (r / r0).ln()
@@ -102,7 +139,8 @@ pub fn max_radius_from_energy(initial_radius: f64, gas_pressure: f64, far_pressu
             pg * r0.powf(3.0 * k) * (r0.powf(3.0 - 3.0 * k) - r.powf(3.0 - 3.0 * k)) / (k - 1.0)
         }
     };
-    let balance = |r: f64| gas_work(r) - dp * (r.powi(3) - r0.powi(3)) - 3.0 * s * (r * r - r0 * r0);
+    let balance =
+        |r: f64| gas_work(r) - dp * (r.powi(3) - r0.powi(3)) - 3.0 * s * (r * r - r0 * r0);
     // the bubble grows only if the initial net pressure pushes outward
     if pg - dp - 2.0 * s / r0 <= 0.0 {
         return None;
@@ -127,7 +165,12 @@ pub fn max_radius_from_energy(initial_radius: f64, gas_pressure: f64, far_pressu
 }
 
 /// One Dormand-Prince 5(4) step: (5th-order solution, error estimate, derivative at the end).
-pub fn dp54_step<F: Fn([f64; 2]) -> [f64; 2]>(f: &F, y: [f64; 2], k1: [f64; 2], h: f64) -> ([f64; 2], [f64; 2], [f64; 2]) {
+pub fn dp54_step<F: Fn([f64; 2]) -> [f64; 2]>(
+    f: &F,
+    y: [f64; 2],
+    k1: [f64; 2],
+    h: f64,
+) -> ([f64; 2], [f64; 2], [f64; 2]) {
     use crate::ode::{A, B4, B5};
     let mut k = [[0.0; 2]; 7];
     k[0] = k1;
@@ -152,7 +195,13 @@ pub fn dp54_step<F: Fn([f64; 2]) -> [f64; 2]>(f: &F, y: [f64; 2], k1: [f64; 2], 
 }
 
 /// Locates R' = 0 between two accepted states by bisection on a cubic Hermite interpolant.
-fn refine_extremum(t0: f64, y0: [f64; 2], t1: f64, y1: [f64; 2], rp: &RayleighPlesset) -> (f64, f64) {
+fn refine_extremum(
+    t0: f64,
+    y0: [f64; 2],
+    t1: f64,
+    y1: [f64; 2],
+    rp: &RayleighPlesset,
+) -> (f64, f64) {
     let h = t1 - t0;
     let (a0, a1) = (rp.accel(y0[0], y0[1]), rp.accel(y1[0], y1[1]));
     // Hermite on the velocity (values v0, v1 and slopes a0, a1)
@@ -183,7 +232,10 @@ fn refine_extremum(t0: f64, y0: [f64; 2], t1: f64, y1: [f64; 2], rp: &RayleighPl
         -2.0 * s.powi(3) + 3.0 * s * s,
         s.powi(3) - s * s,
     );
-    (t0 + s * h, h00 * y0[0] + h10 * h * y0[1] + h01 * y1[0] + h11 * h * y1[1])
+    (
+        t0 + s * h,
+        h00 * y0[0] + h10 * h * y0[1] + h01 * y1[0] + h11 * h * y1[1],
+    )
 }
 
 #[cfg(test)]
@@ -194,8 +246,18 @@ mod tests {
     /// Values from ../shared/references/fluid.md section 1 (verified there by quadrature).
     #[test]
     fn reproduces_the_reference_table() {
-        for (eps, k, r0, tmax) in [(100.0, 1.4, 0.165099, 0.972026), (100.0, 1.25, 0.148509, 0.994327), (1000.0, 1.4, 0.074798, 0.934759)] {
-            let rp = RayleighPlesset { strength: eps, polytropic_index: k, initial_radius: r0, vapour_pressure: 0.0, surface_tension: 0.0 };
+        for (eps, k, r0, tmax) in [
+            (100.0, 1.4, 0.165099, 0.972026),
+            (100.0, 1.25, 0.148509, 0.994327),
+            (1000.0, 1.4, 0.074798, 0.934759),
+        ] {
+            let rp = RayleighPlesset {
+                strength: eps,
+                polytropic_index: k,
+                initial_radius: r0,
+                vapour_pressure: 0.0,
+                surface_tension: 0.0,
+            };
             let s = rp.solve(2.5, 1e-12);
             let (t, r) = s.max.unwrap();
             assert_relative_eq!(r, 1.0, max_relative = 2e-5);
@@ -209,13 +271,23 @@ mod tests {
     #[test]
     fn rayleigh_collapse_time() {
         // empty cavity from rest at R = 1: collapse time 0.9146813565 (reference section 1)
-        let rp = RayleighPlesset { strength: 0.0, polytropic_index: 1.4, initial_radius: 1.0, vapour_pressure: 0.0, surface_tension: 0.0 };
+        let rp = RayleighPlesset {
+            strength: 0.0,
+            polytropic_index: 1.4,
+            initial_radius: 1.0,
+            vapour_pressure: 0.0,
+            surface_tension: 0.0,
+        };
         let s = rp.solve(0.9146, 1e-12);
         assert!(*s.radius.last().unwrap() > 0.0);
         // R(t) ~ (t_c - t)^(2/5) near collapse: check R at t = 0.9 against the exact asymptote
         // loosely, and the energy integral exactly: R^3 R'^2 = (2/3)(1 - R^3)
         for (r, v) in s.radius.iter().zip(&s.velocity) {
-            assert_relative_eq!(r.powi(3) * v * v, 2.0 / 3.0 * (1.0 - r.powi(3)), epsilon = 1e-9);
+            assert_relative_eq!(
+                r.powi(3) * v * v,
+                2.0 / 3.0 * (1.0 - r.powi(3)),
+                epsilon = 1e-9
+            );
         }
     }
 
@@ -223,6 +295,10 @@ mod tests {
     fn energy_balance_max_radius() {
         let r = max_radius_from_energy(0.148509, 100.0, 1.0, 0.0, 1.25).unwrap();
         assert_relative_eq!(r, 1.0, max_relative = 1e-5);
-        assert_relative_eq!(RayleighPlesset::strength_for_unit_max(0.148509, 1.25), 100.0, max_relative = 1e-4);
+        assert_relative_eq!(
+            RayleighPlesset::strength_for_unit_max(0.148509, 1.25),
+            100.0,
+            max_relative = 1e-4
+        );
     }
 }

@@ -36,9 +36,15 @@ impl BodyGeometry {
     /// Sphere of radius `a` centred at `zc` on the axis, nodes equally spaced in polar angle.
     pub fn sphere(zc: f64, a: f64, segments: usize) -> Self {
         let n = segments;
-        let th: Vec<f64> = (0..=n).map(|i| std::f64::consts::PI * i as f64 / n as f64).collect();
+        let th: Vec<f64> = (0..=n)
+            .map(|i| std::f64::consts::PI * i as f64 / n as f64)
+            .collect();
         BodyGeometry {
-            r: th.iter().enumerate().map(|(i, t)| if i == 0 || i == n { 0.0 } else { a * t.sin() }).collect(),
+            r: th
+                .iter()
+                .enumerate()
+                .map(|(i, t)| if i == 0 || i == n { 0.0 } else { a * t.sin() })
+                .collect(),
             z: th.iter().map(|t| zc + a * t.cos()).collect(),
             corners: vec![],
         }
@@ -47,7 +53,14 @@ impl BodyGeometry {
     /// Disk of radius `a` and thickness `h` whose bottom face is at `z_bottom`. Face nodes are
     /// graded towards the axis region and the edge (cosine spacing on each face), with
     /// `face_segments` per face and `edge_segments` on the rim.
-    pub fn disk(z_bottom: f64, a: f64, h: f64, face_segments: usize, edge_segments: usize, axis_fraction: f64) -> Self {
+    pub fn disk(
+        z_bottom: f64,
+        a: f64,
+        h: f64,
+        face_segments: usize,
+        edge_segments: usize,
+        axis_fraction: f64,
+    ) -> Self {
         let mut r = Vec::new();
         let mut z = Vec::new();
         let face = |n: usize| -> Vec<f64> {
@@ -75,7 +88,11 @@ impl BodyGeometry {
         }
         let c1 = face_segments;
         let c2 = face_segments + edge_segments;
-        BodyGeometry { r, z, corners: vec![c1, c2] }
+        BodyGeometry {
+            r,
+            z,
+            corners: vec![c1, c2],
+        }
     }
 
     pub fn len(&self) -> usize {
@@ -127,7 +144,14 @@ pub struct Fixed;
 impl BodyMotion for Fixed {
     fn kinematics(&self, _t: f64, g: &BodyGeometry) -> Kinematics {
         let n = g.len();
-        Kinematics { r: g.r.clone(), z: g.z.clone(), vr: vec![0.0; n], vz: vec![0.0; n], ar: vec![0.0; n], az: vec![0.0; n] }
+        Kinematics {
+            r: g.r.clone(),
+            z: g.z.clone(),
+            vr: vec![0.0; n],
+            vz: vec![0.0; n],
+            ar: vec![0.0; n],
+            az: vec![0.0; n],
+        }
     }
     fn is_fixed(&self) -> bool {
         true

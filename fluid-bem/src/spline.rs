@@ -31,7 +31,8 @@ impl CardinalSpline {
         let h: Vec<f64> = knots.windows(2).map(|w| w[1] - w[0]).collect();
         debug_assert!(h.iter().all(|&x| x > 0.0));
         let (mut left, mut right) = (left, right);
-        if n == 1 && left == EndCondition::ParabolicRunout && right == EndCondition::ParabolicRunout {
+        if n == 1 && left == EndCondition::ParabolicRunout && right == EndCondition::ParabolicRunout
+        {
             left = EndCondition::Natural;
             right = EndCondition::Natural;
         }
@@ -87,7 +88,11 @@ impl CardinalSpline {
         let mut col = vec![0.0; np];
         for j in 0..np {
             for (k, row) in r.iter().enumerate() {
-                col[k] = row.iter().filter(|(idx, _)| *idx == j).map(|(_, v)| v).sum();
+                col[k] = row
+                    .iter()
+                    .filter(|(idx, _)| *idx == j)
+                    .map(|(_, v)| v)
+                    .sum();
             }
             for k in 1..np {
                 col[k] -= cp[k] * col[k - 1];
@@ -100,7 +105,10 @@ impl CardinalSpline {
                 s[k * np + j] = col[k];
             }
         }
-        CardinalSpline { knots: knots.to_vec(), s }
+        CardinalSpline {
+            knots: knots.to_vec(),
+            s,
+        }
     }
 
     pub fn knots(&self) -> &[f64] {
@@ -168,7 +176,12 @@ pub fn value_weights(t: f64, h: f64) -> [f64; 4] {
 #[inline]
 pub fn slope_weights(t: f64, h: f64) -> [f64; 4] {
     let u = 1.0 - t;
-    [-1.0 / h, 1.0 / h, -h / 6.0 * (3.0 * u * u - 1.0), h / 6.0 * (3.0 * t * t - 1.0)]
+    [
+        -1.0 / h,
+        1.0 / h,
+        -h / 6.0 * (3.0 * u * u - 1.0),
+        h / 6.0 * (3.0 * t * t - 1.0),
+    ]
 }
 
 /// Weights of the second derivative at t.
@@ -183,7 +196,11 @@ pub fn curvature_weights(t: f64) -> [f64; 4] {
 pub fn eval(f: &[f64], m: &[f64], k: usize, t: f64, h: f64) -> (f64, f64, f64) {
     let q = [f[k], f[k + 1], m[k], m[k + 1]];
     let dot = |w: [f64; 4]| w[0] * q[0] + w[1] * q[1] + w[2] * q[2] + w[3] * q[3];
-    (dot(value_weights(t, h)), dot(slope_weights(t, h)), dot(curvature_weights(t)))
+    (
+        dot(value_weights(t, h)),
+        dot(slope_weights(t, h)),
+        dot(curvature_weights(t)),
+    )
 }
 
 #[cfg(test)]
@@ -203,7 +220,11 @@ mod tests {
         assert!(m.iter().all(|v| v.abs() < 1e-12));
         // parabola with zero slope at 0: f = 1 + x^2, M = 2; right end parabolic runout holds.
         let par: Vec<f64> = knots.iter().map(|x| 1.0 + x * x).collect();
-        let sp = CardinalSpline::new(&knots, EndCondition::ZeroSlope, EndCondition::ParabolicRunout);
+        let sp = CardinalSpline::new(
+            &knots,
+            EndCondition::ZeroSlope,
+            EndCondition::ParabolicRunout,
+        );
         let m = sp.second_derivatives(&par);
         for v in &m {
             assert_relative_eq!(*v, 2.0, max_relative = 1e-11);
@@ -218,7 +239,9 @@ mod tests {
     fn fourth_order_convergence_on_the_circle() {
         // r = sin(theta), z = cos(theta) on [0, pi] with the axis conditions; error falls ~ h^4.
         let err = |n: usize| {
-            let knots: Vec<f64> = (0..=n).map(|i| std::f64::consts::PI * i as f64 / n as f64).collect();
+            let knots: Vec<f64> = (0..=n)
+                .map(|i| std::f64::consts::PI * i as f64 / n as f64)
+                .collect();
             let r: Vec<f64> = knots.iter().map(|x| x.sin()).collect();
             let odd = CardinalSpline::new(&knots, EndCondition::Natural, EndCondition::Natural);
             let m = odd.second_derivatives(&r);

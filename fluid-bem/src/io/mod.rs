@@ -1,3 +1,5 @@
 //! File input and output. Only this module (and the binaries) touch the file system.
 
+pub mod output;
+pub mod run;
 pub mod vtk;

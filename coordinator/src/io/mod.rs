@@ -1,0 +1,16 @@
+//! Commands that touch the file system.
+
+pub mod check;
+pub mod run;
+pub mod study;
+
+use crate::CommandError;
+use fluid_bem::case::Resolved;
+use std::path::Path;
+
+/// Reads and resolves a case file; every problem is an input error naming the file.
+pub fn load_case(path: &Path) -> Result<Resolved, CommandError> {
+    let text = fluid_bem::io::output::read_case(path).map_err(CommandError::Input)?;
+    fluid_bem::case::resolve_str(&text)
+        .map_err(|e| CommandError::Input(format!("{}: {e}", path.display())))
+}

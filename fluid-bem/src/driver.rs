@@ -1,0 +1,248 @@
+//! Runs a simulation to its end and condenses the history into the numbers a user compares
+//! across runs (extrema located by cubic Hermite interpolation between steps, probe peaks by
+//! parabolic refinement). Pure: output goes through the [`Observer`] the caller supplies.
+
+use crate::dynamics::{Diagnostics, Event, SimError, Simulation};
+use std::f64::consts::PI;
+
+/// Receives every accepted step (and the initial state as step 0).
+pub trait Observer {
+    fn on_step(&mut self, sim: &Simulation, diagnostics: &Diagnostics) -> Result<(), String>;
+}
+
+/// An observer that does nothing.
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn on_step(&mut self, _: &Simulation, _: &Diagnostics) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+/// Why a run stopped.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stop {
+    EndTime,
+    Event(Event),
+}
+
+/// Why a run failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Simulation(#[from] SimError),
+    #[error("output: {0}")]
+    Output(String),
+}
+
+/// Nondimensional summary numbers of a run (scaled to SI by the caller).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Tracker {
+    pub max_volume: Option<(f64, f64)>,
+    pub first_min_volume: Option<(f64, f64)>,
+    /// Smallest equivalent radius seen at any step.
+    pub min_radius_seen: f64,
+    pub max_radius_seen: f64,
+    /// (peak pressure, time) per probe.
+    pub probe_peaks: Vec<Option<(f64, f64)>>,
+    pub initial_energy: f64,
+    pub max_energy_drift: f64,
+    pub max_sphericity_error: f64,
+    pub stop: Option<Stop>,
+    /// Diagnostics at the last step.
+    pub last: Diagnostics,
+    /// Probe history of the last three steps for peak refinement.
+    recent: Vec<Diagnostics>,
+}
+
+/// Energy scale used for the relative drift: the free-field bubble energy (4 pi / 3) R_max^3
+/// (P_o - P_v), nondimensionally 4 pi (1 - p_v) / 3.
+pub fn energy_scale(vapour_pressure: f64) -> f64 {
+    4.0 * PI / 3.0 * (1.0 - vapour_pressure)
+}
+
+/// (t, f) at the zero of the derivative of the cubic Hermite interpolant through
+/// (t0, f0, d0) and (t1, f1, d1), assuming d0 and d1 differ in sign.
+pub fn hermite_extremum(t0: f64, f0: f64, d0: f64, t1: f64, f1: f64, d1: f64) -> (f64, f64) {
+    let h = t1 - t0;
+    let val = |s: f64| {
+        (2.0 * s.powi(3) - 3.0 * s * s + 1.0) * f0
+            + (s.powi(3) - 2.0 * s * s + s) * h * d0
+            + (-2.0 * s.powi(3) + 3.0 * s * s) * f1
+            + (s.powi(3) - s * s) * h * d1
+    };
+    let der = |s: f64| {
+        ((6.0 * s * s - 6.0 * s) * f0
+            + (3.0 * s * s - 4.0 * s + 1.0) * h * d0
+            + (-6.0 * s * s + 6.0 * s) * f1
+            + (3.0 * s * s - 2.0 * s) * h * d1)
+            / h
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let s0 = der(0.0).signum();
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if der(mid).signum() == s0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let s = 0.5 * (lo + hi);
+    (t0 + s * h, val(s))
+}
+
+impl Tracker {
+    fn new(sim: &Simulation, d0: &Diagnostics) -> Self {
+        Tracker {
+            min_radius_seen: d0.equivalent_radius,
+            max_radius_seen: d0.equivalent_radius,
+            probe_peaks: vec![None; sim.scene.probes.len()],
+            initial_energy: d0.total_energy,
+            last: d0.clone(),
+            recent: vec![d0.clone()],
+            ..Default::default()
+        }
+    }
+
+    fn update(&mut self, d: &Diagnostics, vapour: f64) {
+        let prev = self.last.clone();
+        if self.max_volume.is_none() && prev.volume_rate > 0.0 && d.volume_rate <= 0.0 {
+            self.max_volume = Some(hermite_extremum(
+                prev.t,
+                prev.volume,
+                prev.volume_rate,
+                d.t,
+                d.volume,
+                d.volume_rate,
+            ));
+        } else if self.max_volume.is_some()
+            && self.first_min_volume.is_none()
+            && prev.volume_rate < 0.0
+            && d.volume_rate >= 0.0
+        {
+            self.first_min_volume = Some(hermite_extremum(
+                prev.t,
+                prev.volume,
+                prev.volume_rate,
+                d.t,
+                d.volume,
+                d.volume_rate,
+            ));
+        }
+        self.min_radius_seen = self.min_radius_seen.min(d.equivalent_radius);
+        self.max_radius_seen = self.max_radius_seen.max(d.equivalent_radius);
+        self.max_energy_drift = self
+            .max_energy_drift
+            .max(((d.total_energy - self.initial_energy) / energy_scale(vapour)).abs());
+        self.max_sphericity_error = self.max_sphericity_error.max(d.sphericity_error);
+        self.recent.push(d.clone());
+        if self.recent.len() > 3 {
+            self.recent.remove(0);
+        }
+        for (i, peak) in self.probe_peaks.iter_mut().enumerate() {
+            let p = d.probe_pressures[i];
+            if peak.is_none_or(|(v, _)| p > v) {
+                *peak = Some((p, d.t));
+            }
+        }
+        // refine a peak that sits at the middle of the last three steps
+        if self.recent.len() == 3 {
+            let (a, b, c) = (&self.recent[0], &self.recent[1], &self.recent[2]);
+            for (i, peak) in self.probe_peaks.iter_mut().enumerate() {
+                let (pa, pb, pc) = (
+                    a.probe_pressures[i],
+                    b.probe_pressures[i],
+                    c.probe_pressures[i],
+                );
+                if let Some((v, t)) = *peak {
+                    if t == b.t && pb >= pa && pb >= pc {
+                        *peak = Some(
+                            parabola_peak((a.t, pa), (b.t, pb), (c.t, pc))
+                                .filter(|x| x.0 >= v)
+                                .unwrap_or((v, t)),
+                        );
+                    }
+                }
+            }
+        }
+        self.last = d.clone();
+    }
+
+    /// Equivalent radius at a volume.
+    pub fn radius_of(volume: f64) -> f64 {
+        (3.0 * volume / (4.0 * PI)).cbrt()
+    }
+}
+
+/// Vertex of the parabola through three points (value, time).
+fn parabola_peak(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64)> {
+    let (x0, y0, x1, y1, x2, y2) = (a.0, a.1, b.0, b.1, c.0, c.1);
+    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    if d == 0.0 {
+        return None;
+    }
+    let aa = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+    let bb = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+    if aa >= 0.0 {
+        return None;
+    }
+    let xv = -bb / (2.0 * aa);
+    if !(xv >= x0 && xv <= x2) {
+        return None;
+    }
+    let cc = y0 - aa * x0 * x0 - bb * x0;
+    Some((aa * xv * xv + bb * xv + cc, xv))
+}
+
+/// Steps `sim` to its end time or first event, reporting every step to `observer`.
+/// The tracker is returned in every case, so a failed run still reports what it reached.
+pub fn drive(
+    sim: &mut Simulation,
+    observer: &mut dyn Observer,
+) -> (Result<Stop, RunError>, Tracker) {
+    let d0 = sim.diagnostics();
+    let mut tracker = Tracker::new(sim, &d0);
+    if let Err(e) = observer.on_step(sim, &d0) {
+        return (Err(RunError::Output(e)), tracker);
+    }
+    let vapour = sim.scene.bubble.vapour_pressure;
+    let end = sim.scene.end_time;
+    loop {
+        if sim.time() >= end * (1.0 - 1e-12) {
+            tracker.stop = Some(Stop::EndTime);
+            return (Ok(Stop::EndTime), tracker);
+        }
+        let ev = match sim.step() {
+            Ok(ev) => ev,
+            Err(e) => return (Err(e.into()), tracker),
+        };
+        let d = sim.diagnostics();
+        tracker.update(&d, vapour);
+        if let Err(e) = observer.on_step(sim, &d) {
+            return (Err(RunError::Output(e)), tracker);
+        }
+        if let Some(ev) = ev {
+            tracker.stop = Some(Stop::Event(ev.clone()));
+            return (Ok(Stop::Event(ev)), tracker);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn hermite_extremum_of_a_cubic_is_exact() {
+        // f = t^3 - 3 t has its maximum 2 at t = -1; Hermite reproduces cubics exactly
+        let f = |t: f64| t.powi(3) - 3.0 * t;
+        let d = |t: f64| 3.0 * t * t - 3.0;
+        let (t, v) = hermite_extremum(-1.3, f(-1.3), d(-1.3), -0.8, f(-0.8), d(-0.8));
+        assert_relative_eq!(t, -1.0, epsilon = 1e-12);
+        assert_relative_eq!(v, 2.0, epsilon = 1e-12);
+        let p = parabola_peak((0.0, 0.0), (1.0, 1.0), (2.0, 0.0)).unwrap();
+        assert_relative_eq!(p.1, 1.0);
+    }
+}

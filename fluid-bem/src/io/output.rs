@@ -1,0 +1,213 @@
+//! The run directory: `history.csv` (one row per step, flushed as it goes), `bubble.pvd` with
+//! `.vtp` surfaces, `case.resolved.toml` and `summary.json` (written atomically, also on
+//! failure). Whatever was written before a failure stays readable.
+
+use super::vtk::{write_vtp, MeridianSurface, PvdWriter};
+use crate::case::{Resolved, Scales};
+use crate::driver::Observer;
+use crate::dynamics::{Diagnostics, Simulation};
+use crate::summary::Summary;
+use std::fs::{self, File};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// Writes the per-step outputs of a run.
+pub struct RunWriter {
+    dir: PathBuf,
+    scales: Scales,
+    history: BufWriter<File>,
+    pvd: Option<PvdWriter>,
+    vtk_interval: usize,
+    revolve: usize,
+    steps_seen: usize,
+    last_vtk_step: Option<usize>,
+    body_names: Vec<String>,
+}
+
+fn io_err(path: &Path, e: std::io::Error) -> String {
+    format!("{}: {e}", path.display())
+}
+
+impl RunWriter {
+    /// Creates the directory and the files that exist from the start.
+    pub fn create(dir: &Path, resolved: &Resolved) -> Result<Self, String> {
+        fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        let s = resolved.scales;
+        let mut toml_text = format!(
+            "# Resolved by bubblefsi {}: the case as run, with defaults filled in.\n# Scales: R_max = {:.6e} m, P_o = {:.6e} Pa, T = R_max sqrt(rho/P_o) = {:.6e} s\n",
+            env!("CARGO_PKG_VERSION"),
+            s.length_m,
+            s.pressure_pa,
+            s.time_s
+        );
+        if let Some(c) = &resolved.charge {
+            toml_text += &format!(
+                "# Charge {}: similitude R_max = {:.6e} m, period = {:.6e} s; initial radius {:.6e} m, gas pressure {:.6e} Pa\n",
+                c.explosive, c.similitude_max_radius_m, c.similitude_period_s, c.initial_radius_m, c.initial_gas_pressure_pa
+            );
+        }
+        toml_text += &toml::to_string(&resolved.case).map_err(|e| e.to_string())?;
+        let p = dir.join("case.resolved.toml");
+        fs::write(&p, toml_text).map_err(|e| io_err(&p, e))?;
+        let hp = dir.join("history.csv");
+        let mut history = BufWriter::new(File::create(&hp).map_err(|e| io_err(&hp, e))?);
+        let mut header = String::from(
+            "step,t_s,dt_s,volume_m3,equivalent_radius_m,z_top_m,z_bottom_m,uz_top_m_s,uz_bottom_m_s,phi_top_m2_s,phi_bottom_m2_s,kelvin_impulse_z_n_s,gas_pressure_pa,kinetic_energy_j,energy_j,energy_drift",
+        );
+        for pr in &resolved.scene.probes {
+            header += &format!(",p_{}_pa", pr.name);
+        }
+        for b in &resolved.body_names {
+            header += &format!(",force_z_{}_n", b);
+        }
+        writeln!(history, "{header}").map_err(|e| io_err(&hp, e))?;
+        let vtk_interval = resolved.case.output.vtk_interval;
+        let pvd = if vtk_interval > 0 {
+            Some(PvdWriter::new(&dir.join("bubble.pvd")).map_err(|e| io_err(dir, e))?)
+        } else {
+            None
+        };
+        Ok(RunWriter {
+            dir: dir.to_path_buf(),
+            scales: s,
+            history,
+            pvd,
+            vtk_interval,
+            revolve: resolved.case.output.revolve_segments,
+            steps_seen: 0,
+            last_vtk_step: None,
+            body_names: resolved.body_names.clone(),
+        })
+    }
+
+    fn write_surfaces(&mut self, sim: &Simulation, step: usize) -> Result<(), String> {
+        let Some(pvd) = self.pvd.as_mut() else {
+            return Ok(());
+        };
+        let s = self.scales;
+        let snap = sim.snapshot();
+        let nb = sim.n_bubble();
+        let (r, z, phi) = sim.bubble_state();
+        let rs: Vec<f64> = r.iter().map(|v| v * s.length_m).collect();
+        let zs: Vec<f64> = z.iter().map(|v| v * s.length_m).collect();
+        let pot: Vec<f64> = phi
+            .iter()
+            .map(|v| v * s.length_m * s.velocity_m_s())
+            .collect();
+        let vn: Vec<f64> = snap.psi[0].iter().map(|v| v * s.velocity_m_s()).collect();
+        let mut body_data: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> = Vec::new();
+        for (bi, kin) in snap.bodies.iter().enumerate() {
+            let pot_b: Vec<f64> = (0..kin.r.len())
+                .map(|j| snap.phi[sim.body_node(bi, j)] * s.length_m * s.velocity_m_s())
+                .collect();
+            let pres: Vec<f64> = match sim.pressures() {
+                Some(p) => p.bodies[bi].iter().map(|v| v * s.pressure_pa).collect(),
+                None => vec![0.0; kin.r.len()],
+            };
+            body_data.push((
+                kin.r.iter().map(|v| v * s.length_m).collect(),
+                kin.z.iter().map(|v| v * s.length_m).collect(),
+                pot_b,
+                pres,
+            ));
+        }
+        let mut surfaces = vec![MeridianSurface {
+            name: "bubble",
+            r: &rs,
+            z: &zs,
+            point_data: vec![
+                ("potential_m2_s", &pot[..]),
+                ("normal_velocity_m_s", &vn[..]),
+            ],
+        }];
+        for (bi, d) in body_data.iter().enumerate() {
+            surfaces.push(MeridianSurface {
+                name: &self.body_names[bi],
+                r: &d.0,
+                z: &d.1,
+                point_data: vec![("potential_m2_s", &d.2[..]), ("pressure_pa", &d.3[..])],
+            });
+        }
+        let _ = nb;
+        let file = format!("bubble_{step:06}.vtp");
+        let path = self.dir.join(&file);
+        write_vtp(&path, &surfaces, self.revolve).map_err(|e| io_err(&path, e))?;
+        pvd.add(snap.t * s.time_s, &file)
+            .map_err(|e| io_err(&path, e))?;
+        self.last_vtk_step = Some(step);
+        Ok(())
+    }
+
+    /// Writes the final surface (if not already written) and flushes everything.
+    pub fn finish(&mut self, sim: Option<&Simulation>) -> Result<(), String> {
+        if let Some(sim) = sim {
+            let step = self.steps_seen.saturating_sub(1);
+            if self.last_vtk_step != Some(step) {
+                self.write_surfaces(sim, step)?;
+            }
+        }
+        self.history.flush().map_err(|e| io_err(&self.dir, e))
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
+impl Observer for RunWriter {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+        let s = self.scales;
+        let step = self.steps_seen;
+        self.steps_seen += 1;
+        let e_scale = crate::driver::energy_scale(sim.scene.bubble.vapour_pressure);
+        let e0 = sim.initial_energy();
+        let mut line = format!(
+            "{step},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            d.t * s.time_s,
+            d.dt * s.time_s,
+            d.volume * s.volume_m3(),
+            d.equivalent_radius * s.length_m,
+            d.z_top * s.length_m,
+            d.z_bottom * s.length_m,
+            d.uz_top * s.velocity_m_s(),
+            d.uz_bottom * s.velocity_m_s(),
+            d.phi_top * s.length_m * s.velocity_m_s(),
+            d.phi_bottom * s.length_m * s.velocity_m_s(),
+            d.kelvin_impulse_z * s.impulse_n_s(),
+            d.gas_pressure * s.pressure_pa,
+            d.kinetic_energy * s.energy_j(),
+            d.total_energy * s.energy_j(),
+            (d.total_energy - e0) / e_scale,
+        );
+        for p in &d.probe_pressures {
+            line += &format!(",{}", p * s.pressure_pa);
+        }
+        if let Some(p) = sim.pressures() {
+            for f in &p.forces_z {
+                line += &format!(",{}", f * s.force_n());
+            }
+        }
+        writeln!(self.history, "{line}").map_err(|e| io_err(&self.dir, e))?;
+        if self.steps_seen % 20 == 0 {
+            self.history.flush().map_err(|e| io_err(&self.dir, e))?;
+        }
+        if self.vtk_interval > 0 && step % self.vtk_interval == 0 {
+            self.write_surfaces(sim, step)?;
+        }
+        Ok(())
+    }
+}
+
+/// Writes `summary.json` atomically (temporary file, then rename).
+pub fn write_summary(dir: &Path, summary: &Summary) -> Result<(), String> {
+    let text = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
+    let tmp = dir.join(".summary.json.tmp");
+    let path = dir.join("summary.json");
+    fs::write(&tmp, text + "\n").map_err(|e| io_err(&tmp, e))?;
+    fs::rename(&tmp, &path).map_err(|e| io_err(&path, e))
+}
+
+/// Reads a case file.
+pub fn read_case(path: &Path) -> Result<String, String> {
+    fs::read_to_string(path).map_err(|e| format!("cannot read case file {}: {e}", path.display()))
+}

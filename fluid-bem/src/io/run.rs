@@ -1,0 +1,92 @@
+//! Runs a resolved case into a run directory: the one place where a simulation, its outputs
+//! and its summary meet. Used by the `bubblefsi` coordinator and by the `fluid-bem` binary.
+
+use super::output::{write_summary, RunWriter};
+use crate::case::Resolved;
+use crate::driver::{drive, Observer, RunError, Stop, Tracker};
+use crate::dynamics::{Diagnostics, Simulation};
+use crate::summary::{build, RunFacts, Summary};
+use std::path::Path;
+use std::time::Instant;
+
+/// Forwards each step to two observers.
+struct Both<'a, 'b> {
+    a: &'a mut dyn Observer,
+    b: &'b mut dyn Observer,
+}
+
+impl Observer for Both<'_, '_> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+        self.a.on_step(sim, d)?;
+        self.b.on_step(sim, d)
+    }
+}
+
+/// The result of a run whose outputs were written.
+pub struct RunReport {
+    pub summary: Summary,
+    pub outcome: Result<Stop, RunError>,
+    pub tracker: Tracker,
+}
+
+/// Runs `resolved`, writing every output into `dir`; `extra` sees every step too (progress).
+/// Returns Err only when the run directory itself cannot be written.
+pub fn run_to_dir(
+    resolved: Resolved,
+    dir: &Path,
+    extra: &mut dyn Observer,
+) -> Result<RunReport, String> {
+    let start = Instant::now();
+    let mut writer = RunWriter::create(dir, &resolved)?;
+    let Resolved {
+        case,
+        scene,
+        scales,
+        charge,
+        ..
+    } = resolved;
+    let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
+    let mut facts = RunFacts {
+        case_name: &case.name,
+        scales,
+        charge: charge.as_ref(),
+        probe_names,
+        wall_s: 0.0,
+        steps: 0,
+        rejected_steps: 0,
+        redistributions: 0,
+        fluid_nodes: 0,
+    };
+    let (outcome, tracker, sim) = match Simulation::new(scene) {
+        Ok(mut sim) => {
+            let (outcome, tracker) = {
+                let mut both = Both {
+                    a: &mut writer,
+                    b: extra,
+                };
+                drive(&mut sim, &mut both)
+            };
+            (outcome, tracker, Some(sim))
+        }
+        Err(e) => (Err(RunError::Simulation(e)), Tracker::default(), None),
+    };
+    if let Some(sim) = &sim {
+        facts.steps = sim.steps;
+        facts.rejected_steps = sim.rejected_steps;
+        facts.redistributions = sim.redistributions;
+        facts.fluid_nodes = sim.n_nodes();
+    }
+    let finish = writer.finish(sim.as_ref());
+    facts.wall_s = start.elapsed().as_secs_f64();
+    let mut summary = build(&outcome, &tracker, &facts);
+    if let Err(e) = &finish {
+        summary.status = "failed".into();
+        summary.error = Some(format!("output: {e}"));
+    }
+    write_summary(dir, &summary)?;
+    Ok(RunReport {
+        summary,
+        outcome,
+        tracker,
+    })
+}

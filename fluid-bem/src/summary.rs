@@ -1,0 +1,185 @@
+//! `summary.json`: the user-facing numbers of a run, in SI. The key names are a contract
+//! (scripts and papers depend on them): extend, never rename.
+
+use crate::case::{ChargeResolution, Scales};
+use crate::driver::{RunError, Stop, Tracker};
+use crate::dynamics::Event;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Summary {
+    /// "completed" or "failed".
+    pub status: String,
+    pub error: Option<String>,
+    pub case: String,
+    /// "end-time", "jet-impact", "contact", "pinch-off" or null when failed.
+    pub stop_reason: Option<String>,
+    pub scales: ScalesOut,
+    pub bubble: BubbleOut,
+    pub probes: BTreeMap<String, ProbeOut>,
+    pub energy: EnergyOut,
+    pub run: RunOut,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub charge: Option<ChargeOut>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ScalesOut {
+    pub length_m: f64,
+    pub pressure_pa: f64,
+    pub time_s: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BubbleOut {
+    pub max_equivalent_radius_m: Option<f64>,
+    pub time_of_max_volume_s: Option<f64>,
+    pub min_equivalent_radius_m: Option<f64>,
+    pub time_of_min_volume_s: Option<f64>,
+    pub jet_impact_time_s: Option<f64>,
+    pub jet_velocity_m_s: Option<f64>,
+    /// Potential at the jet tip minus that at the impact point (m^2/s).
+    pub circulation_at_impact_m2_s: Option<f64>,
+    pub equivalent_radius_at_impact_m: Option<f64>,
+    /// Axial Kelvin impulse at the last step (N s).
+    pub kelvin_impulse_z_n_s: f64,
+    /// Largest distance of a node from the centroid sphere, relative to R_eq.
+    pub max_sphericity_error: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ProbeOut {
+    pub peak_pressure_pa: Option<f64>,
+    pub time_of_peak_pressure_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EnergyOut {
+    /// max |E(t) - E(0)| over the free-field bubble energy (4 pi / 3)(P_o - P_v) R_max^3.
+    pub max_relative_drift: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunOut {
+    pub wall_s: f64,
+    pub steps: usize,
+    pub rejected_steps: usize,
+    pub redistributions: usize,
+    pub fluid_nodes: usize,
+    /// Simulated time reached (s).
+    pub end_time_s: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ChargeOut {
+    pub explosive: String,
+    pub similitude_max_radius_m: f64,
+    pub similitude_period_s: f64,
+    pub initial_radius_m: f64,
+    pub initial_gas_pressure_pa: f64,
+    pub source: String,
+}
+
+/// Everything `build` needs besides the tracker.
+pub struct RunFacts<'a> {
+    pub case_name: &'a str,
+    pub scales: Scales,
+    pub charge: Option<&'a ChargeResolution>,
+    pub probe_names: Vec<String>,
+    pub wall_s: f64,
+    pub steps: usize,
+    pub rejected_steps: usize,
+    pub redistributions: usize,
+    pub fluid_nodes: usize,
+}
+
+pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Summary {
+    let s = f.scales;
+    let (status, error) = match outcome {
+        Ok(_) => ("completed".to_string(), None),
+        Err(e) => ("failed".to_string(), Some(e.to_string())),
+    };
+    let stop_reason = match outcome {
+        Ok(Stop::EndTime) => Some("end-time"),
+        Ok(Stop::Event(Event::JetImpact { .. })) => Some("jet-impact"),
+        Ok(Stop::Event(Event::Contact { .. })) => Some("contact"),
+        Ok(Stop::Event(Event::PinchOff { .. })) => Some("pinch-off"),
+        Err(_) => None,
+    }
+    .map(String::from);
+    let (jt, jv, jc) = match outcome {
+        Ok(Stop::Event(Event::JetImpact {
+            time,
+            jet_speed,
+            circulation,
+            ..
+        })) => (
+            Some(time * s.time_s),
+            Some(jet_speed * s.velocity_m_s()),
+            Some(circulation * s.length_m * s.velocity_m_s()),
+        ),
+        _ => (None, None, None),
+    };
+    let probes = f
+        .probe_names
+        .iter()
+        .zip(&tr.probe_peaks)
+        .map(|(n, p)| {
+            (
+                n.clone(),
+                ProbeOut {
+                    peak_pressure_pa: p.map(|(v, _)| v * s.pressure_pa),
+                    time_of_peak_pressure_s: p.map(|(_, t)| t * s.time_s),
+                },
+            )
+        })
+        .collect();
+    Summary {
+        status,
+        error,
+        case: f.case_name.to_string(),
+        stop_reason,
+        scales: ScalesOut {
+            length_m: s.length_m,
+            pressure_pa: s.pressure_pa,
+            time_s: s.time_s,
+        },
+        bubble: BubbleOut {
+            max_equivalent_radius_m: tr
+                .max_volume
+                .map(|(_, v)| Tracker::radius_of(v) * s.length_m),
+            time_of_max_volume_s: tr.max_volume.map(|(t, _)| t * s.time_s),
+            min_equivalent_radius_m: tr
+                .first_min_volume
+                .map(|(_, v)| Tracker::radius_of(v) * s.length_m),
+            time_of_min_volume_s: tr.first_min_volume.map(|(t, _)| t * s.time_s),
+            jet_impact_time_s: jt,
+            jet_velocity_m_s: jv,
+            circulation_at_impact_m2_s: jc,
+            equivalent_radius_at_impact_m: jt.map(|_| tr.last.equivalent_radius * s.length_m),
+            kelvin_impulse_z_n_s: tr.last.kelvin_impulse_z * s.impulse_n_s(),
+            max_sphericity_error: tr.max_sphericity_error,
+        },
+        probes,
+        energy: EnergyOut {
+            max_relative_drift: tr.max_energy_drift,
+        },
+        run: RunOut {
+            wall_s: f.wall_s,
+            steps: f.steps,
+            rejected_steps: f.rejected_steps,
+            redistributions: f.redistributions,
+            fluid_nodes: f.fluid_nodes,
+            end_time_s: tr.last.t * s.time_s,
+        },
+        charge: f.charge.map(|c| ChargeOut {
+            explosive: c.explosive.clone(),
+            similitude_max_radius_m: c.similitude_max_radius_m,
+            similitude_period_s: c.similitude_period_s,
+            initial_radius_m: c.initial_radius_m,
+            initial_gas_pressure_pa: c.initial_gas_pressure_pa,
+            source: c.source.clone(),
+        }),
+    }
+}
