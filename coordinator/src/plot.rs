@@ -6,7 +6,7 @@
 //! the `ab_glyph` feature it measures with a font registered by `plotters::style::register_font`
 //! (without one, drawing fails with `FontUnavailable`). If no `sans-serif` font is registered,
 //! [`write_svg`] registers a tiny built-in *metrics-only* font (every character 0.6 em wide,
-//! no outlines; see [`metrics_font`]). That is enough for SVG layout. It cannot draw glyphs,
+//! no outlines; see `metrics_font` below). That is enough for SVG layout. It cannot draw glyphs,
 //! so bitmap (PNG) output must register a real font first. A real font registered under
 //! `sans-serif` (before or after) replaces it.
 

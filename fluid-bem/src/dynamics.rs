@@ -316,10 +316,14 @@ impl Simulation {
             let f = bp.node_frame(j);
             let (phis, _) = bp.arc_derivatives(phib, &mphi, j);
             let ps = psi[0][j];
-            let (mut vr, vz) = (ps * f.nr + phis * f.tr, ps * f.nz + phis * f.tz);
+            let (mut vr, mut vz) = (ps * f.nr + phis * f.tr, ps * f.nz + phis * f.tz);
             let pole = j == 0 || j == nb - 1;
             if pole {
                 vr = 0.0;
+                // a pole touching the wall is a contact point: the wall allows no normal motion
+                if sc.wall == Wall::PlaneZ0 && f.z.abs() <= 1e-12 {
+                    vz = 0.0;
+                }
             }
             let curvature = if pole {
                 2.0 * f.meridional_curvature
@@ -495,7 +499,7 @@ impl Simulation {
         if let Some(j) = (1..nb - 1).find(|&j| r[j] <= 0.0) {
             return Some(Event::PinchOff { time: t, node: j });
         }
-        if self.scene.wall == Wall::PlaneZ0 && z.iter().any(|&v| v < 0.0) {
+        if self.scene.wall == Wall::PlaneZ0 && z.iter().any(|&v| v < -1e-9) {
             return Some(Event::Contact {
                 time: t,
                 what: "the wall".into(),

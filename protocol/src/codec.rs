@@ -1,0 +1,75 @@
+//! The one place where bincode is used: encoding and decoding of the handshake. bincode is
+//! pinned to 2.0.1 (3.0.0 is a tombstone release that does not compile) with the `standard`
+//! configuration (little-endian, variable-length integers); a golden-bytes test pins the
+//! encoding so that a dependency update cannot change the wire format silently.
+
+use crate::Handshake;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CodecError {
+    #[error("cannot encode the handshake: {0}")]
+    Encode(String),
+    #[error("cannot decode the handshake: {0}")]
+    Decode(String),
+    #[error("{0} trailing bytes after the handshake")]
+    Trailing(usize),
+}
+
+fn config() -> bincode::config::Configuration {
+    bincode::config::standard()
+}
+
+pub fn encode_handshake(h: &Handshake) -> Result<Vec<u8>, CodecError> {
+    bincode::serde::encode_to_vec(h, config()).map_err(|e| CodecError::Encode(e.to_string()))
+}
+
+pub fn decode_handshake(bytes: &[u8]) -> Result<Handshake, CodecError> {
+    let (h, used): (Handshake, usize) = bincode::serde::decode_from_slice(bytes, config())
+        .map_err(|e| CodecError::Decode(e.to_string()))?;
+    if used != bytes.len() {
+        return Err(CodecError::Trailing(bytes.len() - used));
+    }
+    Ok(h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{GeometryKind, PROTOCOL_VERSION};
+
+    fn sample() -> Handshake {
+        Handshake {
+            protocol_version: PROTOCOL_VERSION,
+            geometry: GeometryKind::Axisymmetric,
+            node_coordinates_m: vec![0.0, 1.0, 0.5, -0.25],
+            structure_node: vec![3, 300],
+            capabilities: vec!["added-mass".into()],
+        }
+    }
+
+    #[test]
+    fn golden_bytes() {
+        let bytes = encode_handshake(&sample()).unwrap();
+        let mut golden = vec![1u8, 0, 4];
+        for v in [0.0f64, 1.0, 0.5, -0.25] {
+            golden.extend_from_slice(&v.to_le_bytes());
+        }
+        // varint: 2 entries, 3, 300 = 0xfb 0x2c 0x01 (251 marks a u16 follows)
+        golden.extend_from_slice(&[2, 3, 251, 0x2c, 0x01, 1, 10]);
+        golden.extend_from_slice(b"added-mass");
+        assert_eq!(bytes, golden);
+        assert_eq!(decode_handshake(&bytes).unwrap(), sample());
+    }
+
+    #[test]
+    fn trailing_and_truncated_bytes_are_errors() {
+        let mut bytes = encode_handshake(&sample()).unwrap();
+        bytes.push(0);
+        assert!(matches!(
+            decode_handshake(&bytes),
+            Err(CodecError::Trailing(1))
+        ));
+        bytes.truncate(5);
+        assert!(decode_handshake(&bytes).is_err());
+    }
+}
