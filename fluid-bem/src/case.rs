@@ -491,7 +491,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
             "must lie between 2 and 24",
         ));
     }
-    if !(n_in.redistribute_ratio > 1.0) {
+    if n_in.redistribute_ratio.is_nan() || n_in.redistribute_ratio <= 1.0 {
         return Err(invalid(
             "numerics.redistribute_ratio",
             "must be greater than 1",
@@ -662,7 +662,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         "times_s and velocities_m_s must be non-empty and of equal length",
                     ));
                 }
-                if p.times_s.windows(2).any(|w| !(w[1] > w[0])) || p.times_s[0] < 0.0 {
+                if p.times_s.windows(2).any(|w| w[1].is_nan() || w[1] <= w[0]) || p.times_s[0] < 0.0
+                {
                     return Err(invalid(
                         &key("prescribed.times_s"),
                         "must be non-negative and strictly increasing",

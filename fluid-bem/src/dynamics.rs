@@ -301,7 +301,7 @@ impl Simulation {
         let phib = &phi[..nb];
         let mphi = bp.even.second_derivatives(phib);
         let volume = bp.integrate(6, |p, jac, _, _| PI * p.r * p.r * p.nr * jac);
-        if !(volume > 0.0) {
+        if volume.is_nan() || volume <= 0.0 {
             return Err(SimError::Volume { t });
         }
         let area = bp.integrate(6, |p, jac, _, _| 2.0 * PI * p.r * jac);
@@ -537,7 +537,9 @@ impl Simulation {
             .iter()
             .fold((f64::MAX, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
         let smooth_now = self.scene.numerics.smoothing_interval > 0
-            && self.steps % self.scene.numerics.smoothing_interval == 0;
+            && self
+                .steps
+                .is_multiple_of(self.scene.numerics.smoothing_interval);
         if mx <= self.scene.numerics.redistribute_ratio * mn && !smooth_now {
             return Ok(());
         }

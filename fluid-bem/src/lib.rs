@@ -4,6 +4,9 @@
 //! Numerical kernels (`elliptic`, `quadrature`, `spline`, `kernels`, `mesh`, `bem`, `dynamics`,
 //! `rayleigh_plesset`) do no I/O; files are read and written only by `io` and the binary.
 
+// Index loops over nodes read like the formulas they implement.
+#![allow(clippy::needless_range_loop)]
+
 pub mod bem;
 pub mod case;
 pub mod driver;

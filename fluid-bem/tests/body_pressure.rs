@@ -4,6 +4,7 @@
 //!   added-mass force -(rho V / 2) a (classical potential-flow result, references/fluid.md s. 5);
 //! - a sphere pulsating radially feels p(R) = P_o + rho (R R'' + 3/2 R'^2) on its surface
 //!   (references/fluid.md s. 5).
+//!
 //! The bubble (radius 0.1) is held in equilibrium (P_g0 = P_o, no surface tension) 200 sphere
 //! radii away, so that its response to the body's field is below 1e-6 P_o at the body.
 

@@ -1,6 +1,7 @@
 //! Commands that touch the file system.
 
 pub mod check;
+pub mod figures;
 pub mod run;
 pub mod study;
 

@@ -95,7 +95,9 @@ impl RunWriter {
             .map(|v| v * s.length_m * s.velocity_m_s())
             .collect();
         let vn: Vec<f64> = snap.psi[0].iter().map(|v| v * s.velocity_m_s()).collect();
-        let mut body_data: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>)> = Vec::new();
+        // per body: r, z, potential, pressure
+        type BodyFields = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
+        let mut body_data: Vec<BodyFields> = Vec::new();
         for (bi, kin) in snap.bodies.iter().enumerate() {
             let pot_b: Vec<f64> = (0..kin.r.len())
                 .map(|j| snap.phi[sim.body_node(bi, j)] * s.length_m * s.velocity_m_s())
@@ -188,10 +190,10 @@ impl Observer for RunWriter {
             }
         }
         writeln!(self.history, "{line}").map_err(|e| io_err(&self.dir, e))?;
-        if self.steps_seen % 20 == 0 {
+        if self.steps_seen.is_multiple_of(20) {
             self.history.flush().map_err(|e| io_err(&self.dir, e))?;
         }
-        if self.vtk_interval > 0 && step % self.vtk_interval == 0 {
+        if self.vtk_interval > 0 && step.is_multiple_of(self.vtk_interval) {
             self.write_surfaces(sim, step)?;
         }
         Ok(())
