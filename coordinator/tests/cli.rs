@@ -191,7 +191,8 @@ fn overlapping_body() -> String {
     )
 }
 
-fn assert_line_column(msg: &str, line: usize) {
+/// Checks that `msg` names `line N, column M` with the given N; returns M.
+fn assert_line_column(msg: &str, line: usize) -> usize {
     let tag = format!("line {line}, column ");
     let at = msg
         .find(&tag)
@@ -200,10 +201,11 @@ fn assert_line_column(msg: &str, line: usize) {
         .chars()
         .take_while(char::is_ascii_digit)
         .collect();
-    assert!(
-        column.parse::<usize>().is_ok_and(|c| c >= 1),
-        "no column in {msg:?}"
-    );
+    let column: usize = column
+        .parse()
+        .unwrap_or_else(|_| panic!("no column in {msg:?}"));
+    assert!(column >= 1, "{msg}");
+    column
 }
 
 #[test]
@@ -234,7 +236,7 @@ fn unknown_key_is_named_with_its_line() {
     let case = tmp.write("case.toml", &text);
     for msg in reject(&tmp, &case) {
         assert!(msg.contains("viscosity"), "{msg}");
-        assert_line_column(&msg, line);
+        assert_eq!(assert_line_column(&msg, line), 1, "{msg}");
     }
 }
 

@@ -132,7 +132,7 @@ pub struct ProbeInput {
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct NumericsInput {
     pub bubble_segments: usize,
     pub tolerance: f64,
@@ -142,6 +142,7 @@ pub struct NumericsInput {
     pub singular_quadrature_points: usize,
     pub near_ratio: f64,
     pub redistribute_ratio: f64,
+    pub curvature_refinement: f64,
     pub smoothing_interval: usize,
     pub jet_gap: f64,
     pub max_steps: usize,
@@ -159,6 +160,7 @@ impl Default for NumericsInput {
             singular_quadrature_points: n.quadrature.singular_points,
             near_ratio: n.quadrature.near_ratio,
             redistribute_ratio: n.redistribute_ratio,
+            curvature_refinement: n.curvature_refinement,
             smoothing_interval: n.smoothing_interval,
             jet_gap: n.jet_gap,
             max_steps: n.max_steps,
@@ -509,6 +511,10 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         dt_max: n_in.dt_max,
         dt_initial: 1e-6,
         redistribute_ratio: n_in.redistribute_ratio,
+        curvature_refinement: non_negative(
+            "numerics.curvature_refinement",
+            n_in.curvature_refinement,
+        )?,
         smoothing_interval: n_in.smoothing_interval,
         jet_gap: n_in.jet_gap,
         max_steps: n_in.max_steps,

@@ -527,13 +527,33 @@ impl Simulation {
         None
     }
 
+    /// Node density wanted along the bubble meridian at (segment k, t): uniform in arc
+    /// length, raised where the meridional curvature exceeds that of the equivalent sphere
+    /// (jet tips, necks): w = sqrt(1 + (c kappa L / pi)^2) with L the meridian length.
+    fn node_density(&self, piece: &Piece, k: usize, t: f64, length: f64) -> f64 {
+        let c = self.scene.numerics.curvature_refinement;
+        let q = c * piece.curvature_at(k, t) * length / PI;
+        (1.0 + q * q).sqrt()
+    }
+
     fn maybe_redistribute(&mut self) -> Result<(), SimError> {
         let nb = self.n_bubble;
         let bp = &self.snap.geom.pieces[0];
-        let lens: Vec<f64> = (0..bp.segments())
-            .map(|k| segment_arc_length(bp, k))
+        let nseg = bp.segments();
+        let lens: Vec<f64> = (0..nseg).map(|k| segment_arc_length(bp, k)).collect();
+        let total: f64 = lens.iter().sum();
+        // weighted length of each segment (density at its midpoint and quarter points)
+        let weights: Vec<f64> = (0..nseg)
+            .map(|k| {
+                [0.25, 0.5, 0.75]
+                    .iter()
+                    .map(|&t| self.node_density(bp, k, t, total))
+                    .sum::<f64>()
+                    / 3.0
+            })
             .collect();
-        let (mn, mx) = lens
+        let spacing: Vec<f64> = lens.iter().zip(&weights).map(|(l, w)| l * w).collect();
+        let (mn, mx) = spacing
             .iter()
             .fold((f64::MAX, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
         let smooth_now = self.scene.numerics.smoothing_interval > 0
@@ -545,25 +565,26 @@ impl Simulation {
         }
         let phi = &self.snap.phi[..nb];
         let mphi = bp.even.second_derivatives(phi);
-        let total: f64 = lens.iter().sum();
-        let mut cum = vec![0.0; lens.len() + 1];
-        for k in 0..lens.len() {
-            cum[k + 1] = cum[k] + lens[k];
+        let wtotal: f64 = spacing.iter().sum();
+        let mut cum = vec![0.0; nseg + 1];
+        for k in 0..nseg {
+            cum[k + 1] = cum[k] + spacing[k];
         }
         let mut y = self.y.clone();
         for j in 1..nb - 1 {
-            let target = total * j as f64 / (nb - 1) as f64;
+            let target = wtotal * j as f64 / (nb - 1) as f64;
             let k = cum
                 .partition_point(|&c| c <= target)
                 .saturating_sub(1)
-                .min(lens.len() - 1);
-            // Newton for the local t with arc length (target - cum[k])
+                .min(nseg - 1);
+            // arc length wanted inside segment k, then Newton for its local t
+            let want = (target - cum[k]) / weights[k];
             let h = bp.even.h(k);
-            let mut tt = ((target - cum[k]) / lens[k]).clamp(0.0, 1.0);
+            let mut tt = (want / lens[k]).clamp(0.0, 1.0);
             for _ in 0..8 {
                 let s = partial_arc_length(bp, k, tt);
                 let (_, jac) = bp.point(k, tt);
-                tt = (tt - (s - (target - cum[k])) / (jac * h)).clamp(0.0, 1.0);
+                tt = (tt - (s - want) / (jac * h)).clamp(0.0, 1.0);
             }
             let (p, _) = bp.point(k, tt);
             let (ph, _, _) = spline::eval(phi, &mphi, k, tt, h);

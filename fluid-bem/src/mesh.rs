@@ -232,6 +232,15 @@ impl Piece {
         (df / jac, (ddf * jac - df * djac) / jac.powi(3))
     }
 
+    /// Meridional curvature at local coordinate t of segment k (positive for a sphere seen
+    /// from outside, 1/R).
+    pub fn curvature_at(&self, k: usize, t: f64) -> f64 {
+        let h = self.even.h(k);
+        let (_, dr, ddr) = spline::eval(&self.r, &self.mr, k, t, h);
+        let (_, dz, ddz) = spline::eval(&self.z, &self.mz, k, t, h);
+        (dz * ddr - dr * ddz) / (dr * dr + dz * dz).powf(1.5)
+    }
+
     /// Integral over the piece of `f(point, |dx/dxi|) dxi` by Gauss-Legendre with `n` points
     /// per segment.
     pub fn integrate<F: FnMut(SourcePoint, f64, usize, f64) -> f64>(

@@ -241,6 +241,8 @@ pub struct Numerics {
     /// Redistribute the bubble nodes at equal arc length when the longest segment exceeds this
     /// ratio times the shortest.
     pub redistribute_ratio: f64,
+    /// Strength c of the curvature refinement of the node distribution (0: equal arc length).
+    pub curvature_refinement: f64,
     /// Apply 5-point smoothing (Longuet-Higgins & Cokelet) every this many steps (0: never).
     pub smoothing_interval: usize,
     /// Jet impact is declared when the axial gap between the poles falls below this.
@@ -257,6 +259,7 @@ impl Default for Numerics {
             dt_max: 0.02,
             dt_initial: 1e-6,
             redistribute_ratio: 2.0,
+            curvature_refinement: 0.5,
             smoothing_interval: 0,
             jet_gap: 0.02,
             max_steps: 200_000,
