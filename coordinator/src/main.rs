@@ -46,6 +46,7 @@ fn init_logging(log_file: Option<PathBuf>) {
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
     let stderr = tracing_subscriber::fmt::layer()
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_target(false)
         .without_time();
     let file = log_file.and_then(|p| {
@@ -71,15 +72,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CommandError> = match cli.command {
         Command::Run { case, out, quiet } => {
-            // the log goes into the run directory, which depends on the case's name
-            let dir = out.clone().or_else(|| {
-                coordinator::io::load_case(&case)
-                    .ok()
-                    .map(|r| coordinator::io::run::default_dir(&r.case.name))
-            });
-            init_logging(dir.map(|d| d.join("run.log")));
-            coordinator::io::run::run(&case, out.as_deref(), quiet)
-                .map(|(dir, _)| println!("{}", dir.join("summary.json").display()))
+            // validate first: bad input leaves no directory and no log behind
+            coordinator::io::run::prepare(&case, out.as_deref()).and_then(|(resolved, dir)| {
+                init_logging(Some(dir.join("run.log")));
+                coordinator::io::run::run_resolved(resolved, &dir, quiet)
+                    .map(|_| println!("{}", dir.join("summary.json").display()))
+            })
         }
         Command::Check { case } => {
             init_logging(None);

@@ -43,8 +43,12 @@ pub struct Tracker {
     /// Smallest equivalent radius seen at any step.
     pub min_radius_seen: f64,
     pub max_radius_seen: f64,
-    /// (peak pressure, time) per probe.
+    /// (peak pressure, time) per probe in the collapse phase (after the first maximum of the
+    /// volume): the jet and collapse loading.
     pub probe_peaks: Vec<Option<(f64, f64)>>,
+    /// (peak pressure, time) per probe in the growth phase (up to the first maximum). In an
+    /// incompressible model the impulsive start puts a spurious instantaneous peak here.
+    pub probe_peaks_growth: Vec<Option<(f64, f64)>>,
     pub initial_energy: f64,
     pub max_energy_drift: f64,
     pub max_sphericity_error: f64,
@@ -98,6 +102,7 @@ impl Tracker {
             min_radius_seen: d0.equivalent_radius,
             max_radius_seen: d0.equivalent_radius,
             probe_peaks: vec![None; sim.scene.probes.len()],
+            probe_peaks_growth: vec![None; sim.scene.probes.len()],
             initial_energy: d0.total_energy,
             last: d0.clone(),
             recent: vec![d0.clone()],
@@ -140,14 +145,20 @@ impl Tracker {
         if self.recent.len() > 3 {
             self.recent.remove(0);
         }
-        for (i, peak) in self.probe_peaks.iter_mut().enumerate() {
+        let collapsing = self.max_volume.is_some();
+        let peaks = if collapsing {
+            &mut self.probe_peaks
+        } else {
+            &mut self.probe_peaks_growth
+        };
+        for (i, peak) in peaks.iter_mut().enumerate() {
             let p = d.probe_pressures[i];
             if peak.is_none_or(|(v, _)| p > v) {
                 *peak = Some((p, d.t));
             }
         }
-        // refine a peak that sits at the middle of the last three steps
-        if self.recent.len() == 3 {
+        // refine a collapse peak that sits at the middle of the last three steps
+        if self.recent.len() == 3 && collapsing {
             let (a, b, c) = (&self.recent[0], &self.recent[1], &self.recent[2]);
             for (i, peak) in self.probe_peaks.iter_mut().enumerate() {
                 let (pa, pb, pc) = (

@@ -50,8 +50,13 @@ pub struct BubbleOut {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ProbeOut {
+    /// Peak after the first maximum of the bubble volume (collapse, jet impact); null if the
+    /// run ended before it.
     pub peak_pressure_pa: Option<f64>,
     pub time_of_peak_pressure_s: Option<f64>,
+    /// Peak during the growth phase (includes the impulsive start of an incompressible model).
+    pub peak_pressure_growth_pa: Option<f64>,
+    pub time_of_peak_pressure_growth_s: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -124,13 +129,15 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
     let probes = f
         .probe_names
         .iter()
-        .zip(&tr.probe_peaks)
-        .map(|(n, p)| {
+        .zip(tr.probe_peaks.iter().zip(&tr.probe_peaks_growth))
+        .map(|(n, (p, g))| {
             (
                 n.clone(),
                 ProbeOut {
                     peak_pressure_pa: p.map(|(v, _)| v * s.pressure_pa),
                     time_of_peak_pressure_s: p.map(|(_, t)| t * s.time_s),
+                    peak_pressure_growth_pa: g.map(|(v, _)| v * s.pressure_pa),
+                    time_of_peak_pressure_growth_s: g.map(|(_, t)| t * s.time_s),
                 },
             )
         })

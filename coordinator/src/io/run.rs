@@ -2,6 +2,7 @@
 
 use super::load_case;
 use crate::CommandError;
+use fluid_bem::case::Resolved;
 use fluid_bem::driver::Observer;
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::io::run::{run_to_dir, RunReport};
@@ -49,16 +50,35 @@ pub fn default_dir(name: &str) -> PathBuf {
     PathBuf::from("results").join(name)
 }
 
+/// Validates a case file and chooses its run directory (nothing is created yet).
+pub fn prepare(case: &Path, out: Option<&Path>) -> Result<(Resolved, PathBuf), CommandError> {
+    let resolved = load_case(case)?;
+    let dir = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| default_dir(&resolved.case.name));
+    if dir.exists() && !dir.is_dir() {
+        return Err(CommandError::Input(format!(
+            "--out {}: exists and is not a directory",
+            dir.display()
+        )));
+    }
+    Ok((resolved, dir))
+}
+
 /// Runs a case file. Ok only for a completed run.
 pub fn run(
     case: &Path,
     out: Option<&Path>,
     quiet: bool,
 ) -> Result<(PathBuf, Summary), CommandError> {
-    let resolved = load_case(case)?;
-    let dir = out
-        .map(Path::to_path_buf)
-        .unwrap_or_else(|| default_dir(&resolved.case.name));
+    let (resolved, dir) = prepare(case, out)?;
+    let summary = run_resolved(resolved, &dir, quiet)?;
+    Ok((dir, summary))
+}
+
+/// Runs a validated case into `dir`. Ok only for a completed run.
+pub fn run_resolved(resolved: Resolved, dir: &Path, quiet: bool) -> Result<Summary, CommandError> {
+    let dir = dir.to_path_buf();
     let bar = if !quiet && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(1000);
         b.set_style(
@@ -81,6 +101,10 @@ pub fn run(
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }
+    match super::figures::write_run_figures(&dir) {
+        Ok(files) => tracing::info!("wrote {} figures", files.len()),
+        Err(e) => tracing::warn!("figures not written: {e}"),
+    }
     let s = report.summary;
     if s.status == "completed" {
         tracing::info!(
@@ -92,7 +116,7 @@ pub fn run(
             s.bubble.time_of_max_volume_s,
             s.bubble.jet_impact_time_s
         );
-        Ok((dir, s))
+        Ok(s)
     } else {
         Err(CommandError::Failed(format!(
             "run {} failed: {} (outputs so far are in {})",
