@@ -197,6 +197,109 @@ enum Field {
     Point,
 }
 
+/// Piece-local rows (H values, G values) of one piece for the field point `x0`, without the
+/// free term.
+fn piece_row(
+    piece: &Piece,
+    field: Field,
+    x0: (f64, f64),
+    wall: Wall,
+    q: &QuadratureOptions,
+) -> (Vec<f64>, Vec<f64>) {
+    let on_axis = x0.0 <= 1e-12;
+    let np = piece.len();
+    let mut g_val = vec![0.0; np];
+    let mut g_mom = vec![0.0; np];
+    let mut h_val = vec![0.0; np];
+    let mut h_mom = vec![0.0; np];
+    for k in 0..piece.segments() {
+        let mut m: Moments = [0.0; 8];
+        let end = match field {
+            Field::Node(i) if piece.node(k) == i => Some(0),
+            Field::Node(i) if piece.node(k + 1) == i => Some(1),
+            _ => None,
+        };
+        match end {
+            Some(e) if !on_axis => singular(piece, k, e, x0, q, &mut m),
+            Some(_) => {
+                // On the axis the kernels are analytic even at the coincident point.
+                for qp in &piece.quad[k] {
+                    let (rg, rh) = ring(qp.src, x0.0, x0.1);
+                    add_point(&mut m, rg, rh, qp.w, &qp.shape);
+                }
+            }
+            None => regular(piece, k, 0.0, 1.0, x0, false, 0, q, &mut m),
+        }
+        if wall == Wall::PlaneZ0 {
+            regular(piece, k, 0.0, 1.0, x0, true, 0, q, &mut m);
+        }
+        g_val[k] += m[0];
+        g_val[k + 1] += m[1];
+        g_mom[k] += m[2];
+        g_mom[k + 1] += m[3];
+        h_val[k] += m[4];
+        h_val[k + 1] += m[5];
+        h_mom[k] += m[6];
+        h_mom[k + 1] += m[7];
+    }
+    for l in 0..np {
+        piece.even.add_moment(l, g_mom[l], &mut g_val);
+        piece.even.add_moment(l, h_mom[l], &mut h_val);
+    }
+    (h_val, g_val)
+}
+
+/// Operator blocks between surfaces that never move (fixed bodies), computed once and reused
+/// at every assembly: for each node of a static surface, the piece-local rows of each static
+/// piece.
+#[derive(Clone, Debug, Default)]
+pub struct StaticBlocks {
+    /// Per node: per piece, the cached (H, G) rows if both are static.
+    rows: Vec<Option<Vec<Option<(Vec<f64>, Vec<f64>)>>>>,
+}
+
+impl StaticBlocks {
+    /// Computes the blocks for the pieces flagged in `static_pieces` (their nodes are the
+    /// static field points).
+    pub fn compute(
+        geom: &Geometry,
+        wall: Wall,
+        q: &QuadratureOptions,
+        static_pieces: &[bool],
+    ) -> Self {
+        let n = geom.n_nodes();
+        let mut static_node = vec![false; n];
+        for (p, piece) in geom.pieces.iter().enumerate() {
+            if static_pieces[p] {
+                for j in 0..piece.len() {
+                    static_node[piece.node(j)] = true;
+                }
+            }
+        }
+        let rows = (0..n)
+            .into_par_iter()
+            .map(|i| {
+                static_node[i].then(|| {
+                    geom.pieces
+                        .iter()
+                        .enumerate()
+                        .map(|(p, piece)| {
+                            static_pieces[p].then(|| {
+                                piece_row(piece, Field::Node(i), (geom.r[i], geom.z[i]), wall, q)
+                            })
+                        })
+                        .collect()
+                })
+            })
+            .collect();
+        StaticBlocks { rows }
+    }
+
+    fn get(&self, i: usize, p: usize) -> Option<&(Vec<f64>, Vec<f64>)> {
+        self.rows.get(i)?.as_ref()?.get(p)?.as_ref()
+    }
+}
+
 /// One row of the operators for the field point `x0`: (H row over nodes, G rows per piece),
 /// without the free term.
 fn row(
@@ -205,50 +308,19 @@ fn row(
     x0: (f64, f64),
     wall: Wall,
     q: &QuadratureOptions,
+    cache: Option<&StaticBlocks>,
 ) -> (Vec<f64>, Vec<Vec<f64>>) {
     let mut h_row = vec![0.0; geom.n_nodes()];
     let mut g_rows = Vec::with_capacity(geom.pieces.len());
-    let on_axis = x0.0 <= 1e-12;
-    for piece in &geom.pieces {
-        let np = piece.len();
-        let mut g_val = vec![0.0; np];
-        let mut g_mom = vec![0.0; np];
-        let mut h_val = vec![0.0; np];
-        let mut h_mom = vec![0.0; np];
-        for k in 0..piece.segments() {
-            let mut m: Moments = [0.0; 8];
-            let end = match field {
-                Field::Node(i) if piece.node(k) == i => Some(0),
-                Field::Node(i) if piece.node(k + 1) == i => Some(1),
-                _ => None,
-            };
-            match end {
-                Some(e) if !on_axis => singular(piece, k, e, x0, q, &mut m),
-                Some(_) => {
-                    // On the axis the kernels are analytic even at the coincident point.
-                    for qp in &piece.quad[k] {
-                        let (rg, rh) = ring(qp.src, x0.0, x0.1);
-                        add_point(&mut m, rg, rh, qp.w, &qp.shape);
-                    }
-                }
-                None => regular(piece, k, 0.0, 1.0, x0, false, 0, q, &mut m),
-            }
-            if wall == Wall::PlaneZ0 {
-                regular(piece, k, 0.0, 1.0, x0, true, 0, q, &mut m);
-            }
-            g_val[k] += m[0];
-            g_val[k + 1] += m[1];
-            g_mom[k] += m[2];
-            g_mom[k + 1] += m[3];
-            h_val[k] += m[4];
-            h_val[k + 1] += m[5];
-            h_mom[k] += m[6];
-            h_mom[k + 1] += m[7];
-        }
-        for l in 0..np {
-            piece.even.add_moment(l, g_mom[l], &mut g_val);
-            piece.even.add_moment(l, h_mom[l], &mut h_val);
-        }
+    for (p, piece) in geom.pieces.iter().enumerate() {
+        let cached = match (field, cache) {
+            (Field::Node(i), Some(c)) => c.get(i, p),
+            _ => None,
+        };
+        let (h_val, g_val) = match cached {
+            Some((h, g)) => (h.clone(), g.clone()),
+            None => piece_row(piece, field, x0, wall, q),
+        };
         for (j, v) in h_val.iter().enumerate() {
             h_row[piece.node(j)] += v;
         }
@@ -257,13 +329,19 @@ fn row(
     (h_row, g_rows)
 }
 
-/// Assembles the operators collocated at every node (rows in parallel).
-pub fn assemble(geom: &Geometry, wall: Wall, q: &QuadratureOptions) -> Operators {
+/// Assembles the operators collocated at every node (rows in parallel), reusing `cache` for
+/// the blocks between static surfaces.
+pub fn assemble(
+    geom: &Geometry,
+    wall: Wall,
+    q: &QuadratureOptions,
+    cache: Option<&StaticBlocks>,
+) -> Operators {
     let n = geom.n_nodes();
     let rows: Vec<(Vec<f64>, Vec<Vec<f64>>)> = (0..n)
         .into_par_iter()
         .map(|i| {
-            let (mut h, g) = row(geom, Field::Node(i), (geom.r[i], geom.z[i]), wall, q);
+            let (mut h, g) = row(geom, Field::Node(i), (geom.r[i], geom.z[i]), wall, q, cache);
             let c = 4.0 * PI + h.iter().sum::<f64>();
             h[i] -= c;
             (h, g)
@@ -293,7 +371,7 @@ pub fn potential_at(
     phi: &[f64],
     psi: &[Vec<f64>],
 ) -> f64 {
-    let (h, g) = row(geom, Field::Point, x0, wall, q);
+    let (h, g) = row(geom, Field::Point, x0, wall, q, None);
     let mut v: f64 = h.iter().zip(phi).map(|(a, b)| a * b).sum();
     for (gp, sp) in g.iter().zip(psi) {
         v -= gp.iter().zip(sp).map(|(a, b)| a * b).sum::<f64>();
@@ -410,7 +488,7 @@ mod tests {
         for n_seg in [16, 32] {
             let (t, g, th) = sphere(n_seg, BoundaryKind::Dirichlet, 0.0);
             let q = QuadratureOptions::default();
-            let ops = assemble(&g, Wall::None, &q);
+            let ops = assemble(&g, Wall::None, &q, None);
             let sys = MixedSystem::new(&ops, &g, &t);
             let mut phi = vec![1.0; n_seg + 1];
             let mut psi = vec![vec![0.0; n_seg + 1]];
@@ -433,7 +511,7 @@ mod tests {
         let n_seg = 24;
         let (t, g, th) = sphere(n_seg, BoundaryKind::Neumann, 0.0);
         let q = QuadratureOptions::default();
-        let ops = assemble(&g, Wall::None, &q);
+        let ops = assemble(&g, Wall::None, &q, None);
         let sys = MixedSystem::new(&ops, &g, &t);
         let mut phi = vec![0.0; n_seg + 1];
         let mut psi = vec![th.iter().map(|a| a.cos()).collect::<Vec<f64>>()];
@@ -456,7 +534,7 @@ mod tests {
         let n_seg = 24;
         let (t1, g1, _) = sphere(n_seg, BoundaryKind::Dirichlet, 2.0);
         let q = QuadratureOptions::default();
-        let ops = assemble(&g1, Wall::PlaneZ0, &q);
+        let ops = assemble(&g1, Wall::PlaneZ0, &q, None);
         let sys = MixedSystem::new(&ops, &g1, &t1);
         let mut phi = vec![1.0; n_seg + 1];
         let mut psi = vec![vec![0.0; n_seg + 1]];
@@ -474,7 +552,7 @@ mod tests {
         r.extend(r.clone());
         z.extend(th.iter().map(|a| -2.0 + a.cos()));
         let g2 = Geometry::new(&t2, &r, &z, 6).unwrap();
-        let ops2 = assemble(&g2, Wall::None, &q);
+        let ops2 = assemble(&g2, Wall::None, &q, None);
         let sys2 = MixedSystem::new(&ops2, &g2, &t2);
         let mut phi2 = vec![1.0; 2 * (n_seg + 1)];
         let mut psi2 = vec![vec![0.0; n_seg + 1]; 2];
@@ -502,7 +580,7 @@ mod convergence {
         let z: Vec<f64> = th.iter().map(|a| a.cos()).collect();
         let g = Geometry::new(&t, &r, &z, 6).unwrap();
         let q = QuadratureOptions::default();
-        let ops = assemble(&g, Wall::None, &q);
+        let ops = assemble(&g, Wall::None, &q, None);
         let sys = MixedSystem::new(&ops, &g, &t);
         let mut phi = vec![1.0; n_seg + 1];
         let mut psi = vec![vec![0.0; n_seg + 1]];

@@ -99,6 +99,10 @@ pub struct BodyInput {
     /// Sphere: segments of the meridian; disk: segments of each face.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segments: Option<usize>,
+    /// Disk: node spacing at the axis (geometric growth towards the rim when finer than
+    /// uniform spacing).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub axis_spacing_m: Option<f64>,
     /// Disk: segments across the rim.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub edge_segments: Option<usize>,
@@ -568,13 +572,24 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                 )?;
                 let n = bi.segments.unwrap_or(40);
                 let ne = bi.edge_segments.unwrap_or(2);
+                let axis_spacing = match bi.axis_spacing_m {
+                    Some(v) => Some(positive(&key("axis_spacing_m"), v)? / length),
+                    None => None,
+                };
                 if n < 4 || ne < 1 {
                     return Err(invalid(
                         &key("segments"),
                         "a disk needs at least 4 face segments and 1 edge segment",
                     ));
                 }
-                BodyGeometry::disk((zc - 0.5 * h) / length, a / length, h / length, n, ne, 0.3)
+                BodyGeometry::disk(
+                    (zc - 0.5 * h) / length,
+                    a / length,
+                    h / length,
+                    n,
+                    ne,
+                    axis_spacing,
+                )
             }
             "meridian" => {
                 let pts = bi

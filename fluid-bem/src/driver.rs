@@ -101,8 +101,8 @@ impl Tracker {
         Tracker {
             min_radius_seen: d0.equivalent_radius,
             max_radius_seen: d0.equivalent_radius,
-            probe_peaks: vec![None; sim.scene.probes.len()],
-            probe_peaks_growth: vec![None; sim.scene.probes.len()],
+            probe_peaks: vec![None; sim.scene().probes.len()],
+            probe_peaks_growth: vec![None; sim.scene().probes.len()],
             initial_energy: d0.total_energy,
             last: d0.clone(),
             recent: vec![d0.clone()],
@@ -112,7 +112,8 @@ impl Tracker {
 
     fn update(&mut self, d: &Diagnostics, vapour: f64) {
         let prev = self.last.clone();
-        if self.max_volume.is_none() && prev.volume_rate > 0.0 && d.volume_rate <= 0.0 {
+        // (a cavity that starts at rest at its largest size has its maximum at t = 0)
+        if self.max_volume.is_none() && prev.volume_rate >= 0.0 && d.volume_rate < 0.0 {
             self.max_volume = Some(hermite_extremum(
                 prev.t,
                 prev.volume,
@@ -217,8 +218,8 @@ pub fn drive(
     if let Err(e) = observer.on_step(sim, &d0) {
         return (Err(RunError::Output(e)), tracker);
     }
-    let vapour = sim.scene.bubble.vapour_pressure;
-    let end = sim.scene.end_time;
+    let vapour = sim.scene().bubble.vapour_pressure;
+    let end = sim.scene().end_time;
     loop {
         if sim.time() >= end * (1.0 - 1e-12) {
             tracker.stop = Some(Stop::EndTime);

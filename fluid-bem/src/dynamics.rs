@@ -3,7 +3,7 @@
 //! solve for the time derivative of the potential (body pressures, added mass), diagnostics and
 //! the detection of jet impact.
 
-use crate::bem::{assemble, potential_at, MixedSystem, Operators, SolveError, Wall};
+use crate::bem::{assemble, potential_at, MixedSystem, Operators, SolveError, StaticBlocks, Wall};
 use crate::mesh::{BoundaryKind, Geometry, GeometryError, Piece, Topology};
 use crate::ode::{A, B4, B5, C};
 use crate::scene::{Kinematics, ProbeLocation, Scene};
@@ -113,13 +113,20 @@ pub struct Pressures {
     pub powers: Vec<f64>,
 }
 
-/// A running simulation.
-pub struct Simulation {
-    pub scene: Scene,
+/// The fixed part of a simulation: the scene and everything derived from it once.
+struct Model {
+    scene: Scene,
     topology: Topology,
     n_bubble: usize,
     body_offsets: Vec<usize>,
     initial_volume: f64,
+    /// Operator blocks between fixed bodies, computed once.
+    static_blocks: Option<StaticBlocks>,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    model: Model,
     /// Bubble state: r (n), z (n), phi (n).
     y: Vec<f64>,
     k0: Vec<f64>,
@@ -139,111 +146,24 @@ fn hypot(a: f64, b: f64) -> f64 {
     a.hypot(b)
 }
 
-impl Simulation {
-    pub fn new(scene: Scene) -> Result<Self, SimError> {
-        let b = &scene.bubble;
-        let nb = b.segments + 1;
-        let mut topology = Topology::default();
-        topology.push_surface("bubble", BoundaryKind::Dirichlet, nb, &[]);
-        let mut body_offsets = Vec::new();
-        for body in &scene.bodies {
-            body_offsets.push(topology.n_nodes);
-            topology.push_surface(
-                &body.name,
-                BoundaryKind::Neumann,
-                body.geometry.len(),
-                &body.geometry.corners,
-            );
+impl Model {
+    /// Node positions of all surfaces and the bodies' kinematics at (t, y).
+    fn positions(&self, t: f64, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<Kinematics>) {
+        let nb = self.n_bubble;
+        let nn = self.topology.n_nodes;
+        let mut r = vec![0.0; nn];
+        let mut z = vec![0.0; nn];
+        r[..nb].copy_from_slice(&y[..nb]);
+        z[..nb].copy_from_slice(&y[nb..2 * nb]);
+        let mut kin = Vec::with_capacity(self.scene.bodies.len());
+        for (bi, body) in self.scene.bodies.iter().enumerate() {
+            let k = body.motion.kinematics(t, &body.geometry);
+            let off = self.body_offsets[bi];
+            r[off..off + k.r.len()].copy_from_slice(&k.r);
+            z[off..off + k.z.len()].copy_from_slice(&k.z);
+            kin.push(k);
         }
-        let mut y = vec![0.0; 3 * nb];
-        for i in 0..nb {
-            let th = PI * i as f64 / b.segments as f64;
-            y[i] = if i == 0 || i == nb - 1 {
-                0.0
-            } else {
-                b.initial_radius * th.sin()
-            };
-            y[nb + i] = b.center_z + b.initial_radius * th.cos();
-            y[2 * nb + i] = b.initial_potential;
-        }
-        let initial_volume = 4.0 / 3.0 * PI * b.initial_radius.powi(3);
-        let dt = scene.numerics.dt_initial;
-        let mut sim = Simulation {
-            scene,
-            topology,
-            n_bubble: nb,
-            body_offsets,
-            initial_volume,
-            y: y.clone(),
-            k0: Vec::new(),
-            // placeholder replaced just below
-            snap: unsafe_placeholder(),
-            dt,
-            steps: 0,
-            rejected_steps: 0,
-            redistributions: 0,
-            body_work: 0.0,
-            last_power: 0.0,
-            last_dt: 0.0,
-            initial_energy: 0.0,
-            pressures: None,
-        };
-        let (k0, snap) = sim.evaluate(0.0, &y)?;
-        sim.k0 = k0;
-        sim.snap = snap;
-        sim.refresh_pressures()?;
-        sim.last_power = sim
-            .pressures
-            .as_ref()
-            .map(|p| p.powers.iter().sum())
-            .unwrap_or(0.0);
-        sim.initial_energy = sim.diagnostics().total_energy;
-        Ok(sim)
-    }
-
-    pub fn time(&self) -> f64 {
-        self.snap.t
-    }
-
-    pub fn snapshot(&self) -> &Snapshot {
-        &self.snap
-    }
-
-    pub fn topology(&self) -> &Topology {
-        &self.topology
-    }
-
-    pub fn n_bubble(&self) -> usize {
-        self.n_bubble
-    }
-
-    /// Global node id of node `j` of body `b`.
-    pub fn body_node(&self, b: usize, j: usize) -> usize {
-        self.body_offsets[b] + j
-    }
-
-    /// Total number of boundary nodes.
-    pub fn n_nodes(&self) -> usize {
-        self.topology.n_nodes
-    }
-
-    /// Total energy at t = 0 (for the drift).
-    pub fn initial_energy(&self) -> f64 {
-        self.initial_energy
-    }
-
-    pub fn initial_volume(&self) -> f64 {
-        self.initial_volume
-    }
-
-    /// Bubble node positions and potential.
-    pub fn bubble_state(&self) -> (&[f64], &[f64], &[f64]) {
-        let n = self.n_bubble;
-        (&self.y[..n], &self.y[n..2 * n], &self.y[2 * n..])
-    }
-
-    fn wall(&self) -> Wall {
-        self.scene.wall
+        (r, z, kin)
     }
 
     /// Solves the boundary-value problem at (t, y) and returns dy/dt.
@@ -251,18 +171,7 @@ impl Simulation {
         let nb = self.n_bubble;
         let sc = &self.scene;
         let nn = self.topology.n_nodes;
-        let mut r = vec![0.0; nn];
-        let mut z = vec![0.0; nn];
-        r[..nb].copy_from_slice(&y[..nb]);
-        z[..nb].copy_from_slice(&y[nb..2 * nb]);
-        let mut kin = Vec::with_capacity(sc.bodies.len());
-        for (bi, body) in sc.bodies.iter().enumerate() {
-            let k = body.motion.kinematics(t, &body.geometry);
-            let off = self.body_offsets[bi];
-            r[off..off + k.r.len()].copy_from_slice(&k.r);
-            z[off..off + k.z.len()].copy_from_slice(&k.z);
-            kin.push(k);
-        }
+        let (r, z, kin) = self.positions(t, y);
         for (i, v) in y.iter().enumerate() {
             if !v.is_finite() {
                 return Err(SimError::NotFinite { t, node: i % nb });
@@ -275,7 +184,12 @@ impl Simulation {
             sc.numerics.quadrature.regular_points,
         )
         .map_err(|source| SimError::Geometry { t, source })?;
-        let ops = assemble(&geom, self.wall(), &sc.numerics.quadrature);
+        let ops = assemble(
+            &geom,
+            sc.wall,
+            &sc.numerics.quadrature,
+            self.static_blocks.as_ref(),
+        );
         let system = MixedSystem::new(&ops, &geom, &self.topology);
         let mut phi = vec![0.0; nn];
         phi[..nb].copy_from_slice(&y[2 * nb..]);
@@ -362,19 +276,154 @@ impl Simulation {
         };
         Ok((dy, snap))
     }
+}
+
+impl Simulation {
+    pub fn new(scene: Scene) -> Result<Self, SimError> {
+        let b = &scene.bubble;
+        let nb = b.segments + 1;
+        let mut topology = Topology::default();
+        topology.push_surface("bubble", BoundaryKind::Dirichlet, nb, &[]);
+        let mut body_offsets = Vec::new();
+        for body in &scene.bodies {
+            body_offsets.push(topology.n_nodes);
+            topology.push_surface(
+                &body.name,
+                BoundaryKind::Neumann,
+                body.geometry.len(),
+                &body.geometry.corners,
+            );
+        }
+        let mut y = vec![0.0; 3 * nb];
+        for i in 0..nb {
+            let th = PI * i as f64 / b.segments as f64;
+            y[i] = if i == 0 || i == nb - 1 {
+                0.0
+            } else {
+                b.initial_radius * th.sin()
+            };
+            y[nb + i] = b.center_z + b.initial_radius * th.cos();
+            y[2 * nb + i] = b.initial_potential;
+        }
+        let initial_volume = 4.0 / 3.0 * PI * b.initial_radius.powi(3);
+        let dt = scene.numerics.dt_initial;
+        let mut model = Model {
+            scene,
+            topology,
+            n_bubble: nb,
+            body_offsets,
+            initial_volume,
+            static_blocks: None,
+        };
+        if model.scene.bodies.iter().any(|b| b.motion.is_fixed()) {
+            let (r, z, _) = model.positions(0.0, &y);
+            let geom = Geometry::new(
+                &model.topology,
+                &r,
+                &z,
+                model.scene.numerics.quadrature.regular_points,
+            )
+            .map_err(|source| SimError::Geometry { t: 0.0, source })?;
+            let static_pieces: Vec<bool> = geom
+                .pieces
+                .iter()
+                .map(|p| p.surface > 0 && model.scene.bodies[p.surface - 1].motion.is_fixed())
+                .collect();
+            model.static_blocks = Some(StaticBlocks::compute(
+                &geom,
+                model.scene.wall,
+                &model.scene.numerics.quadrature,
+                &static_pieces,
+            ));
+        }
+        let (k0, snap) = model.evaluate(0.0, &y)?;
+        let mut sim = Simulation {
+            model,
+            y,
+            k0,
+            snap,
+            dt,
+            steps: 0,
+            rejected_steps: 0,
+            redistributions: 0,
+            body_work: 0.0,
+            last_power: 0.0,
+            last_dt: 0.0,
+            initial_energy: 0.0,
+            pressures: None,
+        };
+        sim.refresh_pressures()?;
+        sim.last_power = sim
+            .pressures
+            .as_ref()
+            .map(|p| p.powers.iter().sum())
+            .unwrap_or(0.0);
+        sim.initial_energy = sim.diagnostics().total_energy;
+        Ok(sim)
+    }
+
+    /// The scene being simulated.
+    pub fn scene(&self) -> &Scene {
+        &self.model.scene
+    }
+
+    pub fn time(&self) -> f64 {
+        self.snap.t
+    }
+
+    pub fn snapshot(&self) -> &Snapshot {
+        &self.snap
+    }
+
+    pub fn topology(&self) -> &Topology {
+        &self.model.topology
+    }
+
+    pub fn n_bubble(&self) -> usize {
+        self.model.n_bubble
+    }
+
+    /// Global node id of node `j` of body `b`.
+    pub fn body_node(&self, b: usize, j: usize) -> usize {
+        self.model.body_offsets[b] + j
+    }
+
+    /// Total number of boundary nodes.
+    pub fn n_nodes(&self) -> usize {
+        self.model.topology.n_nodes
+    }
+
+    /// Total energy at t = 0 (for the drift).
+    pub fn initial_energy(&self) -> f64 {
+        self.initial_energy
+    }
+
+    pub fn initial_volume(&self) -> f64 {
+        self.model.initial_volume
+    }
+
+    /// Bubble node positions and potential.
+    pub fn bubble_state(&self) -> (&[f64], &[f64], &[f64]) {
+        let n = self.model.n_bubble;
+        (&self.y[..n], &self.y[n..2 * n], &self.y[2 * n..])
+    }
+
+    fn wall(&self) -> Wall {
+        self.model.scene.wall
+    }
 
     /// Advances one accepted step. Returns the event that ends the run, if one happened.
     pub fn step(&mut self) -> Result<Option<Event>, SimError> {
-        if self.steps >= self.scene.numerics.max_steps {
+        if self.steps >= self.model.scene.numerics.max_steps {
             return Err(SimError::MaxSteps {
                 steps: self.steps,
                 t: self.snap.t,
             });
         }
-        let num = self.scene.numerics.clone();
+        let num = self.model.scene.numerics.clone();
         let t = self.snap.t;
         let n = self.y.len();
-        let nb = self.n_bubble;
+        let nb = self.model.n_bubble;
         let dphi_rate = self.k0[2 * nb..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let dt_phi = if dphi_rate > 0.0 {
             num.dphi_max / dphi_rate
@@ -385,7 +434,7 @@ impl Simulation {
             .dt
             .min(num.dt_max)
             .min(dt_phi)
-            .min((self.scene.end_time - t).max(1e-14));
+            .min((self.model.scene.end_time - t).max(1e-14));
         let mut last_problem = String::new();
         loop {
             if dt < 1e-12 {
@@ -410,7 +459,7 @@ impl Simulation {
                 }
                 ys[0] = 0.0;
                 ys[nb - 1] = 0.0;
-                match self.evaluate(t + C[s] * dt, &ys) {
+                match self.model.evaluate(t + C[s] * dt, &ys) {
                     Ok((ks, snap)) => {
                         k.push(ks);
                         if s == 6 {
@@ -476,13 +525,13 @@ impl Simulation {
     }
 
     fn detect_event(&self) -> Option<Event> {
-        let nb = self.n_bubble;
+        let nb = self.model.n_bubble;
         let (r, z, phi) = self.bubble_state();
         let s = &self.snap;
         let t = s.t;
         let gap = z[0] - z[nb - 1];
         let closing = s.uz[nb - 1] - s.uz[0];
-        if gap < self.scene.numerics.jet_gap && closing > 0.0 {
+        if gap < self.model.scene.numerics.jet_gap && closing > 0.0 {
             let from_bottom = s.uz[nb - 1] > -s.uz[0];
             let (tip, other) = if from_bottom {
                 (nb - 1, 0)
@@ -499,13 +548,13 @@ impl Simulation {
         if let Some(j) = (1..nb - 1).find(|&j| r[j] <= 0.0) {
             return Some(Event::PinchOff { time: t, node: j });
         }
-        if self.scene.wall == Wall::PlaneZ0 && z.iter().any(|&v| v < -1e-9) {
+        if self.model.scene.wall == Wall::PlaneZ0 && z.iter().any(|&v| v < -1e-9) {
             return Some(Event::Contact {
                 time: t,
                 what: "the wall".into(),
             });
         }
-        for (bi, body) in self.scene.bodies.iter().enumerate() {
+        for (bi, body) in self.model.scene.bodies.iter().enumerate() {
             let k = &s.bodies[bi];
             let tol = 1e-3;
             for j in 0..nb {
@@ -531,13 +580,13 @@ impl Simulation {
     /// length, raised where the meridional curvature exceeds that of the equivalent sphere
     /// (jet tips, necks): w = sqrt(1 + (c kappa L / pi)^2) with L the meridian length.
     fn node_density(&self, piece: &Piece, k: usize, t: f64, length: f64) -> f64 {
-        let c = self.scene.numerics.curvature_refinement;
+        let c = self.model.scene.numerics.curvature_refinement;
         let q = c * piece.curvature_at(k, t) * length / PI;
         (1.0 + q * q).sqrt()
     }
 
     fn maybe_redistribute(&mut self) -> Result<(), SimError> {
-        let nb = self.n_bubble;
+        let nb = self.model.n_bubble;
         let bp = &self.snap.geom.pieces[0];
         let nseg = bp.segments();
         let lens: Vec<f64> = (0..nseg).map(|k| segment_arc_length(bp, k)).collect();
@@ -556,11 +605,11 @@ impl Simulation {
         let (mn, mx) = spacing
             .iter()
             .fold((f64::MAX, 0.0f64), |(a, b), &l| (a.min(l), b.max(l)));
-        let smooth_now = self.scene.numerics.smoothing_interval > 0
+        let smooth_now = self.model.scene.numerics.smoothing_interval > 0
             && self
                 .steps
-                .is_multiple_of(self.scene.numerics.smoothing_interval);
-        if mx <= self.scene.numerics.redistribute_ratio * mn && !smooth_now {
+                .is_multiple_of(self.model.scene.numerics.smoothing_interval);
+        if mx <= self.model.scene.numerics.redistribute_ratio * mn && !smooth_now {
             return Ok(());
         }
         let phi = &self.snap.phi[..nb];
@@ -601,7 +650,7 @@ impl Simulation {
             rr[nb - 1] = 0.0;
             y[..nb].copy_from_slice(&rr);
         }
-        let (k0, snap) = self.evaluate(self.snap.t, &y)?;
+        let (k0, snap) = self.model.evaluate(self.snap.t, &y)?;
         self.y = y;
         self.k0 = k0;
         self.snap = snap;
@@ -612,7 +661,7 @@ impl Simulation {
 
     /// Recomputes body and probe pressures at the current state if the scene has any.
     fn refresh_pressures(&mut self) -> Result<(), SimError> {
-        if self.scene.bodies.is_empty() && self.scene.probes.is_empty() {
+        if self.model.scene.bodies.is_empty() && self.model.scene.probes.is_empty() {
             self.pressures = None;
             return Ok(());
         }
@@ -628,10 +677,10 @@ impl Simulation {
     /// operator, then forms p = 1 - delta^2 (z - z_c) - phi_t - |grad phi|^2 / 2.
     fn compute_pressures(&self) -> Result<Pressures, SimError> {
         let s = &self.snap;
-        let sc = &self.scene;
-        let nb = self.n_bubble;
+        let sc = &self.model.scene;
+        let nb = self.model.n_bubble;
         let zref = sc.bubble.center_z;
-        let nn = self.topology.n_nodes;
+        let nn = self.model.topology.n_nodes;
         let mut phit = vec![0.0; nn];
         for j in 0..nb {
             let u2 = s.ur[j] * s.ur[j] + s.uz[j] * s.uz[j];
@@ -645,7 +694,7 @@ impl Simulation {
                 continue;
             }
             let bi = piece.surface - 1;
-            let off = self.body_offsets[bi];
+            let off = self.model.body_offsets[bi];
             let kin = &s.bodies[bi];
             let phil: Vec<f64> = (0..piece.len()).map(|j| s.phi[piece.node(j)]).collect();
             let mphi = piece.even.second_derivatives(&phil);
@@ -701,7 +750,7 @@ impl Simulation {
                 continue;
             }
             let bi = piece.surface - 1;
-            let off = self.body_offsets[bi];
+            let off = self.model.body_offsets[bi];
             let pl: Vec<f64> = (0..piece.len())
                 .map(|j| base[p][j] - phit[piece.node(j)])
                 .collect();
@@ -770,9 +819,9 @@ impl Simulation {
     /// acceleration, with the bubble surface held at zero phi_t). Nondimensional (rho R_max^3).
     pub fn added_mass_z(&self) -> Result<Vec<f64>, SimError> {
         let s = &self.snap;
-        let nn = self.topology.n_nodes;
+        let nn = self.model.topology.n_nodes;
         let mut out = Vec::new();
-        for bi in 0..self.scene.bodies.len() {
+        for bi in 0..self.model.scene.bodies.len() {
             let mut phit = vec![0.0; nn];
             let mut psit: Vec<Vec<f64>> =
                 s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
@@ -804,8 +853,8 @@ impl Simulation {
     /// Diagnostics at the current state.
     pub fn diagnostics(&self) -> Diagnostics {
         let s = &self.snap;
-        let sc = &self.scene;
-        let nb = self.n_bubble;
+        let sc = &self.model.scene;
+        let nb = self.model.n_bubble;
         let b = &sc.bubble;
         let bp = &s.geom.pieces[0];
         let (r, z, phi) = self.bubble_state();
@@ -840,7 +889,7 @@ impl Simulation {
         let v = s.volume;
         let k = b.polytropic_index;
         let gas_energy = if (k - 1.0).abs() < 1e-12 {
-            -b.strength * self.initial_volume * (v / self.initial_volume).ln()
+            -b.strength * self.model.initial_volume * (v / self.model.initial_volume).ln()
         } else {
             s.gas_pressure * v / (k - 1.0)
         };
@@ -937,33 +986,5 @@ fn smooth_five_point(v: &mut [f64]) {
             + 4.0 * get(&old, i + 1)
             - get(&old, i + 2))
             / 16.0;
-    }
-}
-
-/// Placeholder snapshot used only while constructing a `Simulation` (never observed).
-fn unsafe_placeholder() -> Snapshot {
-    let mut t = Topology::default();
-    t.push_surface("p", BoundaryKind::Dirichlet, 3, &[]);
-    let geom = Geometry::new(&t, &[0.0, 1.0, 0.0], &[1.0, 0.0, -1.0], 2).expect("placeholder");
-    let ops = Operators {
-        n: 3,
-        h: vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        g: vec![vec![1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]],
-    };
-    let system = MixedSystem::new(&ops, &geom, &t);
-    Snapshot {
-        t: 0.0,
-        geom,
-        ops,
-        system,
-        phi: vec![],
-        psi: vec![],
-        ur: vec![],
-        uz: vec![],
-        dphidt: vec![],
-        volume: 0.0,
-        area: 0.0,
-        gas_pressure: 0.0,
-        bodies: vec![],
     }
 }

@@ -50,30 +50,21 @@ impl BodyGeometry {
         }
     }
 
-    /// Disk of radius `a` and thickness `h` whose bottom face is at `z_bottom`. Face nodes are
-    /// graded towards the axis region and the edge (cosine spacing on each face), with
-    /// `face_segments` per face and `edge_segments` on the rim.
+    /// Disk of radius `a` and thickness `h` whose bottom face is at `z_bottom`, with
+    /// `face_segments` per face and `edge_segments` on the rim. Face nodes follow
+    /// [`face_radii`]: geometric growth from `axis_spacing` at the axis when that is finer than
+    /// uniform, otherwise a blend of uniform and cosine spacing (dense at the axis and the rim).
     pub fn disk(
         z_bottom: f64,
         a: f64,
         h: f64,
         face_segments: usize,
         edge_segments: usize,
-        axis_fraction: f64,
+        axis_spacing: Option<f64>,
     ) -> Self {
         let mut r = Vec::new();
         let mut z = Vec::new();
-        let face = |n: usize| -> Vec<f64> {
-            // from the axis to the edge: dense near both ends
-            (0..=n)
-                .map(|i| {
-                    let s = i as f64 / n as f64;
-                    let fine = 0.5 * (1.0 - (std::f64::consts::PI * s).cos());
-                    (axis_fraction * s + (1.0 - axis_fraction) * fine) * a
-                })
-                .collect()
-        };
-        let f = face(face_segments);
+        let f = face_radii(a, face_segments, axis_spacing);
         for v in &f {
             r.push(*v);
             z.push(z_bottom + h);
@@ -112,6 +103,48 @@ impl BodyGeometry {
             v -= std::f64::consts::PI * (z2 - z1) * (r1 * r1 + r1 * r2 + r2 * r2) / 3.0;
         }
         v
+    }
+}
+
+/// Radii of the nodes of a disk face, from the axis (0) to the rim (`a`), `n` segments.
+pub fn face_radii(a: f64, n: usize, axis_spacing: Option<f64>) -> Vec<f64> {
+    match axis_spacing {
+        Some(h0) if h0 * n as f64 <= 0.999 * a => {
+            // growth ratio q with h0 (q^n - 1) / (q - 1) = a, by bisection
+            let total = |q: f64| h0 * (q.powi(n as i32) - 1.0) / (q - 1.0);
+            let (mut lo, mut hi) = (1.0 + 1e-12, 2.0);
+            while total(hi) < a {
+                hi *= 2.0;
+            }
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if total(mid) < a {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let q = 0.5 * (lo + hi);
+            let mut out = vec![0.0];
+            let mut spacing = h0;
+            for _ in 0..n {
+                let next = out.last().unwrap() + spacing;
+                out.push(next);
+                spacing *= q;
+            }
+            let scale = a / out[n];
+            out.iter().map(|v| v * scale).collect()
+        }
+        _ => {
+            let axis_fraction = 0.3;
+            (0..=n)
+                .map(|i| {
+                    let s = i as f64 / n as f64;
+                    let fine = 0.5 * (1.0 - (std::f64::consts::PI * s).cos());
+                    (axis_fraction * s + (1.0 - axis_fraction) * fine) * a
+                })
+                .collect()
+        }
     }
 }
 

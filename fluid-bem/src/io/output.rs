@@ -161,7 +161,7 @@ impl Observer for RunWriter {
         let s = self.scales;
         let step = self.steps_seen;
         self.steps_seen += 1;
-        let e_scale = crate::driver::energy_scale(sim.scene.bubble.vapour_pressure);
+        let e_scale = crate::driver::energy_scale(sim.scene().bubble.vapour_pressure);
         let e0 = sim.initial_energy();
         let mut line = format!(
             "{step},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
