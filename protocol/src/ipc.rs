@@ -1,0 +1,892 @@
+//! The iceoryx2 transport (shared memory between the fluid and the structure process).
+//!
+//! Per run: one iceoryx2 domain (its own `global.prefix`, optionally its own root folder) set
+//! on a per-node [`Config`], and four services under a base name (see
+//! [`crate::wire::ServiceNames`]): two request-response services (handshake `[u8]`, step
+//! `[f64]`, lean 1:1 QoS, `PowerOfTwo` growth) and two event services for the wake-ups.
+//!
+//! Waits are sliced ([`IpcConfig::slice`]): after every slice the waiter re-checks
+//! `has_response()` / `has_requests()` (a wake-up can be missed) and the peer's node state, so
+//! a killed peer is reported within about one slice, naming it. A peer that is alive but does
+//! not answer hits [`IpcConfig::step_timeout`]. Dropping a transport removes what it created;
+//! after a peer crash the survivor removes the dead node's resources; the last node of the
+//! domain also removes the domain's global management segment (see `docs/PROTOCOL.md`,
+//! "Clean-up").
+
+use std::path::{Path as StdPath, PathBuf};
+use std::time::{Duration, Instant};
+
+use iceoryx2::node::NodeView;
+use iceoryx2::port::client::Client as IoxClient;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server as IoxServer;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::{event, request_response};
+
+use crate::error::ProtocolError;
+use crate::transport::{ClientTransport, ReplyHandler, RequestHandler, Responder, ServerTransport};
+use crate::wire::{self, HandshakeHeader, ServiceNames, StepReplyHeader, StepRequestHeader};
+
+type StepService =
+    request_response::PortFactory<ipc::Service, [f64], StepRequestHeader, [f64], StepReplyHeader>;
+type HandshakeService =
+    request_response::PortFactory<ipc::Service, [u8], HandshakeHeader, [u8], HandshakeHeader>;
+type StepClient = IoxClient<ipc::Service, [f64], StepRequestHeader, [f64], StepReplyHeader>;
+type StepServer = IoxServer<ipc::Service, [f64], StepRequestHeader, [f64], StepReplyHeader>;
+type HandshakeClient = IoxClient<ipc::Service, [u8], HandshakeHeader, [u8], HandshakeHeader>;
+type HandshakeServer = IoxServer<ipc::Service, [u8], HandshakeHeader, [u8], HandshakeHeader>;
+
+/// The settings of one run's iceoryx2 transport; both processes must use the same `prefix`,
+/// `root_path` and `service_base`.
+#[derive(Clone, Debug)]
+pub struct IpcConfig {
+    /// iceoryx2 domain: `global.prefix` of every file the run creates (letters, digits, `_`,
+    /// `-`, `.`; unique per run).
+    pub prefix: String,
+    /// iceoryx2 root folder; `None` keeps iceoryx2's default (`/tmp/iceoryx2/`).
+    pub root_path: Option<PathBuf>,
+    /// Base of the four service names (`<base>/step`, ...).
+    pub service_base: String,
+    /// Name of this process's node (how the peer's errors name us); `None`: "bubblefsi-fluid"
+    /// for a client, "bubblefsi-structure" for a server.
+    pub node_name: Option<String>,
+    /// Length of one wait slice (20-100 ms): wake-ups, replies and the peer's liveness are
+    /// re-checked after every slice.
+    pub slice: Duration,
+    /// Fluid side: how long a step may take before an alive structure counts as hung.
+    pub step_timeout: Duration,
+    /// Both sides: how long to wait for the peer to appear and the handshake to complete.
+    pub connect_timeout: Duration,
+    /// Structure side: how long the fluid may stay silent between requests (`None`: forever,
+    /// as long as the fluid's process is alive).
+    pub idle_timeout: Option<Duration>,
+    /// Initial slice capacity in f64 values (requests and replies grow beyond it by powers of
+    /// two); set it to the expected size to avoid reallocation at the first step.
+    pub initial_max_values: usize,
+    /// Install iceoryx2's SIGINT/SIGTERM handlers (`false`: `SignalHandlingMode::Disabled`,
+    /// for programs that own their signals).
+    pub iceoryx_signal_handlers: bool,
+    /// When this transport's node is the last one of the domain on drop, remove the domain's
+    /// global management segment (safe only with one domain per run, the design here).
+    pub remove_domain_on_exit: bool,
+}
+
+impl IpcConfig {
+    /// Settings for one run: domain prefix `prefix`, service base `service_base`, default
+    /// timeouts (slice 50 ms, step 600 s, connect 60 s, no idle timeout).
+    pub fn new(prefix: impl Into<String>, service_base: impl Into<String>) -> Self {
+        Self {
+            prefix: prefix.into(),
+            root_path: None,
+            service_base: service_base.into(),
+            node_name: None,
+            slice: Duration::from_millis(50),
+            step_timeout: Duration::from_secs(600),
+            connect_timeout: Duration::from_secs(60),
+            idle_timeout: None,
+            initial_max_values: 4096,
+            iceoryx_signal_handlers: false,
+            remove_domain_on_exit: true,
+        }
+    }
+
+    /// The service names of this run.
+    pub fn service_names(&self) -> ServiceNames {
+        ServiceNames::new(&self.service_base)
+    }
+
+    /// The iceoryx2 root folder in use.
+    pub fn root(&self) -> PathBuf {
+        self.root_path
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("/tmp/iceoryx2/"))
+    }
+
+    /// The per-node iceoryx2 config (defaults, no config file, this run's prefix and root).
+    pub fn iceoryx_config(&self) -> Result<Config, ProtocolError> {
+        let mut cfg = Config::default();
+        cfg.global.prefix = FileName::new(self.prefix.as_bytes()).map_err(|e| {
+            ProtocolError::ipc(format!("use '{}' as a domain prefix", self.prefix), e)
+        })?;
+        if let Some(root) = &self.root_path {
+            let mut s = root.to_string_lossy().into_owned();
+            if !s.ends_with('/') {
+                s.push('/');
+            }
+            let p = Path::new(s.as_bytes())
+                .map_err(|e| ProtocolError::ipc(format!("use '{s}' as the root folder"), e))?;
+            cfg.global.set_root_path(&p);
+        }
+        Ok(cfg)
+    }
+
+    fn check(&self) -> Result<(), ProtocolError> {
+        if !(Duration::from_millis(1)..=Duration::from_secs(1)).contains(&self.slice) {
+            return Err(ProtocolError::Malformed(format!(
+                "wait slice {:?} outside 1 ms .. 1 s",
+                self.slice
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Files of the run still present: `/dev/shm` entries and entries anywhere under the root
+/// folder whose name starts with the run's prefix. Empty after a clean run (see
+/// `docs/PROTOCOL.md`, "Clean-up").
+pub fn leftovers(config: &IpcConfig) -> Vec<PathBuf> {
+    let mut found = Vec::new();
+    scan(StdPath::new("/dev/shm"), &config.prefix, false, &mut found);
+    scan(&config.root(), &config.prefix, true, &mut found);
+    found.sort();
+    found
+}
+
+fn scan(dir: &StdPath, prefix: &str, recurse: bool, found: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        let name = e.file_name();
+        if name.to_string_lossy().starts_with(prefix) {
+            found.push(path.clone());
+        }
+        if recurse && e.file_type().map(|t| t.is_dir()).unwrap_or(false) {
+            scan(&path, prefix, true, found);
+        }
+    }
+}
+
+fn service_name(name: &str) -> Result<ServiceName, ProtocolError> {
+    ServiceName::new(name)
+        .map_err(|e| ProtocolError::ipc(format!("use '{name}' as a service name"), e))
+}
+
+fn create_node(
+    cfg: &IpcConfig,
+    iox: &Config,
+    default_name: &str,
+) -> Result<Node<ipc::Service>, ProtocolError> {
+    let name = cfg.node_name.as_deref().unwrap_or(default_name);
+    let node_name = NodeName::new(name)
+        .map_err(|e| ProtocolError::ipc(format!("use '{name}' as a node name"), e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(iox)
+        .signal_handling_mode(if cfg.iceoryx_signal_handlers {
+            SignalHandlingMode::HandleTerminationRequests
+        } else {
+            SignalHandlingMode::Disabled
+        })
+        .create::<ipc::Service>()
+        .map_err(|e| {
+            ProtocolError::ipc(
+                format!("create node '{name}' in domain '{}'", cfg.prefix),
+                e,
+            )
+        })
+}
+
+fn open_step_service(node: &Node<ipc::Service>, name: &str) -> Result<StepService, ProtocolError> {
+    node.service_builder(&service_name(name)?)
+        .request_response::<[f64], [f64]>()
+        .request_user_header::<StepRequestHeader>()
+        .response_user_header::<StepReplyHeader>()
+        .max_servers(1)
+        .max_clients(1)
+        .max_nodes(2)
+        .max_active_requests_per_client(1)
+        .max_response_buffer_size(1)
+        .max_loaned_requests(1)
+        .max_borrowed_responses_per_pending_response(1)
+        .enable_safe_overflow_for_requests(true)
+        .enable_safe_overflow_for_responses(true)
+        .enable_fire_and_forget_requests(false)
+        .open_or_create()
+        .map_err(|e| ProtocolError::ipc(format!("open or create service '{name}'"), e))
+}
+
+fn open_handshake_service(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<HandshakeService, ProtocolError> {
+    node.service_builder(&service_name(name)?)
+        .request_response::<[u8], [u8]>()
+        .request_user_header::<HandshakeHeader>()
+        .response_user_header::<HandshakeHeader>()
+        .max_servers(1)
+        .max_clients(1)
+        .max_nodes(2)
+        .max_active_requests_per_client(1)
+        .max_response_buffer_size(1)
+        .max_loaned_requests(1)
+        .max_borrowed_responses_per_pending_response(1)
+        .enable_safe_overflow_for_requests(true)
+        .enable_safe_overflow_for_responses(true)
+        .enable_fire_and_forget_requests(false)
+        .open_or_create()
+        .map_err(|e| ProtocolError::ipc(format!("open or create service '{name}'"), e))
+}
+
+fn open_event_service(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<event::PortFactory<ipc::Service>, ProtocolError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(1)
+        .max_listeners(1)
+        .max_nodes(2)
+        .event_id_max_value(wire::EVENT_ID_MAX)
+        .notifier_dead_event(EventId::new(wire::EVENT_NOTIFIER_DEAD))
+        .open_or_create()
+        .map_err(|e| ProtocolError::ipc(format!("open or create event service '{name}'"), e))
+}
+
+/// A peer node: its id and how errors name it.
+#[derive(Clone, Debug)]
+struct Peer {
+    id: iceoryx2::identifiers::UniqueNodeId,
+    description: String,
+}
+
+fn describe(role: &str, id: iceoryx2::identifiers::UniqueNodeId, iox: &Config) -> String {
+    let details = match Node::<ipc::Service>::state_of(iox, id) {
+        Ok(Some(NodeState::Alive(v))) => v.details().clone(),
+        Ok(Some(NodeState::Dead(v))) => v.details().clone(),
+        _ => None,
+    };
+    match details {
+        Some(d) => format!(
+            "{role} node '{}' (pid {}, executable {})",
+            d.name().as_str(),
+            d.process_id().value(),
+            d.executable()
+        ),
+        None => format!("{role} node {id:?}"),
+    }
+}
+
+/// What a sliced wait ended with.
+enum Waited<R> {
+    Got(R),
+    TimedOut,
+}
+
+/// The state both transport ends share: node, config, peer, wait loop, clean-up on drop.
+struct Base {
+    cfg: IpcConfig,
+    iox: Config,
+    peer: Option<Peer>,
+    role_of_peer: &'static str,
+}
+
+impl Base {
+    fn peer_name(&self) -> String {
+        match &self.peer {
+            Some(p) => p.description.clone(),
+            None => format!("{} (not connected)", self.role_of_peer),
+        }
+    }
+
+    /// Checks that the peer's node is alive and still has its port on the step service.
+    fn check_peer(
+        &self,
+        node: &Node<ipc::Service>,
+        peer_ports: usize,
+        during: &str,
+    ) -> Result<(), ProtocolError> {
+        let Some(peer) = &self.peer else {
+            return Ok(());
+        };
+        match Node::<ipc::Service>::state_of(&self.iox, peer.id) {
+            Ok(Some(NodeState::Dead(_))) => {
+                let state = node.try_cleanup_dead_nodes();
+                tracing::warn!(
+                    "{} died; cleaned up {} dead node(s) ({} failed)",
+                    peer.description,
+                    state.cleanups,
+                    state.failed_cleanups
+                );
+                Err(ProtocolError::PeerDied {
+                    peer: peer.description.clone(),
+                    during: during.to_string(),
+                })
+            }
+            Ok(None) => Err(ProtocolError::PeerGone {
+                peer: peer.description.clone(),
+                during: during.to_string(),
+            }),
+            Ok(Some(_)) if peer_ports == 0 => Err(ProtocolError::PeerGone {
+                peer: peer.description.clone(),
+                during: format!("{during} (its port closed)"),
+            }),
+            Ok(Some(_)) => Ok(()),
+            Err(e) => Err(ProtocolError::ipc("list the nodes of the domain", e)),
+        }
+    }
+
+    /// Waits in slices on `listener` until `poll` yields, checking the peer after every
+    /// slice and giving up at `deadline`.
+    fn wait<R>(
+        &self,
+        node: &Node<ipc::Service>,
+        listener: &Listener<ipc::Service>,
+        deadline: Option<Instant>,
+        during: &str,
+        peer_ports: &dyn Fn() -> usize,
+        poll: &mut dyn FnMut() -> Result<Option<R>, ProtocolError>,
+    ) -> Result<Waited<R>, ProtocolError> {
+        let mut last_check = Instant::now();
+        loop {
+            if let Some(r) = poll()? {
+                return Ok(Waited::Got(r));
+            }
+            let slice = match deadline {
+                Some(d) => d
+                    .saturating_duration_since(Instant::now())
+                    .min(self.cfg.slice),
+                None => self.cfg.slice,
+            };
+            listener
+                .timed_wait(|_| {}, slice)
+                .map_err(|e| ProtocolError::ipc("wait for a wake-up event", e))?;
+            let now = Instant::now();
+            if now.duration_since(last_check) >= self.cfg.slice {
+                // A reply may have arrived with its wake-up lost: poll before judging.
+                if let Some(r) = poll()? {
+                    return Ok(Waited::Got(r));
+                }
+                self.check_peer(node, peer_ports(), during)?;
+                last_check = now;
+            }
+            if deadline.is_some_and(|d| now >= d) {
+                if let Some(r) = poll()? {
+                    return Ok(Waited::Got(r));
+                }
+                return Ok(Waited::TimedOut);
+            }
+        }
+    }
+
+    /// Polls `ready` every few milliseconds until it holds or `timeout` passes.
+    fn wait_for(
+        timeout: Duration,
+        what: &str,
+        ready: &mut dyn FnMut() -> bool,
+    ) -> Result<(), ProtocolError> {
+        let start = Instant::now();
+        while !ready() {
+            if start.elapsed() > timeout {
+                return Err(ProtocolError::ConnectTimeout {
+                    what: what.to_string(),
+                    timeout,
+                });
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        Ok(())
+    }
+
+    /// After this end's node is gone: if no node of the domain is left (waiting up to
+    /// `grace` for the peer to finish), remove the domain's global management segment.
+    fn remove_domain(&self, grace: Duration) {
+        if !self.cfg.remove_domain_on_exit {
+            return;
+        }
+        let start = Instant::now();
+        loop {
+            let mut others = 0usize;
+            let listed = Node::<ipc::Service>::list(&self.iox, |state| {
+                match state {
+                    NodeState::Dead(view) => {
+                        let _ = view.try_remove_stale_resources();
+                    }
+                    _ => others += 1,
+                }
+                CallbackProgression::Continue
+            });
+            if listed.is_err() {
+                return;
+            }
+            if others == 0 {
+                // SAFETY: no node of this run's domain exists any more; the domain is private
+                // to the run (unique prefix), so no process uses its management segment.
+                let _ = unsafe {
+                    iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&self.iox)
+                };
+                // A root folder of the run's own: remove its (now empty) layout too.
+                // `remove_dir` removes empty directories only.
+                if let Some(root) = &self.cfg.root_path {
+                    for sub in ["nodes", "services"] {
+                        let _ = std::fs::remove_dir(root.join(sub));
+                    }
+                    let _ = std::fs::remove_dir(root);
+                }
+                return;
+            }
+            if start.elapsed() >= grace {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}
+
+struct ClientPorts {
+    // Field order is drop order: ports, then services, then the node.
+    step: StepClient,
+    handshake: HandshakeClient,
+    notifier: Notifier<ipc::Service>,
+    listener: Listener<ipc::Service>,
+    step_service: StepService,
+    handshake_service: HandshakeService,
+    wake_structure: event::PortFactory<ipc::Service>,
+    _wake_fluid: event::PortFactory<ipc::Service>,
+    node: Node<ipc::Service>,
+}
+
+/// The fluid's iceoryx2 transport (not `Send`: create it in the thread that uses it).
+pub struct IpcClientTransport {
+    base: Base,
+    ports: Option<ClientPorts>,
+}
+
+impl IpcClientTransport {
+    /// Creates this process's node in the run's domain, opens (or creates) the run's services
+    /// and waits until the structure's server and listener exist (up to `connect_timeout`).
+    pub fn connect(cfg: &IpcConfig) -> Result<Self, ProtocolError> {
+        cfg.check()?;
+        let iox = cfg.iceoryx_config()?;
+        let names = cfg.service_names();
+        let node = create_node(cfg, &iox, "bubblefsi-fluid")?;
+        let step_service = open_step_service(&node, &names.step)?;
+        let handshake_service = open_handshake_service(&node, &names.handshake)?;
+        let wake_structure = open_event_service(&node, &names.wake_structure)?;
+        let wake_fluid = open_event_service(&node, &names.wake_fluid)?;
+        let step = step_service
+            .client_builder()
+            .initial_max_slice_len(cfg.initial_max_values.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| ProtocolError::ipc(format!("create a client of '{}'", names.step), e))?;
+        let handshake = handshake_service
+            .client_builder()
+            .initial_max_slice_len(64)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| {
+                ProtocolError::ipc(format!("create a client of '{}'", names.handshake), e)
+            })?;
+        let listener = wake_fluid.listener_builder().create().map_err(|e| {
+            ProtocolError::ipc(format!("create a listener of '{}'", names.wake_fluid), e)
+        })?;
+        let notifier = wake_structure
+            .notifier_builder()
+            .default_event_id(EventId::new(wire::EVENT_REQUEST_SENT))
+            .create()
+            .map_err(|e| {
+                ProtocolError::ipc(
+                    format!("create a notifier of '{}'", names.wake_structure),
+                    e,
+                )
+            })?;
+        let mut me = Self {
+            base: Base {
+                cfg: cfg.clone(),
+                iox,
+                peer: None,
+                role_of_peer: "structure",
+            },
+            ports: Some(ClientPorts {
+                step,
+                handshake,
+                notifier,
+                listener,
+                step_service,
+                handshake_service,
+                wake_structure,
+                _wake_fluid: wake_fluid,
+                node,
+            }),
+        };
+        {
+            let p = me.ports.as_ref().expect("just set");
+            Base::wait_for(
+                cfg.connect_timeout,
+                &format!(
+                    "no structure server appeared on '{}' in domain '{}'",
+                    names.step, cfg.prefix
+                ),
+                &mut || {
+                    p.step_service.dynamic_config().number_of_servers() >= 1
+                        && p.handshake_service.dynamic_config().number_of_servers() >= 1
+                        && p.wake_structure.dynamic_config().number_of_listeners() >= 1
+                },
+            )?;
+            let mut id = None;
+            p.step_service.dynamic_config().list_servers(|d| {
+                id = Some(d.node_id);
+                CallbackProgression::Stop
+            });
+            let id = id.ok_or_else(|| {
+                ProtocolError::Malformed("the structure server vanished while connecting".into())
+            })?;
+            let description = describe("structure", id, &me.base.iox);
+            me.base.peer = Some(Peer { id, description });
+        }
+        Ok(me)
+    }
+
+    fn ports(&self) -> Result<&ClientPorts, ProtocolError> {
+        self.ports.as_ref().ok_or(ProtocolError::ShutDown)
+    }
+}
+
+impl ClientTransport for IpcClientTransport {
+    fn handshake(
+        &mut self,
+        hello: &HandshakeHeader,
+    ) -> Result<(HandshakeHeader, Vec<u8>), ProtocolError> {
+        let p = self.ports()?;
+        let req = p
+            .handshake
+            .loan_slice_uninit(0)
+            .map_err(|e| ProtocolError::ipc("loan the hello", e))?;
+        let mut req = req.write_from_slice(&[]);
+        *req.user_header_mut() = *hello;
+        let pending = req
+            .send()
+            .map_err(|e| ProtocolError::ipc("send the hello", e))?;
+        p.notifier
+            .notify()
+            .map_err(|e| ProtocolError::ipc("notify the structure", e))?;
+        let during = " while waiting for the handshake";
+        let deadline = Instant::now() + self.base.cfg.connect_timeout;
+        let servers = || p.handshake_service.dynamic_config().number_of_servers();
+        let got = self.base.wait(
+            &p.node,
+            &p.listener,
+            Some(deadline),
+            during,
+            &servers,
+            &mut || match pending.receive() {
+                Ok(Some(r)) => Ok(Some((*r.user_header(), r.payload().to_vec()))),
+                Ok(None) => Ok(None),
+                Err(e) => Err(ProtocolError::ipc("receive the handshake", e)),
+            },
+        )?;
+        match got {
+            Waited::Got(r) => Ok(r),
+            Waited::TimedOut => Err(ProtocolError::ConnectTimeout {
+                what: format!("{} did not answer the hello", self.base.peer_name()),
+                timeout: self.base.cfg.connect_timeout,
+            }),
+        }
+    }
+
+    fn exchange(
+        &mut self,
+        header: &StepRequestHeader,
+        loads: &[f64],
+        on_reply: &mut ReplyHandler<'_>,
+    ) -> Result<(), ProtocolError> {
+        let p = self.ports()?;
+        let req = p.step.loan_slice_uninit(loads.len()).map_err(|e| {
+            ProtocolError::ipc(format!("loan a request of {} values", loads.len()), e)
+        })?;
+        let mut req = req.write_from_slice(loads);
+        *req.user_header_mut() = *header;
+        let pending = req
+            .send()
+            .map_err(|e| ProtocolError::ipc("send the step request", e))?;
+        p.notifier
+            .notify()
+            .map_err(|e| ProtocolError::ipc("notify the structure", e))?;
+        let during = format!(
+            " while waiting for the reply to step {} iteration {}",
+            header.step, header.iteration
+        );
+        let deadline = Instant::now() + self.base.cfg.step_timeout;
+        let servers = || p.step_service.dynamic_config().number_of_servers();
+        let got = self.base.wait(
+            &p.node,
+            &p.listener,
+            Some(deadline),
+            &during,
+            &servers,
+            &mut || {
+                pending
+                    .receive()
+                    .map_err(|e| ProtocolError::ipc("receive the step reply", e))
+            },
+        )?;
+        match got {
+            Waited::Got(r) => on_reply(r.user_header(), r.payload()),
+            Waited::TimedOut => Err(ProtocolError::StepTimeout {
+                peer: self.base.peer_name(),
+                step: header.step,
+                iteration: header.iteration,
+                timeout: self.base.cfg.step_timeout,
+            }),
+        }
+    }
+
+    fn peer(&self) -> String {
+        self.base.peer_name()
+    }
+}
+
+impl Drop for IpcClientTransport {
+    fn drop(&mut self) {
+        if self.ports.take().is_some() {
+            self.base.remove_domain(Duration::from_millis(500));
+        }
+    }
+}
+
+struct ServerPorts {
+    step: StepServer,
+    handshake: HandshakeServer,
+    notifier: Notifier<ipc::Service>,
+    listener: Listener<ipc::Service>,
+    step_service: StepService,
+    _handshake_service: HandshakeService,
+    _wake_structure: event::PortFactory<ipc::Service>,
+    wake_fluid: event::PortFactory<ipc::Service>,
+    node: Node<ipc::Service>,
+}
+
+/// The structure's iceoryx2 transport (not `Send`: create it in the thread that uses it).
+pub struct IpcServerTransport {
+    base: Base,
+    ports: Option<ServerPorts>,
+}
+
+impl IpcServerTransport {
+    /// Creates this process's node in the run's domain, the run's services, the servers and
+    /// the wake-up ports; the fluid may connect from then on.
+    pub fn create(cfg: &IpcConfig) -> Result<Self, ProtocolError> {
+        cfg.check()?;
+        let iox = cfg.iceoryx_config()?;
+        let names = cfg.service_names();
+        let node = create_node(cfg, &iox, "bubblefsi-structure")?;
+        let step_service = open_step_service(&node, &names.step)?;
+        let handshake_service = open_handshake_service(&node, &names.handshake)?;
+        let wake_structure = open_event_service(&node, &names.wake_structure)?;
+        let wake_fluid = open_event_service(&node, &names.wake_fluid)?;
+        let step = step_service
+            .server_builder()
+            .initial_max_slice_len(cfg.initial_max_values.max(1))
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_responses_per_request(2)
+            .create()
+            .map_err(|e| ProtocolError::ipc(format!("create the server of '{}'", names.step), e))?;
+        let handshake = handshake_service
+            .server_builder()
+            .initial_max_slice_len(4096)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .max_loaned_responses_per_request(2)
+            .create()
+            .map_err(|e| {
+                ProtocolError::ipc(format!("create the server of '{}'", names.handshake), e)
+            })?;
+        let notifier = wake_fluid
+            .notifier_builder()
+            .default_event_id(EventId::new(wire::EVENT_RESPONSE_SENT))
+            .create()
+            .map_err(|e| {
+                ProtocolError::ipc(format!("create a notifier of '{}'", names.wake_fluid), e)
+            })?;
+        let listener = wake_structure.listener_builder().create().map_err(|e| {
+            ProtocolError::ipc(
+                format!("create a listener of '{}'", names.wake_structure),
+                e,
+            )
+        })?;
+        Ok(Self {
+            base: Base {
+                cfg: cfg.clone(),
+                iox,
+                peer: None,
+                role_of_peer: "fluid",
+            },
+            ports: Some(ServerPorts {
+                step,
+                handshake,
+                notifier,
+                listener,
+                step_service,
+                _handshake_service: handshake_service,
+                _wake_structure: wake_structure,
+                wake_fluid,
+                node,
+            }),
+        })
+    }
+
+    fn ports(&self) -> Result<&ServerPorts, ProtocolError> {
+        self.ports.as_ref().ok_or(ProtocolError::ShutDown)
+    }
+}
+
+struct IpcResponder<'a> {
+    active: &'a iceoryx2::active_request::ActiveRequest<
+        ipc::Service,
+        [f64],
+        StepRequestHeader,
+        [f64],
+        StepReplyHeader,
+    >,
+    notifier: &'a Notifier<ipc::Service>,
+}
+
+impl Responder for IpcResponder<'_> {
+    fn reply(
+        &mut self,
+        header: &StepReplyHeader,
+        len: usize,
+        fill: &mut dyn FnMut(&mut [f64]) -> bool,
+    ) -> Result<bool, ProtocolError> {
+        let mut resp = self
+            .active
+            .loan_slice_uninit(len)
+            .map_err(|e| ProtocolError::ipc(format!("loan a reply of {len} values"), e))?;
+        *resp.user_header_mut() = *header;
+        let buf = resp.payload_mut();
+        // SAFETY: the chunk is shared memory mapped from the OS, so its bytes are initialised
+        // (zero or an earlier message), and every bit pattern is a valid f64.
+        let buf: &mut [f64] =
+            unsafe { &mut *(buf as *mut [std::mem::MaybeUninit<f64>] as *mut [f64]) };
+        if !fill(buf) {
+            return Ok(false);
+        }
+        // SAFETY: as above, and `fill` wrote the values.
+        let resp = unsafe { resp.assume_init() };
+        resp.send()
+            .map_err(|e| ProtocolError::ipc("send the reply", e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| ProtocolError::ipc("notify the fluid", e))?;
+        Ok(true)
+    }
+}
+
+impl ServerTransport for IpcServerTransport {
+    fn handshake(
+        &mut self,
+        respond: &mut dyn FnMut(&HandshakeHeader) -> (HandshakeHeader, Vec<u8>),
+    ) -> Result<(), ProtocolError> {
+        let names = self.base.cfg.service_names();
+        let timeout = self.base.cfg.connect_timeout;
+        let deadline = Instant::now() + timeout;
+        let active = {
+            let p = self.ports()?;
+            let no_peer_yet = || 1usize;
+            let got = self.base.wait(
+                &p.node,
+                &p.listener,
+                Some(deadline),
+                " while waiting for the hello",
+                &no_peer_yet,
+                &mut || {
+                    p.handshake
+                        .receive()
+                        .map_err(|e| ProtocolError::ipc("receive the hello", e))
+                },
+            )?;
+            match got {
+                Waited::Got(a) => a,
+                Waited::TimedOut => {
+                    return Err(ProtocolError::ConnectTimeout {
+                        what: format!(
+                            "no fluid client sent a hello on '{}' in domain '{}'",
+                            names.handshake, self.base.cfg.prefix
+                        ),
+                        timeout,
+                    })
+                }
+            }
+        };
+        // Identify the fluid by its client on the step service (created before the hello).
+        let p = self.ports.as_ref().ok_or(ProtocolError::ShutDown)?;
+        Base::wait_for(
+            timeout,
+            &format!("the fluid opened no client on '{}'", names.step),
+            &mut || p.step_service.dynamic_config().number_of_clients() >= 1,
+        )?;
+        let mut id = None;
+        p.step_service.dynamic_config().list_clients(|d| {
+            id = Some(d.node_id);
+            CallbackProgression::Stop
+        });
+        if let Some(id) = id {
+            let description = describe("fluid", id, &self.base.iox);
+            self.base.peer = Some(Peer { id, description });
+        }
+        // The first wake-up must find the fluid's listener.
+        Base::wait_for(
+            timeout,
+            &format!("the fluid opened no listener on '{}'", names.wake_fluid),
+            &mut || p.wake_fluid.dynamic_config().number_of_listeners() >= 1,
+        )?;
+        let (header, bytes) = respond(active.user_header());
+        let resp = active.loan_slice_uninit(bytes.len()).map_err(|e| {
+            ProtocolError::ipc(format!("loan a handshake of {} bytes", bytes.len()), e)
+        })?;
+        let mut resp = resp.write_from_slice(&bytes);
+        *resp.user_header_mut() = header;
+        resp.send()
+            .map_err(|e| ProtocolError::ipc("send the handshake", e))?;
+        p.notifier
+            .notify()
+            .map_err(|e| ProtocolError::ipc("notify the fluid", e))?;
+        Ok(())
+    }
+
+    fn serve_step(&mut self, handle: &mut RequestHandler<'_>) -> Result<(), ProtocolError> {
+        let p = self.ports()?;
+        let deadline = self.base.cfg.idle_timeout.map(|t| Instant::now() + t);
+        let clients = || p.step_service.dynamic_config().number_of_clients();
+        let got = self.base.wait(
+            &p.node,
+            &p.listener,
+            deadline,
+            " while waiting for the next request",
+            &clients,
+            &mut || {
+                p.step
+                    .receive()
+                    .map_err(|e| ProtocolError::ipc("receive a step request", e))
+            },
+        )?;
+        let active = match got {
+            Waited::Got(a) => a,
+            Waited::TimedOut => {
+                return Err(ProtocolError::IdleTimeout {
+                    peer: self.base.peer_name(),
+                    timeout: self.base.cfg.idle_timeout.unwrap_or_default(),
+                })
+            }
+        };
+        let mut responder = IpcResponder {
+            active: &active,
+            notifier: &p.notifier,
+        };
+        handle(active.user_header(), active.payload(), &mut responder)
+    }
+
+    fn peer(&self) -> String {
+        self.base.peer_name()
+    }
+}
+
+impl Drop for IpcServerTransport {
+    fn drop(&mut self) {
+        if self.ports.take().is_some() {
+            self.base.remove_domain(Duration::from_millis(100));
+        }
+    }
+}

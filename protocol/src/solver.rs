@@ -1,0 +1,379 @@
+//! What a structure solver implements, and the server-side message handling shared by every
+//! transport ([`ServerCore`]): version check, request validation, checkpoint flags, error
+//! replies.
+
+use crate::error::ProtocolError;
+use crate::transport::Responder;
+use crate::wire::{self, HandshakeHeader, LoadKind, StepFlags, StepReplyHeader, StepRequestHeader};
+use crate::{codec, Handshake, WettedSurface, CAP_ACCELERATIONS, PROTOCOL_VERSION};
+
+/// Error a solver returns; its text travels to the fluid in an error reply.
+pub type SolverError = Box<dyn std::error::Error + Send + Sync>;
+
+/// The inputs of one advance.
+#[derive(Clone, Copy, Debug)]
+pub struct StepInput<'a> {
+    /// Time-step (coupling window) index.
+    pub step: u64,
+    /// Time at the start of the step, s.
+    pub time: f64,
+    /// Step length, s.
+    pub dt: f64,
+    /// Coupling iteration within the step.
+    pub iteration: u32,
+    /// The request's flags (checkpoint flags are already applied when `advance` runs).
+    pub flags: StepFlags,
+    /// Pressures or tractions.
+    pub load_kind: LoadKind,
+    /// `components` values per wetted node, in wetted-node order, Pa.
+    pub loads: &'a [f64],
+    /// Values per node in `loads`.
+    pub components: usize,
+}
+
+/// Where a solver writes its kinematics at the end of the step: `dimension` values per wetted
+/// node, in wetted-node order (SI). Every value must be written; the buffers may hold the
+/// previous step's values.
+#[derive(Debug)]
+pub struct Kinematics<'a> {
+    /// Displacements from the reference configuration, m.
+    pub displacements: &'a mut [f64],
+    /// Velocities, m/s.
+    pub velocities: &'a mut [f64],
+    /// Accelerations, m/s^2, if the solver provides them.
+    pub accelerations: Option<&'a mut [f64]>,
+}
+
+/// A structure solver that serves the fluid: implement this and call [`crate::serve`].
+pub trait StructureSolver {
+    /// The wetted surface (mesh, node mapping); asked once, before the handshake.
+    fn wetted_surface(&self) -> WettedSurface;
+
+    /// Whether every reply carries accelerations (announced as [`CAP_ACCELERATIONS`]).
+    fn provides_accelerations(&self) -> bool {
+        false
+    }
+
+    /// Extra capability flags for the handshake ([`crate::CAP_CHECKPOINT`],
+    /// [`crate::CAP_TRACTIONS`], ...).
+    fn capabilities(&self) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// Advances the structure by `input.dt` under `input.loads` from its current state and
+    /// writes the state at the end of the step.
+    fn advance(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError>;
+
+    /// Saves the current state (the start of a coupling window).
+    fn checkpoint(&mut self) -> Result<(), SolverError>;
+
+    /// Returns to the last saved state (to repeat the window with new loads).
+    fn restore(&mut self) -> Result<(), SolverError>;
+
+    /// The previous result (step `step`) was accepted; commit it (write output). Default:
+    /// nothing.
+    fn converged(&mut self, step: u64) -> Result<(), SolverError> {
+        let _ = step;
+        Ok(())
+    }
+}
+
+/// What the server loop does after a message.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Control {
+    /// Wait for the next request.
+    Continue,
+    /// The fluid asked to shut down; the acknowledgement was sent.
+    Shutdown,
+}
+
+/// The server-side protocol logic around a [`StructureSolver`], independent of the transport.
+pub struct ServerCore<S> {
+    solver: S,
+    surface: WettedSurface,
+    accelerations: bool,
+    capabilities: Vec<String>,
+    have_checkpoint: bool,
+    last_converged: Option<u64>,
+    steps_served: u64,
+    last: Option<(u64, u32)>,
+}
+
+impl<S: StructureSolver> ServerCore<S> {
+    /// Asks the solver for its surface and checks it.
+    pub fn new(solver: S) -> Result<Self, ProtocolError> {
+        let surface = solver.wetted_surface();
+        surface.validate()?;
+        let accelerations = solver.provides_accelerations();
+        let mut capabilities = solver.capabilities();
+        if accelerations && !capabilities.iter().any(|c| c == CAP_ACCELERATIONS) {
+            capabilities.push(CAP_ACCELERATIONS.to_string());
+        }
+        Ok(Self {
+            solver,
+            surface,
+            accelerations,
+            capabilities,
+            have_checkpoint: false,
+            last_converged: None,
+            steps_served: 0,
+            last: None,
+        })
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &S {
+        &self.solver
+    }
+
+    /// Gives the solver back.
+    pub fn into_solver(self) -> S {
+        self.solver
+    }
+
+    /// Number of step requests answered with kinematics.
+    pub fn steps_served(&self) -> u64 {
+        self.steps_served
+    }
+
+    /// The handshake this server sends.
+    pub fn handshake_message(&self) -> Handshake {
+        Handshake {
+            protocol_version: PROTOCOL_VERSION,
+            capabilities: self.capabilities.clone(),
+            surface: self.surface.clone(),
+        }
+    }
+
+    /// Answers a hello: the handshake header and encoded bytes (sent whatever the fluid's
+    /// version, so that the fluid can report a mismatch with both versions).
+    pub fn answer_hello(&self, _hello: &HandshakeHeader) -> (HandshakeHeader, Vec<u8>) {
+        let bytes = codec::encode_handshake(&self.handshake_message())
+            .expect("encoding a handshake into memory cannot fail");
+        (
+            HandshakeHeader {
+                magic: wire::MAGIC,
+                protocol_version: PROTOCOL_VERSION,
+                len: bytes.len() as u64,
+            },
+            bytes,
+        )
+    }
+
+    /// Checks the fluid's hello; an error means the server must stop after answering.
+    pub fn check_hello(&self, hello: &HandshakeHeader, peer: &str) -> Result<(), ProtocolError> {
+        if hello.magic != wire::MAGIC {
+            return Err(ProtocolError::Malformed(format!(
+                "hello from {peer} has magic {:#x}, not {:#x}",
+                hello.magic,
+                wire::MAGIC
+            )));
+        }
+        if hello.protocol_version != PROTOCOL_VERSION {
+            return Err(ProtocolError::VersionMismatch {
+                ours: PROTOCOL_VERSION,
+                theirs: hello.protocol_version,
+                peer: peer.to_string(),
+            });
+        }
+        Ok(())
+    }
+
+    fn reply_header(&self, h: &StepRequestHeader, status: u32) -> StepReplyHeader {
+        StepReplyHeader {
+            magic: wire::MAGIC,
+            status,
+            step: h.step,
+            iteration: h.iteration,
+            fields: 0,
+            components: self.surface.geometry.dimension() as u32,
+            protocol_version: PROTOCOL_VERSION,
+            len: 0,
+            message_len: 0,
+        }
+    }
+
+    fn send_error(
+        &self,
+        h: &StepRequestHeader,
+        message: &str,
+        out: &mut dyn Responder,
+    ) -> Result<(), ProtocolError> {
+        let mut rh = self.reply_header(h, wire::STATUS_ERROR);
+        rh.message_len = message.len() as u64;
+        let words = wire::message_words(message.len());
+        rh.len = words as u64;
+        out.reply(&rh, words, &mut |buf| {
+            wire::pack_message(message, buf);
+            true
+        })?;
+        Ok(())
+    }
+
+    /// Checks a request against the handshake; `Err(text)` becomes an error reply.
+    fn check_request(&self, h: &StepRequestHeader, loads: &[f64]) -> Result<LoadKind, String> {
+        if h.magic != wire::MAGIC {
+            return Err(format!("bad magic {:#x}", h.magic));
+        }
+        if h.protocol_version != PROTOCOL_VERSION {
+            return Err(format!(
+                "request of protocol version {}, the structure speaks {PROTOCOL_VERSION}",
+                h.protocol_version
+            ));
+        }
+        let flags = StepFlags(h.flags);
+        if flags.0 & !StepFlags::ALL.0 != 0 {
+            return Err(format!(
+                "unknown flag bits {:#x}",
+                flags.0 & !StepFlags::ALL.0
+            ));
+        }
+        if h.len as usize != loads.len() {
+            return Err(format!(
+                "header announces {} values but the payload holds {}",
+                h.len,
+                loads.len()
+            ));
+        }
+        let kind = LoadKind::from_code(h.load_kind)
+            .ok_or_else(|| format!("unknown load kind {}", h.load_kind))?;
+        if flags.contains(StepFlags::SHUTDOWN) {
+            return Ok(kind);
+        }
+        let n = self.surface.node_count();
+        let c = kind.components(self.surface.geometry.dimension());
+        if h.components as usize != c {
+            return Err(format!(
+                "{kind:?} loads have {c} components per node here, the request says {}",
+                h.components
+            ));
+        }
+        if loads.len() != n * c {
+            return Err(format!(
+                "{} load values for {n} wetted nodes x {c} components (expected {})",
+                loads.len(),
+                n * c
+            ));
+        }
+        if !(h.dt > 0.0 && h.dt.is_finite()) {
+            return Err(format!("dt = {} is not a positive finite time", h.dt));
+        }
+        if flags.contains(StepFlags::RESTORE_CHECKPOINT) && !self.have_checkpoint {
+            return Err("restore-checkpoint requested but no checkpoint was written".into());
+        }
+        if let Some((s, it)) = self.last {
+            let ok = h.step > s || (h.step == s && h.iteration > it);
+            if !ok {
+                return Err(format!(
+                    "step {} iteration {} does not follow step {s} iteration {it}",
+                    h.step, h.iteration
+                ));
+            }
+        }
+        Ok(kind)
+    }
+
+    /// Handles one step request: validation, converged / restore / checkpoint flags, the
+    /// advance, and exactly one reply (kinematics, error or shutdown acknowledgement).
+    /// Solver failures are answered with an error reply and the session goes on; only
+    /// transport failures are returned as errors.
+    pub fn handle_step(
+        &mut self,
+        h: &StepRequestHeader,
+        loads: &[f64],
+        out: &mut dyn Responder,
+    ) -> Result<Control, ProtocolError> {
+        let kind = match self.check_request(h, loads) {
+            Ok(k) => k,
+            Err(text) => {
+                self.send_error(h, &text, out)?;
+                return Ok(Control::Continue);
+            }
+        };
+        let flags = StepFlags(h.flags);
+        let prev = self.last;
+        if flags.contains(StepFlags::CONVERGED) {
+            if let Some((s, _)) = prev {
+                if self.last_converged != Some(s) {
+                    if let Err(e) = self.solver.converged(s) {
+                        self.send_error(h, &format!("converged({s}) failed: {e}"), out)?;
+                        return Ok(Control::Continue);
+                    }
+                    self.last_converged = Some(s);
+                }
+            }
+        }
+        if flags.contains(StepFlags::SHUTDOWN) {
+            let rh = self.reply_header(h, wire::STATUS_SHUTDOWN_ACK);
+            out.reply(&rh, 0, &mut |_| true)?;
+            return Ok(Control::Shutdown);
+        }
+        self.last = Some((h.step, h.iteration));
+        if flags.contains(StepFlags::RESTORE_CHECKPOINT) {
+            if let Err(e) = self.solver.restore() {
+                self.send_error(h, &format!("restore failed: {e}"), out)?;
+                return Ok(Control::Continue);
+            }
+        }
+        if flags.contains(StepFlags::WRITE_CHECKPOINT) {
+            if let Err(e) = self.solver.checkpoint() {
+                self.send_error(h, &format!("checkpoint failed: {e}"), out)?;
+                return Ok(Control::Continue);
+            }
+            self.have_checkpoint = true;
+        }
+        let n = self.surface.node_count();
+        let d = self.surface.geometry.dimension();
+        let block = n * d;
+        let nfields = if self.accelerations { 3 } else { 2 };
+        let mut rh = self.reply_header(h, wire::STATUS_OK);
+        rh.fields = wire::FIELD_DISPLACEMENTS
+            | wire::FIELD_VELOCITIES
+            | if self.accelerations {
+                wire::FIELD_ACCELERATIONS
+            } else {
+                0
+            };
+        rh.len = (nfields * block) as u64;
+        let input = StepInput {
+            step: h.step,
+            time: h.time,
+            dt: h.dt,
+            iteration: h.iteration,
+            flags,
+            load_kind: kind,
+            loads,
+            components: h.components as usize,
+        };
+        let mut failure: Option<SolverError> = None;
+        let solver = &mut self.solver;
+        let accelerations = self.accelerations;
+        let sent = out.reply(&rh, nfields * block, &mut |buf| {
+            let (disp, rest) = buf.split_at_mut(block);
+            let (vel, acc) = rest.split_at_mut(block);
+            let mut k = Kinematics {
+                displacements: disp,
+                velocities: vel,
+                accelerations: if accelerations { Some(acc) } else { None },
+            };
+            match solver.advance(&input, &mut k) {
+                Ok(()) => true,
+                Err(e) => {
+                    failure = Some(e);
+                    false
+                }
+            }
+        })?;
+        if !sent {
+            let e = failure.map_or_else(|| "advance failed".to_string(), |e| e.to_string());
+            self.send_error(h, &format!("advance failed: {e}"), out)?;
+            return Ok(Control::Continue);
+        }
+        self.steps_served += 1;
+        Ok(Control::Continue)
+    }
+}
