@@ -163,7 +163,7 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
     for q in &names {
         let _ = write!(csv, ",{q},rel_error_{q},order_{q}");
     }
-    csv += ",max_radius_error_m\n";
+    csv += ",max_radius_error_m,order_max_radius_error\n";
     let mut series: Vec<Series> = names
         .iter()
         .map(|q| Series {
@@ -183,7 +183,7 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
             "{i},{},{:e},{:.6},{},{reference_name}",
             row.segments, row.tolerance, row.wall_s, row.steps
         );
-        for (k, q) in names.iter().enumerate() {
+        for k in 0..names.len() {
             let e = rel(row.values[k], reference[k]);
             let order = if i > 0 {
                 let prev = &rows[i - 1];
@@ -204,17 +204,31 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
                 f(e),
                 order.map(|o| format!("{o:.3}")).unwrap_or_default()
             );
-            let _ = q;
             if let Some(e) = e.filter(|e| *e > 0.0) {
                 series[k].points.push((row.wall_s, e));
             }
         }
+        let radius_order = match (
+            i.checked_sub(1).and_then(|p| rows[p].radius_error),
+            row.radius_error,
+        ) {
+            (Some(a), Some(b)) if a > 0.0 && b > 0.0 => {
+                Some((a / b).ln() / (row.segments as f64 / rows[i - 1].segments as f64).ln())
+            }
+            _ => None,
+        };
+        if let Some(o) = radius_order {
+            tracing::info!(
+                "level {i}: max |R_eq - R_RP| falls at order {o:.2} in the bubble segments"
+            );
+        }
         let _ = writeln!(
             csv,
-            ",{}",
+            ",{},{}",
             row.radius_error
                 .map(|v| format!("{v:e}"))
-                .unwrap_or_default()
+                .unwrap_or_default(),
+            radius_order.map(|o| format!("{o:.3}")).unwrap_or_default()
         );
         if let Some(e) = row.radius_error {
             radius_series.points.push((row.wall_s, e / s.length_m));
