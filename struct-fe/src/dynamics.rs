@@ -1,0 +1,481 @@
+//! Implicit time integration of `M a + C' v + K u = f(t)`: Newmark (average acceleration),
+//! HHT-alpha and generalised-alpha (Chung & Hulbert 1993) as one one-step family, with the
+//! time step chosen by the caller at every step.
+//!
+//! The balance is enforced at `t_{n+1-alpha_f}` for the internal and external forces and at
+//! `t_{n+1-alpha_m}` for inertia, with Newmark's updates
+//! `u1 = u0 + dt v0 + dt^2 ((1/2 - beta) a0 + beta a1)`, `v1 = v0 + dt ((1 - gamma) a0 + gamma a1)`.
+//! The unknown is the correction to the predictor, solved with the effective matrix
+//! `(1 - alpha_m)/(beta dt^2) M + (1 - alpha_f) gamma/(beta dt) C + (1 - alpha_f) K`, which is
+//! refactorised (numerically only; the symbolic analysis is shared) only when dt changes.
+
+use crate::error::{Result, StructError};
+use crate::model::{Model, WettedSurface};
+use crate::sparse::{dot, Factorisation};
+use crate::StructureSolver;
+
+/// The integrator family member.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum TimeScheme {
+    /// Newmark beta = 1/4, gamma = 1/2: no numerical dissipation, energy conserving.
+    AverageAcceleration,
+    /// HHT-alpha, `alpha` in [-1/3, 0] (0 is average acceleration).
+    Hht { alpha: f64 },
+    /// Generalised-alpha with the spectral radius at infinite frequency `rho_inf` in [0, 1].
+    GeneralizedAlpha { rho_inf: f64 },
+}
+
+/// Parameters of the family: balance at `n+1-alpha_f` (forces) and `n+1-alpha_m` (inertia).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SchemeParameters {
+    pub alpha_m: f64,
+    pub alpha_f: f64,
+    pub beta: f64,
+    pub gamma: f64,
+}
+
+impl TimeScheme {
+    /// The parameters (formulas of ../shared/references/structures.md section 3).
+    pub fn parameters(&self) -> Result<SchemeParameters> {
+        match *self {
+            TimeScheme::AverageAcceleration => Ok(SchemeParameters {
+                alpha_m: 0.0,
+                alpha_f: 0.0,
+                beta: 0.25,
+                gamma: 0.5,
+            }),
+            TimeScheme::Hht { alpha } => {
+                if !(-1.0 / 3.0..=0.0).contains(&alpha) {
+                    return Err(StructError::InvalidScheme(format!(
+                        "HHT alpha = {alpha} must lie in [-1/3, 0]"
+                    )));
+                }
+                Ok(SchemeParameters {
+                    alpha_m: 0.0,
+                    alpha_f: -alpha,
+                    beta: (1.0 - alpha).powi(2) / 4.0,
+                    gamma: (1.0 - 2.0 * alpha) / 2.0,
+                })
+            }
+            TimeScheme::GeneralizedAlpha { rho_inf } => {
+                if !(0.0..=1.0).contains(&rho_inf) {
+                    return Err(StructError::InvalidScheme(format!(
+                        "generalised-alpha spectral radius rho_inf = {rho_inf} must lie in [0, 1]"
+                    )));
+                }
+                let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+                let alpha_f = rho_inf / (rho_inf + 1.0);
+                Ok(SchemeParameters {
+                    alpha_m,
+                    alpha_f,
+                    gamma: 0.5 - alpha_m + alpha_f,
+                    beta: (1.0 - alpha_m + alpha_f).powi(2) / 4.0,
+                })
+            }
+        }
+    }
+}
+
+/// Displacement, velocity, acceleration (equation space).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Kinematics {
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+}
+
+/// A linear second-order system as the stepping algorithm sees it.
+pub trait SecondOrderSystem {
+    fn size(&self) -> usize;
+    fn mul_mass(&self, x: &[f64], y: &mut [f64]);
+    fn mul_damping(&self, x: &[f64], y: &mut [f64]);
+    fn mul_stiffness(&self, x: &[f64], y: &mut [f64]);
+    /// Solves `(c_m M + c_c C + c_k K) x = rhs` in place; `dt` identifies the coefficients.
+    fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> Result<()>;
+}
+
+/// One step of the family: state at t_n, loads at t_n and t_{n+1}.
+pub fn step<S: SecondOrderSystem>(
+    sys: &mut S,
+    p: &SchemeParameters,
+    dt: f64,
+    s0: &Kinematics,
+    f0: &[f64],
+    f1: &[f64],
+) -> Result<Kinematics> {
+    let n = sys.size();
+    let SchemeParameters {
+        alpha_m: am,
+        alpha_f: af,
+        beta,
+        gamma,
+    } = *p;
+    let mut u_pred = vec![0.0; n];
+    let mut v_pred = vec![0.0; n];
+    for i in 0..n {
+        u_pred[i] = s0.u[i] + dt * s0.v[i] + dt * dt * (0.5 - beta) * s0.a[i];
+        v_pred[i] = s0.v[i] + dt * (1.0 - gamma) * s0.a[i];
+    }
+    let mut tmp = vec![0.0; n];
+    let mut rhs: Vec<f64> = (0..n).map(|i| (1.0 - af) * f1[i] + af * f0[i]).collect();
+    // inertia at n+1-alpha_m: only the alpha_m a_n part is known
+    if am != 0.0 {
+        sys.mul_mass(&s0.a, &mut tmp);
+        rhs.iter_mut().zip(&tmp).for_each(|(r, t)| *r -= am * t);
+    }
+    let vx: Vec<f64> = (0..n)
+        .map(|i| (1.0 - af) * v_pred[i] + af * s0.v[i])
+        .collect();
+    sys.mul_damping(&vx, &mut tmp);
+    rhs.iter_mut().zip(&tmp).for_each(|(r, t)| *r -= t);
+    let ux: Vec<f64> = (0..n)
+        .map(|i| (1.0 - af) * u_pred[i] + af * s0.u[i])
+        .collect();
+    sys.mul_stiffness(&ux, &mut tmp);
+    rhs.iter_mut().zip(&tmp).for_each(|(r, t)| *r -= t);
+    let c = [
+        (1.0 - am) / (beta * dt * dt),
+        (1.0 - af) * gamma / (beta * dt),
+        1.0 - af,
+    ];
+    sys.solve_effective(dt, c, &mut rhs)?;
+    let delta = rhs;
+    let mut s1 = Kinematics {
+        u: u_pred,
+        v: v_pred,
+        a: vec![0.0; n],
+    };
+    for i in 0..n {
+        s1.u[i] += delta[i];
+        s1.a[i] = delta[i] / (beta * dt * dt);
+        s1.v[i] += gamma * dt * s1.a[i];
+    }
+    Ok(s1)
+}
+
+/// Cached effective factorisation with the Woodbury data of the damping correction.
+struct EffectiveFactor {
+    dt: f64,
+    factor: Factorisation,
+    /// A^{-1} U for the low-rank damping correction columns.
+    y: Vec<Vec<f64>>,
+    /// LU of I + c_c S U' A^{-1} U.
+    small: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
+    c_c: f64,
+}
+
+/// The assembled model seen as a second-order system, with the factorisation cache.
+pub struct SparseSystem {
+    pub model: Model,
+    cache: Option<EffectiveFactor>,
+    /// Number of numeric factorisations of the effective matrix so far.
+    pub refactorisations: usize,
+}
+
+impl SparseSystem {
+    pub fn new(model: Model) -> Self {
+        SparseSystem {
+            model,
+            cache: None,
+            refactorisations: 0,
+        }
+    }
+}
+
+impl SecondOrderSystem for SparseSystem {
+    fn size(&self) -> usize {
+        self.model.equations()
+    }
+    fn mul_mass(&self, x: &[f64], y: &mut [f64]) {
+        self.model.pattern.mul(&self.model.mass, x, y)
+    }
+    fn mul_damping(&self, x: &[f64], y: &mut [f64]) {
+        self.model.damping_mul(x, y)
+    }
+    fn mul_stiffness(&self, x: &[f64], y: &mut [f64]) {
+        self.model.pattern.mul(&self.model.stiffness, x, y)
+    }
+    fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> Result<()> {
+        if self.cache.as_ref().is_none_or(|f| f.dt != dt) {
+            let m = &self.model;
+            let vals: Vec<f64> = (0..m.mass.len())
+                .map(|i| c[0] * m.mass[i] + c[1] * m.damping[i] + c[2] * m.stiffness[i])
+                .collect();
+            let factor = m.pattern.factorise(&vals, "effective matrix")?;
+            let cols = &m.damping_correction.columns;
+            let y: Vec<Vec<f64>> = cols
+                .iter()
+                .map(|u| {
+                    let mut x = u.clone();
+                    factor.solve_in_place(&mut x);
+                    x
+                })
+                .collect();
+            let small = if cols.is_empty() {
+                None
+            } else {
+                let k = cols.len();
+                let uty = nalgebra::DMatrix::from_fn(k, k, |i, j| dot(&cols[i], &y[j]));
+                let q = nalgebra::DMatrix::identity(k, k) + &m.damping_correction.s * uty * c[1];
+                Some(q.lu())
+            };
+            self.cache = Some(EffectiveFactor {
+                dt,
+                factor,
+                y,
+                small,
+                c_c: c[1],
+            });
+            self.refactorisations += 1;
+        }
+        let f = self.cache.as_ref().expect("factorised above");
+        f.factor.solve_in_place(rhs);
+        if let Some(lu) = &f.small {
+            let cols = &self.model.damping_correction.columns;
+            let z = nalgebra::DVector::from_iterator(cols.len(), cols.iter().map(|u| dot(u, rhs)));
+            let sz = &self.model.damping_correction.s * z * f.c_c;
+            let t = lu.solve(&sz).ok_or(StructError::Factorisation {
+                matrix: "damping correction (Woodbury)",
+                detail: "singular capacitance matrix".into(),
+            })?;
+            for (yk, tk) in f.y.iter().zip(t.iter()) {
+                for (r, yi) in rhs.iter_mut().zip(yk) {
+                    *r -= tk * yi;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Energy bookkeeping (J). `residual_j` is zero for average acceleration (exact discrete
+/// balance) and measures the numerical dissipation of the dissipative schemes.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EnergyBalance {
+    pub kinetic_j: f64,
+    pub strain_j: f64,
+    /// Work of the external forces since the start (trapezoidal in force, exact for linear
+    /// load variation within a step).
+    pub external_work_j: f64,
+    /// Energy dissipated by Rayleigh damping since the start.
+    pub damping_dissipation_j: f64,
+    /// Kinetic + strain energy at the start.
+    pub initial_j: f64,
+}
+
+impl EnergyBalance {
+    /// kinetic + strain - initial - external work + damping dissipation.
+    pub fn residual_j(&self) -> f64 {
+        self.kinetic_j + self.strain_j - self.initial_j - self.external_work_j
+            + self.damping_dissipation_j
+    }
+}
+
+/// How the transient run starts.
+#[derive(Clone, Debug, PartialEq)]
+pub enum InitialState {
+    /// u = 0, v = 0, a from the initial load (consistent initial acceleration).
+    Rest,
+    /// Static equilibrium under the initial load (constant pressures plus the initial wetted
+    /// pressures): u = K^-1 f0, v = 0, a consistent (zero up to round-off).
+    StaticEquilibrium,
+    /// Given nodal displacements and velocities (r, z); a consistent.
+    Given {
+        displacement_m: Vec<[f64; 2]>,
+        velocity_m_s: Vec<[f64; 2]>,
+    },
+}
+
+/// Motion of the wetted nodes at the end of a step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepState {
+    pub time_s: f64,
+    pub displacement_m: Vec<[f64; 2]>,
+    pub velocity_m_s: Vec<[f64; 2]>,
+    pub acceleration_m_s2: Vec<[f64; 2]>,
+}
+
+#[derive(Clone, Debug)]
+struct State {
+    time_s: f64,
+    kin: Kinematics,
+    force: Vec<f64>,
+    energy: EnergyBalance,
+    steps: usize,
+}
+
+/// Transient solver over an assembled model; implements [`StructureSolver`].
+pub struct TransientSolver {
+    sys: SparseSystem,
+    params: SchemeParameters,
+    state: State,
+    saved: Option<State>,
+}
+
+impl TransientSolver {
+    /// Sets up the run at t = 0 under the initial wetted pressures (Pa, one per wetted node;
+    /// empty when the model has no wetted surface).
+    pub fn new(
+        model: Model,
+        scheme: TimeScheme,
+        initial_pressures_pa: &[f64],
+        initial: InitialState,
+    ) -> Result<Self> {
+        let params = scheme.parameters()?;
+        let f0 = model.load(initial_pressures_pa)?;
+        let n = model.equations();
+        let (u, v) = match initial {
+            InitialState::Rest => (vec![0.0; n], vec![0.0; n]),
+            InitialState::StaticEquilibrium => (model.static_solve(&f0)?, vec![0.0; n]),
+            InitialState::Given {
+                displacement_m,
+                velocity_m_s,
+            } => (
+                model.restrict(&displacement_m),
+                model.restrict(&velocity_m_s),
+            ),
+        };
+        let mut sys = SparseSystem::new(model);
+        let a = consistent_acceleration(&mut sys, &u, &v, &f0)?;
+        let kin = Kinematics { u, v, a };
+        let mut energy = EnergyBalance::default();
+        let (ke, se) = energies(&sys, &kin);
+        energy.kinetic_j = ke;
+        energy.strain_j = se;
+        energy.initial_j = ke + se;
+        Ok(TransientSolver {
+            sys,
+            params,
+            state: State {
+                time_s: 0.0,
+                kin,
+                force: f0,
+                energy,
+                steps: 0,
+            },
+            saved: None,
+        })
+    }
+
+    pub fn model(&self) -> &Model {
+        &self.sys.model
+    }
+    pub fn time_s(&self) -> f64 {
+        self.state.time_s
+    }
+    pub fn steps(&self) -> usize {
+        self.state.steps
+    }
+    pub fn energy(&self) -> EnergyBalance {
+        self.state.energy
+    }
+    /// Numeric factorisations of the effective matrix so far (one per distinct dt sequence).
+    pub fn refactorisations(&self) -> usize {
+        self.sys.refactorisations
+    }
+    pub fn kinematics(&self) -> &Kinematics {
+        &self.state.kin
+    }
+    pub fn nodal_displacements_m(&self) -> Vec<[f64; 2]> {
+        self.sys.model.expand(&self.state.kin.u)
+    }
+    pub fn nodal_velocities_m_s(&self) -> Vec<[f64; 2]> {
+        self.sys.model.expand(&self.state.kin.v)
+    }
+    /// Element-centre stresses (Pa).
+    pub fn element_stresses_pa(&self) -> Vec<[f64; 4]> {
+        self.sys
+            .model
+            .element_stresses(&self.nodal_displacements_m())
+    }
+    /// Displacements (r, z) of chosen structure nodes now (one history row).
+    pub fn probe_displacements_m(&self, nodes: &[usize]) -> Vec<[f64; 2]> {
+        self.sys.model.probe(&self.state.kin.u, nodes)
+    }
+
+    /// Advances by `dt` with the load `f1` (equation space) at the end of the step.
+    pub fn advance_with_load(&mut self, dt: f64, f1: Vec<f64>) -> Result<()> {
+        if !(dt > 0.0 && dt.is_finite()) {
+            return Err(StructError::InvalidTimeStep(dt));
+        }
+        let s0 = &self.state;
+        let k1 = step(&mut self.sys, &self.params, dt, &s0.kin, &s0.force, &f1)?;
+        let n = k1.u.len();
+        let du: Vec<f64> = (0..n).map(|i| k1.u[i] - s0.kin.u[i]).collect();
+        let fbar: Vec<f64> = (0..n).map(|i| 0.5 * (s0.force[i] + f1[i])).collect();
+        let vbar: Vec<f64> = (0..n).map(|i| 0.5 * (s0.kin.v[i] + k1.v[i])).collect();
+        let mut cv = vec![0.0; n];
+        self.sys.mul_damping(&vbar, &mut cv);
+        let mut energy = s0.energy;
+        energy.external_work_j += dot(&du, &fbar);
+        energy.damping_dissipation_j += dot(&du, &cv);
+        let (ke, se) = energies(&self.sys, &k1);
+        energy.kinetic_j = ke;
+        energy.strain_j = se;
+        self.state = State {
+            time_s: s0.time_s + dt,
+            kin: k1,
+            force: f1,
+            energy,
+            steps: s0.steps + 1,
+        };
+        Ok(())
+    }
+
+    fn wetted_state(&self) -> StepState {
+        let m = &self.sys.model;
+        let nodes = &m.wetted.structure_nodes;
+        StepState {
+            time_s: self.state.time_s,
+            displacement_m: m.probe(&self.state.kin.u, nodes),
+            velocity_m_s: m.probe(&self.state.kin.v, nodes),
+            acceleration_m_s2: m.probe(&self.state.kin.a, nodes),
+        }
+    }
+}
+
+fn energies(sys: &SparseSystem, k: &Kinematics) -> (f64, f64) {
+    let m = &sys.model;
+    (
+        0.5 * m.pattern.quadratic_form(&m.mass, &k.v),
+        0.5 * m.pattern.quadratic_form(&m.stiffness, &k.u),
+    )
+}
+
+/// a0 = M^-1 (f0 - C' v0 - K u0).
+fn consistent_acceleration(
+    sys: &mut SparseSystem,
+    u: &[f64],
+    v: &[f64],
+    f0: &[f64],
+) -> Result<Vec<f64>> {
+    let n = u.len();
+    let mut r = f0.to_vec();
+    let mut t = vec![0.0; n];
+    sys.mul_stiffness(u, &mut t);
+    r.iter_mut().zip(&t).for_each(|(a, b)| *a -= b);
+    sys.mul_damping(v, &mut t);
+    r.iter_mut().zip(&t).for_each(|(a, b)| *a -= b);
+    let mf = sys.model.factorise_mass()?;
+    mf.solve_in_place(&mut r);
+    Ok(r)
+}
+
+impl StructureSolver for TransientSolver {
+    fn wetted_surface(&self) -> WettedSurface {
+        self.sys.model.wetted.clone()
+    }
+    fn advance(&mut self, dt: f64, nodal_pressures_pa: &[f64]) -> Result<StepState> {
+        let f1 = self.sys.model.load(nodal_pressures_pa)?;
+        self.advance_with_load(dt, f1)?;
+        Ok(self.wetted_state())
+    }
+    fn checkpoint(&mut self) {
+        self.saved = Some(self.state.clone());
+    }
+    fn restore(&mut self) -> Result<()> {
+        self.state = self.saved.clone().ok_or(StructError::NoCheckpoint)?;
+        Ok(())
+    }
+}

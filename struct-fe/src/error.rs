@@ -1,0 +1,110 @@
+//! Errors of the structure solver: every message names the element, group, node or value at
+//! fault so that a user can find it in the mesh or the case file.
+
+use thiserror::Error;
+
+/// Everything that can go wrong while building or running a structural model.
+#[derive(Debug, Error)]
+pub enum StructError {
+    /// An element whose corner Jacobians change sign (folded, bow-tie) or vanish.
+    #[error("element {element} (mesh tag {tag}) is inverted or degenerate: Jacobian determinant {det_jacobian:.3e} m^2 at its corner {corner}")]
+    InvertedElement {
+        element: usize,
+        tag: usize,
+        corner: usize,
+        det_jacobian: f64,
+    },
+    /// A node left of the symmetry axis.
+    #[error(
+        "node {node} (mesh tag {tag}) has r = {r_m:.6e} m < 0: axisymmetric meshes need x = r >= 0"
+    )]
+    NegativeRadius { node: usize, tag: usize, r_m: f64 },
+    /// An element refers to a node index that does not exist.
+    #[error("element {element} refers to node {node}, but the mesh has {node_count} nodes")]
+    NodeOutOfRange {
+        element: usize,
+        node: usize,
+        node_count: usize,
+    },
+    /// A node that belongs to no element (it would have no stiffness and no mass).
+    #[error("node {node} (mesh tag {tag}) belongs to no element")]
+    OrphanNode { node: usize, tag: usize },
+    /// A named node or edge set that the model asks for is not in the mesh.
+    #[error("the mesh has no group named \"{name}\" (groups present: {available})")]
+    MissingGroup { name: String, available: String },
+    /// An edge of a load or wetted group that is not a side of any element.
+    #[error("edge ({a}, {b}) of group \"{group}\" is not a side of any element")]
+    EdgeNotOnElement { group: String, a: usize, b: usize },
+    /// A material property out of range.
+    #[error("material \"{material}\": {property} = {value:e} is not valid ({requirement})")]
+    InvalidMaterial {
+        material: String,
+        property: &'static str,
+        value: f64,
+        requirement: &'static str,
+    },
+    /// An element refers to a material that was not defined.
+    #[error("element {element} uses material {material}, but only {count} materials are defined")]
+    MissingMaterial {
+        element: usize,
+        material: usize,
+        count: usize,
+    },
+    /// A time-integration parameter out of its stable range.
+    #[error("time integration: {0}")]
+    InvalidScheme(String),
+    /// A time step that is not a positive finite number.
+    #[error("time step dt = {0:e} s is not a positive finite number")]
+    InvalidTimeStep(f64),
+    /// A pressure vector whose length does not match the wetted surface.
+    #[error("{got} nodal pressures given, the wetted surface has {expected} nodes")]
+    PressureLength { expected: usize, got: usize },
+    /// A non-finite nodal pressure.
+    #[error("nodal pressure {index} is {value}: pressures must be finite")]
+    NonFinitePressure { index: usize, value: f64 },
+    /// A static load on a part that can translate freely along the axis.
+    #[error("the model is unconstrained under static load: part {part} (containing node {node}) is free to translate along z and carries a net axial force {net_force_n:.6e} N; fix a z displacement on it")]
+    UnconstrainedStatic {
+        part: usize,
+        node: usize,
+        net_force_n: f64,
+    },
+    /// No free degrees of freedom are left.
+    #[error("every degree of freedom is constrained: nothing to solve")]
+    NoFreeDofs,
+    /// The sparse or dense factorisation failed.
+    #[error("factorisation of the {matrix} failed: {detail}")]
+    Factorisation {
+        matrix: &'static str,
+        detail: String,
+    },
+    /// A model too large for the dense eigen solver.
+    #[error("modal analysis is dense: {dofs} free degrees of freedom exceed the limit of {limit}")]
+    TooLargeForDenseModes { dofs: usize, limit: usize },
+    /// Invalid mesh generator parameters.
+    #[error("mesh generator: {0}")]
+    InvalidGenerator(String),
+    /// A malformed Gmsh file: line number (1-based) and what was expected.
+    #[error("{file}:{line}: {message}")]
+    Gmsh {
+        file: String,
+        line: usize,
+        message: String,
+    },
+    /// A malformed structure case file.
+    #[error("case file: {0}")]
+    Case(String),
+    /// File input or output.
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    /// restore() without a checkpoint.
+    #[error("restore() called without a prior checkpoint()")]
+    NoCheckpoint,
+}
+
+/// Result alias of the crate.
+pub type Result<T> = std::result::Result<T, StructError>;

@@ -1,0 +1,1 @@
+//! File input and output: Gmsh meshes, VTK results, structure case files.

@@ -1,0 +1,640 @@
+//! The assembled structural model: equation numbering with supports, the symmetry axis and
+//! rigid regions; stiffness, mass and Rayleigh damping; wetted surface and pressure loads;
+//! static solutions and stress recovery.
+//!
+//! **Rigid motion of free parts.** The only rigid-body motion of an axisymmetric solid is a
+//! translation along z. For every connected part with no z support ("free part", e.g. a
+//! submerged sphere) the mass-proportional Rayleigh term is projected,
+//! `C' = P' C P` with `P = I - phi phi' M / m` (phi the part's unit axial translation, m its
+//! mass), so that the damping force acts on the velocity relative to the part's rigid motion:
+//! `C' phi = 0` and free rigid translation is never damped. `C'` is the sparse `C` plus a
+//! rank-2 update per free part, handled exactly by Woodbury's identity in the solver.
+
+use crate::element::{self, Formulation, MassMatrix, StressRecovery};
+use crate::error::{Result, StructError};
+use crate::material::Material;
+use crate::mesh::Mesh;
+use crate::sparse::{dot, Factorisation, SymmetricPattern};
+use nalgebra::Matrix4;
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+/// Fixed displacement components on the nodes of a group.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Support {
+    pub group: String,
+    pub fix_r: bool,
+    pub fix_z: bool,
+}
+
+impl Support {
+    /// Both components fixed (clamp; a "fixed rigid" region is a clamp of all its nodes).
+    pub fn clamp(group: &str) -> Self {
+        Support {
+            group: group.into(),
+            fix_r: true,
+            fix_z: true,
+        }
+    }
+    /// Only u_z fixed (simple support, roller).
+    pub fn axial(group: &str) -> Self {
+        Support {
+            group: group.into(),
+            fix_r: false,
+            fix_z: true,
+        }
+    }
+}
+
+/// A uniform pressure held constant on an edge group (for instance a sphere's interior at P_o).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EdgePressure {
+    pub group: String,
+    pub pressure_pa: f64,
+}
+
+/// Everything needed to build a model.
+#[derive(Clone, Debug)]
+pub struct ModelSpec {
+    pub mesh: Mesh,
+    /// Materials, indexed by `Element::material`.
+    pub materials: Vec<Material>,
+    pub formulation: Formulation,
+    pub mass_matrix: MassMatrix,
+    pub supports: Vec<Support>,
+    /// Groups that move as one rigid body (an axial translation: u_r = 0, one shared u_z).
+    /// A group that is also supported in z is a fixed rigid region.
+    pub rigid_regions: Vec<String>,
+    /// Edge group in contact with the liquid.
+    pub wetted_group: Option<String>,
+    /// Constant pressure loads (part of the preload and of every step's load).
+    pub constant_pressures: Vec<EdgePressure>,
+}
+
+impl ModelSpec {
+    /// A spec with only a mesh and materials (default formulation, no supports).
+    pub fn new(mesh: Mesh, materials: Vec<Material>) -> Self {
+        ModelSpec {
+            mesh,
+            materials,
+            formulation: Formulation::default(),
+            mass_matrix: MassMatrix::default(),
+            supports: Vec::new(),
+            rigid_regions: Vec::new(),
+            wetted_group: None,
+            constant_pressures: Vec::new(),
+        }
+    }
+}
+
+/// The surface handed to the fluid.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct WettedSurface {
+    /// Wetted node coordinates (r, z) in metres, in chain order along the meridian.
+    pub nodes_rz_m: Vec<[f64; 2]>,
+    /// Structure node index of each wetted node.
+    pub structure_nodes: Vec<usize>,
+    /// Edges as pairs of wetted-node indices, oriented so that `(-dz, dr) / L` is the outward
+    /// normal of the structure (pointing into the liquid, the fluid's convention).
+    pub edges: Vec<[usize; 2]>,
+}
+
+/// A connected part free to translate along the axis.
+#[derive(Clone, Debug)]
+pub struct FreePart {
+    /// A node of the part (for messages).
+    pub node: usize,
+    /// Equations of the part's axial translation (phi = 1 on them).
+    pub axial_equations: Vec<usize>,
+    pub mass_kg: f64,
+}
+
+/// Symmetric low-rank update `U S U'` (the damping correction of free parts).
+#[derive(Clone, Debug, Default)]
+pub struct LowRank {
+    pub columns: Vec<Vec<f64>>,
+    pub s: nalgebra::DMatrix<f64>,
+}
+
+impl LowRank {
+    /// y += U S U' x.
+    pub fn mul_add(&self, x: &[f64], y: &mut [f64]) {
+        if self.columns.is_empty() {
+            return;
+        }
+        let z = nalgebra::DVector::from_iterator(
+            self.columns.len(),
+            self.columns.iter().map(|c| dot(c, x)),
+        );
+        let t = &self.s * z;
+        for (c, tk) in self.columns.iter().zip(t.iter()) {
+            for (yi, ci) in y.iter_mut().zip(c) {
+                *yi += tk * ci;
+            }
+        }
+    }
+}
+
+/// The assembled model.
+pub struct Model {
+    pub mesh: Mesh,
+    pub materials: Vec<Material>,
+    pub formulation: Formulation,
+    /// Equation of each nodal DOF (`2 node + 0` radial, `+ 1` axial); `None` when fixed.
+    pub dof_equation: Vec<Option<usize>>,
+    pub pattern: SymmetricPattern,
+    pub stiffness: Vec<f64>,
+    pub mass: Vec<f64>,
+    /// Sparse part of the damping matrix, sum over elements of alpha M_e + beta K_e.
+    pub damping: Vec<f64>,
+    /// Correction removing mass-proportional damping of free rigid motion.
+    pub damping_correction: LowRank,
+    pub free_parts: Vec<FreePart>,
+    pub wetted: WettedSurface,
+    /// Nodal force (equation space) per unit wetted pressure: (equation, wetted node, N/Pa).
+    pressure_to_force: Vec<(usize, usize, f64)>,
+    /// Force of the constant pressures (equation space).
+    pub constant_force: Vec<f64>,
+    recovery: Vec<(StressRecovery, Matrix4<f64>)>,
+}
+
+struct UnionFind(Vec<usize>);
+impl UnionFind {
+    fn find(&mut self, mut i: usize) -> usize {
+        while self.0[i] != i {
+            self.0[i] = self.0[self.0[i]];
+            i = self.0[i];
+        }
+        i
+    }
+    fn union(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            self.0[ra] = rb;
+        }
+    }
+}
+
+impl Model {
+    /// Validates the spec and assembles the model.
+    pub fn new(spec: ModelSpec) -> Result<Model> {
+        let ModelSpec {
+            mut mesh,
+            materials,
+            formulation,
+            mass_matrix,
+            supports,
+            rigid_regions,
+            wetted_group,
+            constant_pressures,
+        } = spec;
+        mesh.validate()?;
+        for m in &materials {
+            m.validate()?;
+        }
+        for (e, el) in mesh.elements.iter().enumerate() {
+            if el.material >= materials.len() {
+                return Err(StructError::MissingMaterial {
+                    element: e,
+                    material: el.material,
+                    count: materials.len(),
+                });
+            }
+        }
+        let nn = mesh.nodes_rz_m.len();
+        // --- constraints
+        let mut fixed = vec![false; 2 * nn];
+        let axis_tol = 1e-9 * mesh.length_scale_m();
+        for (i, p) in mesh.nodes_rz_m.iter().enumerate() {
+            if p[0] <= axis_tol {
+                fixed[2 * i] = true; // u_r = 0 on the symmetry axis
+            }
+        }
+        for s in &supports {
+            for n in mesh.group_nodes(&s.group)? {
+                fixed[2 * n] |= s.fix_r;
+                fixed[2 * n + 1] |= s.fix_z;
+            }
+        }
+        let mut uf = UnionFind((0..nn).collect());
+        for el in &mesh.elements {
+            for k in 1..4 {
+                uf.union(el.nodes[0], el.nodes[k]);
+            }
+        }
+        // rigid regions: radial fixed, axial shared (leader = first node)
+        let mut leader: Vec<Option<usize>> = vec![None; nn];
+        for g in &rigid_regions {
+            let nodes = mesh.group_nodes(g)?;
+            let any_z_fixed = nodes.iter().any(|&n| fixed[2 * n + 1]);
+            for &n in &nodes {
+                fixed[2 * n] = true;
+                if any_z_fixed {
+                    fixed[2 * n + 1] = true;
+                } else {
+                    leader[n] = Some(nodes[0]);
+                    uf.union(n, nodes[0]);
+                }
+            }
+        }
+        let mut dof_equation = vec![None; 2 * nn];
+        let mut neq = 0;
+        for n in 0..nn {
+            for c in 0..2 {
+                let dof = 2 * n + c;
+                if fixed[dof] {
+                    continue;
+                }
+                if c == 1 {
+                    if let Some(l) = leader[n] {
+                        if l != n {
+                            continue; // filled below from the leader
+                        }
+                    }
+                }
+                dof_equation[dof] = Some(neq);
+                neq += 1;
+            }
+        }
+        for n in 0..nn {
+            if let Some(l) = leader[n] {
+                dof_equation[2 * n + 1] = dof_equation[2 * l + 1];
+            }
+        }
+        if neq == 0 {
+            return Err(StructError::NoFreeDofs);
+        }
+        // --- element matrices and assembly
+        let mut pairs = Vec::new();
+        let mut kv = Vec::new();
+        let mut mv = Vec::new();
+        let mut cv = Vec::new();
+        let mut recovery = Vec::with_capacity(mesh.elements.len());
+        for e in 0..mesh.elements.len() {
+            let el = &mesh.elements[e];
+            let mat = &materials[el.material];
+            let x = mesh.element_coordinates(e);
+            let d = mat.elasticity_matrix();
+            let (ke, rec) = element::stiffness(&x, &d, formulation, el.is_triangle());
+            let me = element::mass(&x, mat.density_kg_m3, mass_matrix);
+            recovery.push((rec, d));
+            let eqs: Vec<Option<usize>> = (0..8)
+                .map(|k| dof_equation[2 * el.nodes[k / 2] + k % 2])
+                .collect();
+            for p in 0..8 {
+                let Some(ep) = eqs[p] else { continue };
+                for q in 0..8 {
+                    let Some(eq) = eqs[q] else { continue };
+                    if ep >= eq {
+                        pairs.push((ep, eq));
+                        kv.push(ke[(p, q)]);
+                        mv.push(me[(p, q)]);
+                        cv.push(
+                            mat.rayleigh_alpha_per_s * me[(p, q)]
+                                + mat.rayleigh_beta_s * ke[(p, q)],
+                        );
+                    }
+                }
+            }
+        }
+        let pattern = SymmetricPattern::new(neq, &pairs)?;
+        let stiffness = pattern.assemble(&kv)?;
+        let mass = pattern.assemble(&mv)?;
+        let damping = pattern.assemble(&cv)?;
+        drop((pairs, kv, mv, cv));
+        // --- free parts
+        let mut part_z_fixed: HashMap<usize, bool> = HashMap::new();
+        for n in 0..nn {
+            let root = uf.find(n);
+            *part_z_fixed.entry(root).or_insert(false) |= fixed[2 * n + 1];
+        }
+        let mut roots: Vec<usize> = part_z_fixed
+            .iter()
+            .filter(|(_, &f)| !f)
+            .map(|(&r, _)| r)
+            .collect();
+        roots.sort_unstable();
+        let mut free_parts = Vec::new();
+        let mut damping_correction = LowRank::default();
+        let mut corr_blocks = Vec::new();
+        for root in roots {
+            let nodes: Vec<usize> = (0..nn).filter(|&n| uf.find(n) == root).collect();
+            let mut eqs: Vec<usize> = nodes
+                .iter()
+                .filter_map(|&n| dof_equation[2 * n + 1])
+                .collect();
+            eqs.sort_unstable();
+            eqs.dedup();
+            let mut phi = vec![0.0; neq];
+            for &q in &eqs {
+                phi[q] = 1.0;
+            }
+            let mut g = vec![0.0; neq];
+            pattern.mul(&mass, &phi, &mut g);
+            let m = dot(&phi, &g);
+            let mut w = vec![0.0; neq];
+            pattern.mul(&damping, &phi, &mut w);
+            let c = dot(&phi, &w);
+            if c > 0.0 {
+                damping_correction.columns.push(w);
+                damping_correction.columns.push(g);
+                corr_blocks.push((m, c));
+            }
+            free_parts.push(FreePart {
+                node: nodes[0],
+                axial_equations: eqs,
+                mass_kg: m,
+            });
+        }
+        let k = damping_correction.columns.len();
+        damping_correction.s = nalgebra::DMatrix::zeros(k, k);
+        for (b, &(m, c)) in corr_blocks.iter().enumerate() {
+            let i = 2 * b;
+            damping_correction.s[(i, i + 1)] = -1.0 / m;
+            damping_correction.s[(i + 1, i)] = -1.0 / m;
+            damping_correction.s[(i + 1, i + 1)] = c / (m * m);
+        }
+        // --- edges: orientation from the owning element
+        let mut edge_owner: HashMap<(usize, usize), [usize; 2]> = HashMap::new();
+        for el in &mesh.elements {
+            let corners: Vec<usize> = if el.is_triangle() {
+                el.nodes[..3].to_vec()
+            } else {
+                el.nodes.to_vec()
+            };
+            for k in 0..corners.len() {
+                let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
+                // reversed element edge: outward normal is (-dz, dr)
+                edge_owner.insert((a.min(b), a.max(b)), [b, a]);
+            }
+        }
+        let orient = |group: &str, edges: &[[usize; 2]]| -> Result<Vec<[usize; 2]>> {
+            edges
+                .iter()
+                .map(|&[a, b]| {
+                    edge_owner.get(&(a.min(b), a.max(b))).copied().ok_or(
+                        StructError::EdgeNotOnElement {
+                            group: group.to_string(),
+                            a,
+                            b,
+                        },
+                    )
+                })
+                .collect()
+        };
+        let mut model = Model {
+            mesh,
+            materials,
+            formulation,
+            dof_equation,
+            pattern,
+            stiffness,
+            mass,
+            damping,
+            damping_correction,
+            free_parts,
+            wetted: WettedSurface::default(),
+            pressure_to_force: Vec::new(),
+            constant_force: vec![0.0; neq],
+            recovery,
+        };
+        if let Some(g) = wetted_group {
+            let edges = orient(&g, model.mesh.group_edges(&g)?)?;
+            model.wetted = chain(&model.mesh, &edges);
+            let mut p2f = Vec::new();
+            for &[ia, ib] in &model.wetted.edges {
+                let (na, nb) = (
+                    model.wetted.structure_nodes[ia],
+                    model.wetted.structure_nodes[ib],
+                );
+                let c = edge_coefficients(&model.mesh, na, nb);
+                let (a, b) = (model.mesh.nodes_rz_m[na], model.mesh.nodes_rz_m[nb]);
+                let nvec = [-(b[1] - a[1]), b[0] - a[0]]; // L times outward normal
+                for (li, ni) in [(0, na), (1, nb)] {
+                    for (lj, wj) in [(0, ia), (1, ib)] {
+                        for comp in 0..2 {
+                            if let Some(q) = model.dof_equation[2 * ni + comp] {
+                                p2f.push((q, wj, -c[li][lj] * nvec[comp]));
+                            }
+                        }
+                    }
+                }
+            }
+            model.pressure_to_force = p2f;
+        }
+        for cp in &constant_pressures {
+            let edges = orient(&cp.group, model.mesh.group_edges(&cp.group)?)?;
+            let f = model.uniform_pressure_force(&edges, cp.pressure_pa);
+            for (a, b) in model.constant_force.iter_mut().zip(f) {
+                *a += b;
+            }
+        }
+        Ok(model)
+    }
+
+    /// Number of equations (free DOFs).
+    pub fn equations(&self) -> usize {
+        self.pattern.n()
+    }
+
+    /// Consistent nodal forces (equation space) of a uniform pressure on oriented edges.
+    fn uniform_pressure_force(&self, edges: &[[usize; 2]], pressure_pa: f64) -> Vec<f64> {
+        let mut f = vec![0.0; self.equations()];
+        for &[na, nb] in edges {
+            let c = edge_coefficients(&self.mesh, na, nb);
+            let (a, b) = (self.mesh.nodes_rz_m[na], self.mesh.nodes_rz_m[nb]);
+            let nvec = [-(b[1] - a[1]), b[0] - a[0]];
+            for (li, ni) in [(0, na), (1, nb)] {
+                let w = c[li][0] + c[li][1];
+                for comp in 0..2 {
+                    if let Some(q) = self.dof_equation[2 * ni + comp] {
+                        f[q] -= pressure_pa * w * nvec[comp];
+                    }
+                }
+            }
+        }
+        f
+    }
+
+    /// Total load (equation space) for the wetted nodal pressures: constant pressures plus the
+    /// consistent nodal forces of the wetted pressures (acting along minus the outward normal).
+    pub fn load(&self, wetted_pressures_pa: &[f64]) -> Result<Vec<f64>> {
+        if wetted_pressures_pa.len() != self.wetted.nodes_rz_m.len() {
+            return Err(StructError::PressureLength {
+                expected: self.wetted.nodes_rz_m.len(),
+                got: wetted_pressures_pa.len(),
+            });
+        }
+        if let Some(i) = wetted_pressures_pa.iter().position(|p| !p.is_finite()) {
+            return Err(StructError::NonFinitePressure {
+                index: i,
+                value: wetted_pressures_pa[i],
+            });
+        }
+        let mut f = self.constant_force.clone();
+        for &(q, w, c) in &self.pressure_to_force {
+            f[q] += c * wetted_pressures_pa[w];
+        }
+        Ok(f)
+    }
+
+    /// Nodal values (r, z) of an equation-space vector (fixed DOFs are zero).
+    pub fn expand(&self, x: &[f64]) -> Vec<[f64; 2]> {
+        (0..self.mesh.nodes_rz_m.len())
+            .map(|n| {
+                let g = |c: usize| self.dof_equation[2 * n + c].map_or(0.0, |q| x[q]);
+                [g(0), g(1)]
+            })
+            .collect()
+    }
+
+    /// Equation-space vector of nodal values (fixed DOFs ignored; tied DOFs take the last).
+    pub fn restrict(&self, nodal: &[[f64; 2]]) -> Vec<f64> {
+        let mut x = vec![0.0; self.equations()];
+        for (n, v) in nodal.iter().enumerate() {
+            for c in 0..2 {
+                if let Some(q) = self.dof_equation[2 * n + c] {
+                    x[q] = v[c];
+                }
+            }
+        }
+        x
+    }
+
+    /// y = C' x (sparse Rayleigh damping with the free-part correction).
+    pub fn damping_mul(&self, x: &[f64], y: &mut [f64]) {
+        self.pattern.mul(&self.damping, x, y);
+        self.damping_correction.mul_add(x, y);
+    }
+
+    /// Axial-translation vector of a free part.
+    pub fn rigid_mode(&self, part: &FreePart) -> Vec<f64> {
+        let mut phi = vec![0.0; self.equations()];
+        for &q in &part.axial_equations {
+            phi[q] = 1.0;
+        }
+        phi
+    }
+
+    /// Static solution `K u = f`. A free part must carry no net axial load (otherwise
+    /// `UnconstrainedStatic`); its solution is the one with no rigid axial displacement of the
+    /// part's centre of mass.
+    pub fn static_solve(&self, f: &[f64]) -> Result<Vec<f64>> {
+        let mut k = self.stiffness.clone();
+        let mut parts = Vec::new();
+        for (ip, part) in self.free_parts.iter().enumerate() {
+            let phi = self.rigid_mode(part);
+            let net = dot(&phi, f);
+            let gross: f64 = part.axial_equations.iter().map(|&q| f[q].abs()).sum();
+            if net.abs() > 1e-9 * gross.max(f64::MIN_POSITIVE) {
+                return Err(StructError::UnconstrainedStatic {
+                    part: ip,
+                    node: part.node,
+                    net_force_n: net,
+                });
+            }
+            // a spring on one axial equation removes the singularity; it carries no force.
+            let q = part.axial_equations[0];
+            let pos = self.pattern.diagonal_position(q);
+            k[pos] += k[pos].abs().max(f64::MIN_POSITIVE);
+            parts.push(phi);
+        }
+        let fac = self
+            .pattern
+            .factorise(&k, "stiffness matrix (static solve)")?;
+        let mut u = f.to_vec();
+        fac.solve_in_place(&mut u);
+        for (phi, part) in parts.iter().zip(&self.free_parts) {
+            let mut g = vec![0.0; self.equations()];
+            self.pattern.mul(&self.mass, phi, &mut g);
+            let shift = dot(&g, &u) / part.mass_kg;
+            for (ui, p) in u.iter_mut().zip(phi) {
+                *ui -= shift * p;
+            }
+        }
+        Ok(u)
+    }
+
+    /// Factorisation of the mass matrix (consistent initial acceleration).
+    pub fn factorise_mass(&self) -> Result<Factorisation> {
+        self.pattern.factorise(&self.mass, "mass matrix")
+    }
+
+    /// Stresses `[s_rr, s_zz, s_tt, s_rz]` (Pa) at each element centre.
+    pub fn element_stresses(&self, nodal_displacement_m: &[[f64; 2]]) -> Vec<[f64; 4]> {
+        self.mesh
+            .elements
+            .iter()
+            .zip(&self.recovery)
+            .map(|(el, (rec, d))| {
+                let ue =
+                    element::Vector8::from_fn(|k, _| nodal_displacement_m[el.nodes[k / 2]][k % 2]);
+                let s = d * (rec.strain_at_centre * ue);
+                [s[0], s[1], s[2], s[3]]
+            })
+            .collect()
+    }
+
+    /// Displacements of chosen nodes (a probe history is a sequence of these).
+    pub fn probe(&self, u_eq: &[f64], nodes: &[usize]) -> Vec<[f64; 2]> {
+        nodes
+            .iter()
+            .map(|&n| {
+                let g = |c: usize| self.dof_equation[2 * n + c].map_or(0.0, |q| u_eq[q]);
+                [g(0), g(1)]
+            })
+            .collect()
+    }
+}
+
+/// 2 pi int_0^1 N_i N_j r ds over an edge (times its length is taken by the normal vector).
+fn edge_coefficients(mesh: &Mesh, na: usize, nb: usize) -> [[f64; 2]; 2] {
+    let (ra, rb) = (mesh.nodes_rz_m[na][0], mesh.nodes_rz_m[nb][0]);
+    let d = 2.0 * PI * (ra + rb) / 12.0;
+    [
+        [2.0 * PI * (ra / 4.0 + rb / 12.0), d],
+        [d, 2.0 * PI * (ra / 12.0 + rb / 4.0)],
+    ]
+}
+
+/// Orders oriented edges into chains and numbers their nodes in chain order.
+fn chain(mesh: &Mesh, edges: &[[usize; 2]]) -> WettedSurface {
+    let mut from: HashMap<usize, Vec<usize>> = HashMap::new();
+    let mut is_target = std::collections::HashSet::new();
+    for (k, e) in edges.iter().enumerate() {
+        from.entry(e[0]).or_default().push(k);
+        is_target.insert(e[1]);
+    }
+    let mut used = vec![false; edges.len()];
+    let mut order: Vec<usize> = Vec::new();
+    let mut starts: Vec<usize> = edges
+        .iter()
+        .map(|e| e[0])
+        .filter(|n| !is_target.contains(n))
+        .collect();
+    starts.extend(edges.iter().map(|e| e[0]));
+    let mut index: HashMap<usize, usize> = HashMap::new();
+    let mut ws = WettedSurface::default();
+    let mut add = |n: usize, ws: &mut WettedSurface| -> usize {
+        *index.entry(n).or_insert_with(|| {
+            ws.structure_nodes.push(n);
+            ws.nodes_rz_m.push(mesh.nodes_rz_m[n]);
+            ws.structure_nodes.len() - 1
+        })
+    };
+    for s in starts {
+        let mut cur = s;
+        while let Some(k) = from
+            .get(&cur)
+            .and_then(|ks| ks.iter().copied().find(|&k| !used[k]))
+        {
+            used[k] = true;
+            order.push(k);
+            let a = add(edges[k][0], &mut ws);
+            let b = add(edges[k][1], &mut ws);
+            ws.edges.push([a, b]);
+            cur = edges[k][1];
+        }
+    }
+    ws
+}
