@@ -281,14 +281,17 @@ impl<T: ClientTransport> Client<T> {
     }
 
     /// Ends the session normally: the last reply is accepted (the converged flag goes with
-    /// the shutdown) and the structure acknowledges and stops.
-    pub fn shutdown(mut self) -> Result<(), ProtocolError> {
-        self.finish(StepFlags::SHUTDOWN | StepFlags::CONVERGED)
+    /// the shutdown) and the structure acknowledges and stops. Returns the transport (for the
+    /// in-process one, the solver can be taken back from it).
+    pub fn shutdown(mut self) -> Result<T, ProtocolError> {
+        self.finish(StepFlags::SHUTDOWN | StepFlags::CONVERGED)?;
+        Ok(self.transport)
     }
 
     /// Ends the session without accepting the last reply.
-    pub fn abort(mut self) -> Result<(), ProtocolError> {
-        self.finish(StepFlags::SHUTDOWN)
+    pub fn abort(mut self) -> Result<T, ProtocolError> {
+        self.finish(StepFlags::SHUTDOWN)?;
+        Ok(self.transport)
     }
 
     fn finish(&mut self, flags: StepFlags) -> Result<(), ProtocolError> {

@@ -377,3 +377,33 @@ impl<S: StructureSolver> ServerCore<S> {
         Ok(Control::Continue)
     }
 }
+
+/// A borrowed solver serves as well (`serve(&cfg, &mut solver)` keeps the solver's final
+/// state with the caller).
+impl<S: StructureSolver + ?Sized> StructureSolver for &mut S {
+    fn wetted_surface(&self) -> WettedSurface {
+        (**self).wetted_surface()
+    }
+    fn provides_accelerations(&self) -> bool {
+        (**self).provides_accelerations()
+    }
+    fn capabilities(&self) -> Vec<String> {
+        (**self).capabilities()
+    }
+    fn advance(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        (**self).advance(input, out)
+    }
+    fn checkpoint(&mut self) -> Result<(), SolverError> {
+        (**self).checkpoint()
+    }
+    fn restore(&mut self) -> Result<(), SolverError> {
+        (**self).restore()
+    }
+    fn converged(&mut self, step: u64) -> Result<(), SolverError> {
+        (**self).converged(step)
+    }
+}

@@ -228,7 +228,7 @@ impl StructureSolver for EchoSolver {
             for k in 0..d {
                 // Component k of node i follows load component min(k, c-1), sign (-1)^k.
                 let x = input.loads[i * c + k.min(c - 1)];
-                let s = if k % 2 == 0 { x } else { -x };
+                let s = if k & 1 == 0 { x } else { -x };
                 out.displacements[i * d + k] = if extra != 0.0 { s + extra } else { s };
                 out.velocities[i * d + k] = -s;
                 if let Some(a) = out.accelerations.as_deref_mut() {

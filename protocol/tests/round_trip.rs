@@ -126,7 +126,7 @@ fn triangulated_sphere_goes_through_the_handshake_intact() {
         })
         .unwrap();
     assert_eq!(r.displacements.len(), 3 * 642);
-    let flip = |k: usize, x: f64| if k % 2 == 0 { x } else { -x };
+    let flip = |k: usize, x: f64| if k & 1 == 0 { x } else { -x };
     let want_d: Vec<f64> = loads
         .iter()
         .enumerate()
