@@ -229,7 +229,30 @@ impl SecondOrderSystem for SparseSystem {
             });
             self.refactorisations += 1;
         }
-        let f = self.cache.as_ref().expect("factorised above");
+        let b = rhs.to_vec();
+        self.apply_effective_inverse(rhs)?;
+        // one step of iterative refinement: the energy identities of the scheme hold to
+        // round-off only if the step equations are solved to round-off.
+        let m = &self.model;
+        let n = b.len();
+        let mut r = b;
+        let mut t = vec![0.0; n];
+        m.pattern.mul(&m.mass, rhs, &mut t);
+        r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= c[0] * ti);
+        m.damping_mul(rhs, &mut t);
+        r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= c[1] * ti);
+        m.pattern.mul(&m.stiffness, rhs, &mut t);
+        r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= c[2] * ti);
+        self.apply_effective_inverse(&mut r)?;
+        rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+        Ok(())
+    }
+}
+
+impl SparseSystem {
+    /// x = (A + c_c U S U')^{-1} x with the cached factorisation of A (Woodbury).
+    fn apply_effective_inverse(&self, rhs: &mut [f64]) -> Result<()> {
+        let f = self.cache.as_ref().expect("factorised before use");
         f.factor.solve_in_place(rhs);
         if let Some(lu) = &f.small {
             let cols = &self.model.damping_correction.columns;
