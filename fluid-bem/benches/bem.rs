@@ -1,1 +1,100 @@
-fn main() {}
+//! Speed of the axisymmetric BEM (issue 2, acceptance 9):
+//! - `kernel`: one ring-kernel evaluation (G and dG/dn, elliptic integrals by AGM);
+//! - `assemble/N`: the operators for a sphere of N segments (N + 1 collocation nodes);
+//! - `lu/N`: the dense LU of the mixed system;
+//! - `step/N`: one accepted Dormand-Prince step of a free-field bubble (6 solves);
+//! - `free_field_cycle`: the whole `rayleigh-free-field` case (one cycle) at its default resolution.
+//! Figures are recorded in BENCHMARKS.md.
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
+use fluid_bem::bem::{assemble, MixedSystem, QuadratureOptions, Wall};
+use fluid_bem::dynamics::Simulation;
+use fluid_bem::kernels::{ring, SourcePoint};
+use fluid_bem::mesh::{BoundaryKind, Geometry, Topology};
+use std::f64::consts::PI;
+
+fn sphere(n_seg: usize) -> (Topology, Geometry) {
+    let mut t = Topology::default();
+    t.push_surface("s", BoundaryKind::Dirichlet, n_seg + 1, &[]);
+    let th: Vec<f64> = (0..=n_seg).map(|i| PI * i as f64 / n_seg as f64).collect();
+    let r: Vec<f64> = th
+        .iter()
+        .enumerate()
+        .map(|(i, a)| if i == 0 || i == n_seg { 0.0 } else { a.sin() })
+        .collect();
+    let z: Vec<f64> = th.iter().map(|a| a.cos()).collect();
+    let g = Geometry::new(&t, &r, &z, 6).unwrap();
+    (t, g)
+}
+
+fn free_field_case(segments: usize) -> String {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../cases/rayleigh-free-field.toml"
+    ))
+    .unwrap();
+    format!("{text}\n[numerics]\nbubble_segments = {segments}\n")
+}
+
+fn benches(c: &mut Criterion) {
+    c.bench_function("kernel", |b| {
+        let s = SourcePoint {
+            r: 0.7,
+            z: 0.2,
+            nr: 0.6,
+            nz: 0.8,
+        };
+        b.iter(|| ring(black_box(s), black_box(0.3), black_box(-0.4)))
+    });
+    let q = QuadratureOptions::default();
+    let mut g = c.benchmark_group("assemble");
+    for n in [16usize, 24, 32, 48, 64, 96, 128] {
+        let (_, geom) = sphere(n);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &geom, |b, geom| {
+            b.iter(|| assemble(geom, Wall::None, &q, None))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("lu");
+    for n in [24usize, 64, 128] {
+        let (t, geom) = sphere(n);
+        let ops = assemble(&geom, Wall::None, &q, None);
+        g.bench_with_input(BenchmarkId::from_parameter(n), &ops, |b, ops| {
+            b.iter(|| MixedSystem::new(ops, &geom, &t))
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("step");
+    g.sample_size(20);
+    for n in [16usize, 24, 32, 48, 64] {
+        let text = free_field_case(n);
+        g.bench_function(BenchmarkId::from_parameter(n), |b| {
+            b.iter_batched(
+                || Simulation::new(fluid_bem::case::resolve_str(&text).unwrap().scene).unwrap(),
+                |mut sim| sim.step().unwrap(),
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("cycle");
+    g.sample_size(10);
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../cases/rayleigh-free-field.toml"
+    ))
+    .unwrap();
+    g.bench_function("free_field_cycle", |b| {
+        b.iter(|| {
+            let mut sim =
+                Simulation::new(fluid_bem::case::resolve_str(&text).unwrap().scene).unwrap();
+            fluid_bem::driver::drive(&mut sim, &mut fluid_bem::driver::NoObserver)
+                .0
+                .unwrap()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(fluid, benches);
+criterion_main!(fluid);

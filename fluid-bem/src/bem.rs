@@ -106,7 +106,12 @@ fn regular(
         let (p, _) = piece.point(k, t);
         (p.r, sgn * p.z)
     };
-    let (pa, pm, pb) = (pos(t0), pos(0.5 * (t0 + t1)), pos(t1));
+    let (pa, pm, pb) = if t0 == 0.0 && t1 == 1.0 {
+        let [a, m, b] = piece.outline[k];
+        ((a.0, sgn * a.1), (m.0, sgn * m.1), (b.0, sgn * b.1))
+    } else {
+        (pos(t0), pos(0.5 * (t0 + t1)), pos(t1))
+    };
     let len = ((pm.0 - pa.0).hypot(pm.1 - pa.1)) + ((pb.0 - pm.0).hypot(pb.1 - pm.1));
     let d = dist_point_segment(x0, pa, pm).min(dist_point_segment(x0, pm, pb));
     if d >= q.near_ratio * len || depth >= q.max_depth {

@@ -11,6 +11,17 @@
 
 use crate::elliptic::{complete_k_e_from_m1, log_split_from_m1};
 
+/// Number of kernel evaluations so far (only with the `kernel-count` feature, for the
+/// benchmark's cost model).
+#[cfg(feature = "kernel-count")]
+pub static EVALUATIONS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+#[inline]
+fn count() {
+    #[cfg(feature = "kernel-count")]
+    EVALUATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// A point of a source meridian: position and unit normal (into the liquid).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SourcePoint {
@@ -55,6 +66,7 @@ fn a_b(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
 /// `(r G, r dG/dn)` at a regular (non-coincident) point.
 #[inline]
 pub fn ring(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
+    count();
     let (a, b) = a_b(s, r0, z0);
     let (k, e) = complete_k_e_from_m1((b / a).min(1.0));
     ring_from_k_e(k, e, s, r0, z0, a, b)
@@ -65,6 +77,7 @@ pub fn ring(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
 /// Returns `(smooth, log_coefficient, ln(m1))`.
 #[inline]
 pub fn ring_log_split(s: SourcePoint, r0: f64, z0: f64) -> ((f64, f64), (f64, f64), f64) {
+    count();
     let (a, b) = a_b(s, r0, z0);
     let m1 = (b / a).min(1.0);
     let sp = log_split_from_m1(m1);

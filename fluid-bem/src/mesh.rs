@@ -142,6 +142,8 @@ pub struct Piece {
     pub mz: Vec<f64>,
     /// Regular quadrature points per segment.
     pub quad: Vec<Vec<QuadPoint>>,
+    /// Start, middle and end point of each segment (for the near-field test).
+    pub outline: Vec<[(f64, f64); 3]>,
 }
 
 fn end_condition(end: EndType, odd: bool) -> EndCondition {
@@ -352,7 +354,17 @@ impl Geometry {
                     mr,
                     mz,
                     quad: Vec::new(),
+                    outline: Vec::new(),
                 };
+                piece.outline = (0..piece.segments())
+                    .map(|k| {
+                        let at = |t: f64| {
+                            let (p, _) = piece.point(k, t);
+                            (p.r, p.z)
+                        };
+                        [at(0.0), at(0.5), at(1.0)]
+                    })
+                    .collect();
                 piece.quad = (0..piece.segments())
                     .map(|k| {
                         let h = piece.even.h(k);
