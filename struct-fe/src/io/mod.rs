@@ -1,1 +1,4 @@
-//! File input and output: Gmsh meshes, VTK results, structure case files.
+//! File input and output: Gmsh meshes, VTK results (the only modules that touch files).
+
+pub mod gmsh;
+pub mod vtk;
