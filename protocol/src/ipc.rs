@@ -143,6 +143,38 @@ pub fn leftovers(config: &IpcConfig) -> Vec<PathBuf> {
     found
 }
 
+/// Removes what crashed processes left of a run: the resources of every dead node of the
+/// run's domain, and, when no live node remains, the domain's global management segment
+/// (and a per-run root folder's empty layout). For a driver after both processes of a run
+/// died (a single crash is cleaned up by the survivor). Returns the number of dead nodes
+/// cleaned.
+pub fn clean_domain(config: &IpcConfig) -> Result<usize, ProtocolError> {
+    let base = Base {
+        cfg: config.clone(),
+        iox: config.iceoryx_config()?,
+        peer: None,
+        role_of_peer: "none",
+    };
+    let mut dead = 0usize;
+    Node::<ipc::Service>::list(&base.iox, |state| {
+        if let NodeState::Dead(view) = state {
+            if view.try_remove_stale_resources().is_ok() {
+                dead += 1;
+            }
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| ProtocolError::ipc("list the nodes of the domain", e))?;
+    let mut forced = base.cfg.clone();
+    forced.remove_domain_on_exit = true;
+    Base {
+        cfg: forced,
+        ..base
+    }
+    .remove_domain(Duration::ZERO);
+    Ok(dead)
+}
+
 fn scan(dir: &StdPath, prefix: &str, recurse: bool, found: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;

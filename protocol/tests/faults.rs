@@ -125,3 +125,24 @@ fn no_structure_is_a_connect_timeout() {
     );
     assert_clean(&cfg);
 }
+
+#[test]
+fn clean_domain_removes_what_a_crash_without_survivor_left() {
+    let cfg = unique_ipc_config("orphan");
+    let mut child = spawn_structure(&cfg, &["--nodes", "100"]);
+    // Wait until the structure has created its services, then kill it: nobody survives.
+    let start = Instant::now();
+    while protocol::ipc::leftovers(&cfg).len() < 10 {
+        assert!(
+            start.elapsed() < Duration::from_secs(10),
+            "the peer created nothing"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!protocol::ipc::leftovers(&cfg).is_empty());
+    assert_eq!(protocol::ipc::clean_domain(&cfg).unwrap(), 1);
+    assert_clean(&cfg);
+}
