@@ -112,7 +112,8 @@ fn regular(
     } else {
         (pos(t0), pos(0.5 * (t0 + t1)), pos(t1))
     };
-    let len = ((pm.0 - pa.0).hypot(pm.1 - pa.1)) + ((pb.0 - pm.0).hypot(pb.1 - pm.1));
+    let len = ((pm.0 - pa.0).powi(2) + (pm.1 - pa.1).powi(2)).sqrt()
+        + ((pb.0 - pm.0).powi(2) + (pb.1 - pm.1).powi(2)).sqrt();
     let d = dist_point_segment(x0, pa, pm).min(dist_point_segment(x0, pm, pb));
     if d >= q.near_ratio * len || depth >= q.max_depth {
         if t0 == 0.0 && t1 == 1.0 {

@@ -100,6 +100,30 @@ fn plesset_chapman_jet_speeds() {
     }
 }
 
+/// Kelvin impulse of an empty cavity collapsing from rest at R_max, its centre gamma R_max from
+/// the wall, against the point-source estimate: the sink m = 4 pi R^2 R' and its image pull
+/// with F = rho m^2 / (16 pi h^2); integrated over the Rayleigh collapse,
+/// I = (pi / gamma^2) sqrt(2/3) (1/3) B(7/6, 3/2) R_max^3 sqrt(rho dp) = 0.467 / gamma^2, half of
+/// Blake's (1988) 0.934 / gamma^2 for the whole growth-and-collapse cycle. First order in
+/// 1/gamma, and the run stops just before complete collapse: 10 % tolerance.
+#[test]
+fn kelvin_impulse_of_a_collapse_near_a_wall() {
+    for gamma in [2.0, 3.0] {
+        let resolved = resolve_str(&scene_text(gamma, 1.0, 0.0, 1.4, true, 0.0, 24, 1e-7)).unwrap();
+        let mut sim = Simulation::new(resolved.scene).unwrap();
+        let (outcome, tracker) = drive(&mut sim, &mut fluid_bem::driver::NoObserver);
+        outcome.unwrap();
+        // towards the wall (-z) and of the point-source size
+        let impulse = tracker.last.kelvin_impulse_z;
+        let estimate = 0.467 / (gamma * gamma);
+        println!(
+            "gamma {gamma}: Kelvin impulse {impulse:.4} (point-source estimate -{estimate:.4})"
+        );
+        assert!(impulse < 0.0);
+        assert!((-impulse / estimate - 1.0).abs() < 0.10);
+    }
+}
+
 #[test]
 fn collapse_lengthening_far_from_the_wall() {
     const RAYLEIGH_COLLAPSE: f64 = 0.9146813565; // references/fluid.md s. 1
