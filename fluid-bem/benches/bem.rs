@@ -4,6 +4,7 @@
 //! - `lu/N`: the dense LU of the mixed system;
 //! - `step/N`: one accepted Dormand-Prince step of a free-field bubble (6 solves);
 //! - `free_field_cycle`: the whole `rayleigh-free-field` case (one cycle) at its default resolution.
+//!
 //! Figures are recorded in BENCHMARKS.md.
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};

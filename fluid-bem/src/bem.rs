@@ -261,8 +261,11 @@ fn piece_row(
 #[derive(Clone, Debug, Default)]
 pub struct StaticBlocks {
     /// Per node: per piece, the cached (H, G) rows if both are static.
-    rows: Vec<Option<Vec<Option<(Vec<f64>, Vec<f64>)>>>>,
+    rows: Vec<Option<Vec<Option<PieceRow>>>>,
 }
+
+/// Piece-local (H values, G values) of one collocation row.
+type PieceRow = (Vec<f64>, Vec<f64>);
 
 impl StaticBlocks {
     /// Computes the blocks for the pieces flagged in `static_pieces` (their nodes are the

@@ -49,6 +49,7 @@ fn jet(stop: &Stop) -> (f64, f64, f64) {
 
 /// A bubble at `standoff` R_max = 1 m above a wall (`wall`) or above the top face z = 0 of a
 /// disk of radius `disk_radius` (when > 0), with the given strength and initial radius.
+#[allow(clippy::too_many_arguments)]
 fn scene_text(
     standoff: f64,
     r0: f64,
