@@ -6,7 +6,7 @@
 use crate::bem::{assemble, potential_at, MixedSystem, Operators, SolveError, StaticBlocks, Wall};
 use crate::mesh::{BoundaryKind, Geometry, GeometryError, Piece, Topology};
 use crate::ode::{A, B4, B5, C};
-use crate::scene::{Kinematics, ProbeLocation, Scene};
+use crate::scene::{BodyMotion, Kinematics, ProbeLocation, Scene};
 use crate::spline;
 use std::f64::consts::PI;
 
@@ -66,6 +66,16 @@ pub struct Snapshot {
     pub gas_pressure: f64,
     /// Kinematics of each body at t.
     pub bodies: Vec<Kinematics>,
+}
+
+/// A Dormand-Prince attempt that has not been committed.
+pub struct Attempt {
+    pub dt: f64,
+    y: Vec<f64>,
+    k_end: Vec<f64>,
+    pub snap: Snapshot,
+    /// Local error over the tolerance (accepted when <= 1).
+    pub error: f64,
 }
 
 /// Per-step diagnostics.
@@ -276,6 +286,146 @@ impl Model {
         };
         Ok((dy, snap))
     }
+    /// Solves for phi_t (the Eulerian time derivative of the potential) with the factorised
+    /// operator, then forms p = 1 - delta^2 (z - z_c) - phi_t - |grad phi|^2 / 2.
+    fn pressures(&self, s: &Snapshot) -> Result<Pressures, SimError> {
+        let sc = &self.scene;
+        let nb = self.n_bubble;
+        let zref = sc.bubble.center_z;
+        let nn = self.topology.n_nodes;
+        let mut phit = vec![0.0; nn];
+        for j in 0..nb {
+            let u2 = s.ur[j] * s.ur[j] + s.uz[j] * s.uz[j];
+            phit[j] = s.dphidt[j] - u2;
+        }
+        let mut psit: Vec<Vec<f64>> = s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
+        // per piece, per local node: (p without phi_t, i.e. 1 - gz - |grad phi|^2/2)
+        let mut base: Vec<Vec<f64>> = s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
+        for (p, piece) in s.geom.pieces.iter().enumerate() {
+            if piece.surface == 0 {
+                continue;
+            }
+            let bi = piece.surface - 1;
+            let off = self.body_offsets[bi];
+            let kin = &s.bodies[bi];
+            let phil: Vec<f64> = (0..piece.len()).map(|j| s.phi[piece.node(j)]).collect();
+            let mphi = piece.even.second_derivatives(&phil);
+            let mpsi = piece.even.second_derivatives(&s.psi[p]);
+            let vrl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vr[piece.node(j) - off])
+                .collect();
+            let vzl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vz[piece.node(j) - off])
+                .collect();
+            let mvr = piece.odd.second_derivatives(&vrl);
+            let mvz = piece.even.second_derivatives(&vzl);
+            for j in 0..piece.len() {
+                let f = piece.node_frame(j);
+                let g = piece.node(j) - off;
+                let (phis, phiss) = piece.arc_derivatives(&phil, &mphi, j);
+                let (psis, _) = piece.arc_derivatives(&s.psi[p], &mpsi, j);
+                let ps = s.psi[p][j];
+                let kappa = f.meridional_curvature;
+                let htt = phiss + kappa * ps;
+                let hnt = psis - kappa * phis;
+                let hqq = if f.r > 1e-12 {
+                    (f.tr * phis + f.nr * ps) / f.r
+                } else {
+                    htt
+                };
+                let hnn = -htt - hqq;
+                let (vr, vz) = (kin.vr[g], kin.vz[g]);
+                let vt = vr * f.tr + vz * f.tz;
+                let vn = vr * f.nr + vz * f.nz;
+                let an = kin.ar[g] * f.nr + kin.az[g] * f.nz;
+                let (dvr, _) = piece.arc_derivatives(&vrl, &mvr, j);
+                let (dvz, _) = piece.arc_derivatives(&vzl, &mvz, j);
+                let n_dot_vs = dvr * f.nr + dvz * f.nz;
+                // d/dt (v . n) following the surface = a . n + v . ndot, ndot = -(n . v_s) t
+                psit[p][j] = an - n_dot_vs * (vt - phis) - (vt * hnt + vn * hnn);
+                base[p][j] = 1.0 - sc.gravity * (f.z - zref) - 0.5 * (phis * phis + ps * ps);
+            }
+        }
+        s.system
+            .solve(&s.ops, &s.geom, &mut phit, &mut psit)
+            .map_err(|source| SimError::Solve { t: s.t, source })?;
+        let mut bodies: Vec<Vec<f64>> = sc
+            .bodies
+            .iter()
+            .map(|b| vec![0.0; b.geometry.len()])
+            .collect();
+        let mut counts: Vec<Vec<f64>> = bodies.clone();
+        let mut forces_z = vec![0.0; sc.bodies.len()];
+        let mut powers = vec![0.0; sc.bodies.len()];
+        for (p, piece) in s.geom.pieces.iter().enumerate() {
+            if piece.surface == 0 {
+                continue;
+            }
+            let bi = piece.surface - 1;
+            let off = self.body_offsets[bi];
+            let pl: Vec<f64> = (0..piece.len())
+                .map(|j| base[p][j] - phit[piece.node(j)])
+                .collect();
+            for j in 0..piece.len() {
+                bodies[bi][piece.node(j) - off] += pl[j];
+                counts[bi][piece.node(j) - off] += 1.0;
+            }
+            // force and power by spline quadrature of the pressure over the piece
+            let mp = piece.even.second_derivatives(&pl);
+            let kin = &s.bodies[bi];
+            let vzl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vz[piece.node(j) - off])
+                .collect();
+            let vrl: Vec<f64> = (0..piece.len())
+                .map(|j| kin.vr[piece.node(j) - off])
+                .collect();
+            let mvz = piece.even.second_derivatives(&vzl);
+            let mvr = piece.odd.second_derivatives(&vrl);
+            forces_z[bi] -= piece.integrate(6, |src, jac, k, t| {
+                let (pv, _, _) = spline::eval(&pl, &mp, k, t, piece.even.h(k));
+                2.0 * PI * pv * src.nz * src.r * jac
+            });
+            powers[bi] += piece.integrate(6, |src, jac, k, t| {
+                let h = piece.even.h(k);
+                let (pv, _, _) = spline::eval(&pl, &mp, k, t, h);
+                let (vz, _, _) = spline::eval(&vzl, &mvz, k, t, h);
+                let (vr, _, _) = spline::eval(&vrl, &mvr, k, t, h);
+                2.0 * PI * pv * (vr * src.nr + vz * src.nz) * src.r * jac
+            });
+        }
+        for (b, c) in bodies.iter_mut().zip(&counts) {
+            for (v, n) in b.iter_mut().zip(c) {
+                *v /= n.max(1.0);
+            }
+        }
+        let mut probes = Vec::with_capacity(sc.probes.len());
+        for probe in &sc.probes {
+            let v = match probe.location {
+                ProbeLocation::BodyNode { body, node } => bodies[body][node],
+                ProbeLocation::Liquid { r, z } => {
+                    let q = &sc.numerics.quadrature;
+                    let wall = self.scene.wall;
+                    let pt = potential_at(&s.geom, wall, q, (r, z), &phit, &psit);
+                    let d = 1e-4;
+                    let f = |x: (f64, f64)| potential_at(&s.geom, wall, q, x, &s.phi, &s.psi);
+                    let dz = (f((r, z + d)) - f((r, z - d))) / (2.0 * d);
+                    let dr = if r > d {
+                        (f((r + d, z)) - f((r - d, z))) / (2.0 * d)
+                    } else {
+                        0.0
+                    };
+                    1.0 - sc.gravity * (z - zref) - pt - 0.5 * (dr * dr + dz * dz)
+                }
+            };
+            probes.push(v);
+        }
+        Ok(Pressures {
+            bodies,
+            probes,
+            forces_z,
+            powers,
+        })
+    }
 }
 
 impl Simulation {
@@ -408,21 +558,10 @@ impl Simulation {
         (&self.y[..n], &self.y[n..2 * n], &self.y[2 * n..])
     }
 
-    fn wall(&self) -> Wall {
-        self.model.scene.wall
-    }
-
-    /// Advances one accepted step. Returns the event that ends the run, if one happened.
-    pub fn step(&mut self) -> Result<Option<Event>, SimError> {
-        if self.steps >= self.model.scene.numerics.max_steps {
-            return Err(SimError::MaxSteps {
-                steps: self.steps,
-                t: self.snap.t,
-            });
-        }
-        let num = self.model.scene.numerics.clone();
-        let t = self.snap.t;
-        let n = self.y.len();
+    /// The step the integrator proposes next: its error-controlled estimate, bounded by the
+    /// largest step, the change of potential per step and the end time.
+    pub fn proposed_dt(&self) -> f64 {
+        let num = &self.model.scene.numerics;
         let nb = self.model.n_bubble;
         let dphi_rate = self.k0[2 * nb..].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let dt_phi = if dphi_rate > 0.0 {
@@ -430,79 +569,78 @@ impl Simulation {
         } else {
             num.dt_max
         };
-        let mut dt = self
-            .dt
+        self.dt
             .min(num.dt_max)
             .min(dt_phi)
-            .min((self.model.scene.end_time - t).max(1e-14));
-        let mut last_problem = String::new();
-        loop {
-            if dt < 1e-12 {
-                return Err(SimError::StepUnderflow {
-                    t,
-                    dt,
-                    reason: last_problem,
-                });
-            }
-            let mut k: Vec<Vec<f64>> = vec![self.k0.clone()];
-            let mut stage_snap = None;
-            let mut failed = false;
-            for s in 1..7 {
-                let mut ys = self.y.clone();
-                for (j, kj) in k.iter().enumerate() {
-                    let a = A[s][j];
-                    if a != 0.0 {
-                        for c in 0..n {
-                            ys[c] += dt * a * kj[c];
-                        }
-                    }
-                }
-                ys[0] = 0.0;
-                ys[nb - 1] = 0.0;
-                match self.model.evaluate(t + C[s] * dt, &ys) {
-                    Ok((ks, snap)) => {
-                        k.push(ks);
-                        if s == 6 {
-                            stage_snap = Some((ys, snap));
-                        }
-                    }
-                    Err(e) => {
-                        last_problem = e.to_string();
-                        failed = true;
-                        break;
+            .min((self.model.scene.end_time - self.snap.t).max(1e-14))
+    }
+
+    /// One Dormand-Prince 5(4) attempt of length `dt` from the current state, with the bodies'
+    /// current motions. Nothing is committed.
+    pub fn attempt(&self, dt: f64) -> Result<Attempt, SimError> {
+        let t = self.snap.t;
+        let n = self.y.len();
+        let nb = self.model.n_bubble;
+        let mut k: Vec<Vec<f64>> = vec![self.k0.clone()];
+        let mut end = None;
+        for s in 1..7 {
+            let mut ys = self.y.clone();
+            for (j, kj) in k.iter().enumerate() {
+                let a = A[s][j];
+                if a != 0.0 {
+                    for c in 0..n {
+                        ys[c] += dt * a * kj[c];
                     }
                 }
             }
-            if failed {
-                self.rejected_steps += 1;
-                dt *= 0.25;
-                continue;
+            ys[0] = 0.0;
+            ys[nb - 1] = 0.0;
+            let (ks, snap) = self.model.evaluate(t + C[s] * dt, &ys)?;
+            k.push(ks);
+            if s == 6 {
+                end = Some((ys, snap));
             }
-            let mut err: f64 = 0.0;
-            for c in 0..n {
-                let mut e = 0.0;
-                for (s, ks) in k.iter().enumerate() {
-                    e += (B5[s] - B4[s]) * ks[c];
-                }
-                let scale = num.tolerance * (1.0 + self.y[c].abs());
-                err = err.max((dt * e).abs() / scale);
-            }
-            let factor = (0.9 * err.max(1e-10).powf(-0.2)).clamp(0.2, 5.0);
-            if err <= 1.0 {
-                let (ynew, snap) = stage_snap.expect("seven stages");
-                self.y = ynew;
-                self.k0 = k.pop().expect("stages");
-                self.snap = snap;
-                self.steps += 1;
-                self.dt = dt * factor;
-                self.last_dt = dt;
-                break;
-            }
-            self.rejected_steps += 1;
-            last_problem = format!("local error {err:.3e} times the tolerance");
-            dt *= factor;
         }
-        // after the step
+        let mut error: f64 = 0.0;
+        for c in 0..n {
+            let mut e = 0.0;
+            for (s, ks) in k.iter().enumerate() {
+                e += (B5[s] - B4[s]) * ks[c];
+            }
+            let scale = self.model.scene.numerics.tolerance * (1.0 + self.y[c].abs());
+            error = error.max((dt * e).abs() / scale);
+        }
+        let (y, snap) = end.expect("seven stages");
+        Ok(Attempt {
+            dt,
+            y,
+            k_end: k.pop().expect("stages"),
+            snap,
+            error,
+        })
+    }
+
+    /// Step-size factor the error controller proposes after an attempt with this error.
+    pub fn step_factor(error: f64) -> f64 {
+        (0.9 * error.max(1e-10).powf(-0.2)).clamp(0.2, 5.0)
+    }
+
+    /// Makes an attempt the new state and finishes the step (pressures, body work, events,
+    /// redistribution). Returns the event that ends the run, if one happened.
+    pub fn commit(&mut self, attempt: Attempt) -> Result<Option<Event>, SimError> {
+        let Attempt {
+            dt,
+            y,
+            k_end,
+            snap,
+            error,
+        } = attempt;
+        self.y = y;
+        self.k0 = k_end;
+        self.snap = snap;
+        self.steps += 1;
+        self.dt = dt * Self::step_factor(error);
+        self.last_dt = dt;
         let power_before = self.last_power;
         self.refresh_pressures()?;
         let power = self
@@ -517,6 +655,60 @@ impl Simulation {
         }
         self.maybe_redistribute()?;
         Ok(None)
+    }
+
+    /// Fails if the step budget is spent.
+    pub fn check_step_budget(&self) -> Result<(), SimError> {
+        if self.steps >= self.model.scene.numerics.max_steps {
+            return Err(SimError::MaxSteps {
+                steps: self.steps,
+                t: self.snap.t,
+            });
+        }
+        Ok(())
+    }
+
+    /// Advances one accepted step. Returns the event that ends the run, if one happened.
+    pub fn step(&mut self) -> Result<Option<Event>, SimError> {
+        self.check_step_budget()?;
+        let t = self.snap.t;
+        let mut dt = self.proposed_dt();
+        loop {
+            match self.attempt(dt) {
+                Ok(a) if a.error <= 1.0 => return self.commit(a),
+                Ok(a) => {
+                    self.rejected_steps += 1;
+                    dt *= Self::step_factor(a.error);
+                    if dt < 1e-12 {
+                        let reason = format!("local error {:.3e} times the tolerance", a.error);
+                        return Err(SimError::StepUnderflow { t, dt, reason });
+                    }
+                }
+                Err(e) => {
+                    self.rejected_steps += 1;
+                    dt *= 0.25;
+                    if dt < 1e-12 {
+                        return Err(SimError::StepUnderflow {
+                            t,
+                            dt,
+                            reason: e.to_string(),
+                        });
+                    }
+                }
+            }
+        }
+    }
+
+    /// Replaces the motion of body `b` (the coupling sets the structure's state over each
+    /// window this way).
+    pub fn set_motion(&mut self, b: usize, motion: Box<dyn BodyMotion>) {
+        self.model.scene.bodies[b].motion = motion;
+    }
+
+    /// Body and probe pressures at the end of an attempt (solved with the attempt's factorised
+    /// operator).
+    pub fn attempt_pressures(&self, attempt: &Attempt) -> Result<Pressures, SimError> {
+        self.model.pressures(&attempt.snap)
     }
 
     /// The dt of the last accepted step.
@@ -665,154 +857,12 @@ impl Simulation {
             self.pressures = None;
             return Ok(());
         }
-        self.pressures = Some(self.compute_pressures()?);
+        self.pressures = Some(self.model.pressures(&self.snap)?);
         Ok(())
     }
 
     pub fn pressures(&self) -> Option<&Pressures> {
         self.pressures.as_ref()
-    }
-
-    /// Solves for phi_t (the Eulerian time derivative of the potential) with the factorised
-    /// operator, then forms p = 1 - delta^2 (z - z_c) - phi_t - |grad phi|^2 / 2.
-    fn compute_pressures(&self) -> Result<Pressures, SimError> {
-        let s = &self.snap;
-        let sc = &self.model.scene;
-        let nb = self.model.n_bubble;
-        let zref = sc.bubble.center_z;
-        let nn = self.model.topology.n_nodes;
-        let mut phit = vec![0.0; nn];
-        for j in 0..nb {
-            let u2 = s.ur[j] * s.ur[j] + s.uz[j] * s.uz[j];
-            phit[j] = s.dphidt[j] - u2;
-        }
-        let mut psit: Vec<Vec<f64>> = s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
-        // per piece, per local node: (p without phi_t, i.e. 1 - gz - |grad phi|^2/2)
-        let mut base: Vec<Vec<f64>> = s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
-        for (p, piece) in s.geom.pieces.iter().enumerate() {
-            if piece.surface == 0 {
-                continue;
-            }
-            let bi = piece.surface - 1;
-            let off = self.model.body_offsets[bi];
-            let kin = &s.bodies[bi];
-            let phil: Vec<f64> = (0..piece.len()).map(|j| s.phi[piece.node(j)]).collect();
-            let mphi = piece.even.second_derivatives(&phil);
-            let mpsi = piece.even.second_derivatives(&s.psi[p]);
-            let vrl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vr[piece.node(j) - off])
-                .collect();
-            let vzl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vz[piece.node(j) - off])
-                .collect();
-            let mvr = piece.odd.second_derivatives(&vrl);
-            let mvz = piece.even.second_derivatives(&vzl);
-            for j in 0..piece.len() {
-                let f = piece.node_frame(j);
-                let g = piece.node(j) - off;
-                let (phis, phiss) = piece.arc_derivatives(&phil, &mphi, j);
-                let (psis, _) = piece.arc_derivatives(&s.psi[p], &mpsi, j);
-                let ps = s.psi[p][j];
-                let kappa = f.meridional_curvature;
-                let htt = phiss + kappa * ps;
-                let hnt = psis - kappa * phis;
-                let hqq = if f.r > 1e-12 {
-                    (f.tr * phis + f.nr * ps) / f.r
-                } else {
-                    htt
-                };
-                let hnn = -htt - hqq;
-                let (vr, vz) = (kin.vr[g], kin.vz[g]);
-                let vt = vr * f.tr + vz * f.tz;
-                let vn = vr * f.nr + vz * f.nz;
-                let an = kin.ar[g] * f.nr + kin.az[g] * f.nz;
-                let (dvr, _) = piece.arc_derivatives(&vrl, &mvr, j);
-                let (dvz, _) = piece.arc_derivatives(&vzl, &mvz, j);
-                let n_dot_vs = dvr * f.nr + dvz * f.nz;
-                // d/dt (v . n) following the surface = a . n + v . ndot, ndot = -(n . v_s) t
-                psit[p][j] = an - n_dot_vs * (vt - phis) - (vt * hnt + vn * hnn);
-                base[p][j] = 1.0 - sc.gravity * (f.z - zref) - 0.5 * (phis * phis + ps * ps);
-            }
-        }
-        s.system
-            .solve(&s.ops, &s.geom, &mut phit, &mut psit)
-            .map_err(|source| SimError::Solve { t: s.t, source })?;
-        let mut bodies: Vec<Vec<f64>> = sc
-            .bodies
-            .iter()
-            .map(|b| vec![0.0; b.geometry.len()])
-            .collect();
-        let mut counts: Vec<Vec<f64>> = bodies.clone();
-        let mut forces_z = vec![0.0; sc.bodies.len()];
-        let mut powers = vec![0.0; sc.bodies.len()];
-        for (p, piece) in s.geom.pieces.iter().enumerate() {
-            if piece.surface == 0 {
-                continue;
-            }
-            let bi = piece.surface - 1;
-            let off = self.model.body_offsets[bi];
-            let pl: Vec<f64> = (0..piece.len())
-                .map(|j| base[p][j] - phit[piece.node(j)])
-                .collect();
-            for j in 0..piece.len() {
-                bodies[bi][piece.node(j) - off] += pl[j];
-                counts[bi][piece.node(j) - off] += 1.0;
-            }
-            // force and power by spline quadrature of the pressure over the piece
-            let mp = piece.even.second_derivatives(&pl);
-            let kin = &s.bodies[bi];
-            let vzl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vz[piece.node(j) - off])
-                .collect();
-            let vrl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vr[piece.node(j) - off])
-                .collect();
-            let mvz = piece.even.second_derivatives(&vzl);
-            let mvr = piece.odd.second_derivatives(&vrl);
-            forces_z[bi] -= piece.integrate(6, |src, jac, k, t| {
-                let (pv, _, _) = spline::eval(&pl, &mp, k, t, piece.even.h(k));
-                2.0 * PI * pv * src.nz * src.r * jac
-            });
-            powers[bi] += piece.integrate(6, |src, jac, k, t| {
-                let h = piece.even.h(k);
-                let (pv, _, _) = spline::eval(&pl, &mp, k, t, h);
-                let (vz, _, _) = spline::eval(&vzl, &mvz, k, t, h);
-                let (vr, _, _) = spline::eval(&vrl, &mvr, k, t, h);
-                2.0 * PI * pv * (vr * src.nr + vz * src.nz) * src.r * jac
-            });
-        }
-        for (b, c) in bodies.iter_mut().zip(&counts) {
-            for (v, n) in b.iter_mut().zip(c) {
-                *v /= n.max(1.0);
-            }
-        }
-        let mut probes = Vec::with_capacity(sc.probes.len());
-        for probe in &sc.probes {
-            let v = match probe.location {
-                ProbeLocation::BodyNode { body, node } => bodies[body][node],
-                ProbeLocation::Liquid { r, z } => {
-                    let q = &sc.numerics.quadrature;
-                    let wall = self.wall();
-                    let pt = potential_at(&s.geom, wall, q, (r, z), &phit, &psit);
-                    let d = 1e-4;
-                    let f = |x: (f64, f64)| potential_at(&s.geom, wall, q, x, &s.phi, &s.psi);
-                    let dz = (f((r, z + d)) - f((r, z - d))) / (2.0 * d);
-                    let dr = if r > d {
-                        (f((r + d, z)) - f((r - d, z))) / (2.0 * d)
-                    } else {
-                        0.0
-                    };
-                    1.0 - sc.gravity * (z - zref) - pt - 0.5 * (dr * dr + dz * dz)
-                }
-            };
-            probes.push(v);
-        }
-        Ok(Pressures {
-            bodies,
-            probes,
-            forces_z,
-            powers,
-        })
     }
 
     /// Added mass of each body for rigid axial translation (the axial force per unit axial
