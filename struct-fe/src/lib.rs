@@ -12,6 +12,9 @@
 //! The entry point for a coupling server is [`StructureSolver`], implemented by
 //! [`dynamics::TransientSolver`].
 
+// Index loops over DOF components and equations mirror the formulas; iterator chains would not.
+#![allow(clippy::needless_range_loop)]
+
 pub mod dynamics;
 pub mod element;
 pub mod error;
@@ -44,3 +47,4 @@ pub trait StructureSolver {
     /// Returns to the last checkpoint (kept, so it can be restored again).
     fn restore(&mut self) -> Result<()>;
 }
+pub mod rigid;

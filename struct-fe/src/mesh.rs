@@ -266,7 +266,9 @@ impl PlateMesh {
             .collect();
         let n_flex = self.radial_elements;
         if let Some(rout) = self.rigid_outer_radius_m {
-            if !(rout > self.flexible_radius_m) || self.rigid_radial_elements == 0 {
+            if rout.partial_cmp(&self.flexible_radius_m) != Some(std::cmp::Ordering::Greater)
+                || self.rigid_radial_elements == 0
+            {
                 return bad(
                     "rigid rim needs an outer radius > flexible radius and at least one element",
                 );
@@ -316,7 +318,7 @@ impl PlateMesh {
         );
         mesh.node_groups
             .insert("edge".into(), (0..=nt).map(|j| id(n_flex, j)).collect());
-        if nt % 2 == 0 {
+        if nt.is_multiple_of(2) {
             mesh.node_groups
                 .insert("edge_mid".into(), vec![id(n_flex, nt / 2)]);
         }
