@@ -158,7 +158,10 @@ pub fn clean_domain(config: &IpcConfig) -> Result<usize, ProtocolError> {
     let mut dead = 0usize;
     Node::<ipc::Service>::list(&base.iox, |state| {
         if let NodeState::Dead(view) = state {
-            if view.try_remove_stale_resources().is_ok() {
+            if view
+                .blocking_remove_stale_resources(Duration::from_millis(500))
+                .is_ok()
+            {
                 dead += 1;
             }
         }
@@ -335,7 +338,8 @@ impl Base {
         };
         match Node::<ipc::Service>::state_of(&self.iox, peer.id) {
             Ok(Some(NodeState::Dead(_))) => {
-                let state = node.try_cleanup_dead_nodes();
+                // Blocking: another thread of this process may be cleaning up at the same time.
+                let state = node.blocking_cleanup_dead_nodes(Duration::from_millis(500));
                 tracing::warn!(
                     "{} died; cleaned up {} dead node(s) ({} failed)",
                     peer.description,
@@ -434,7 +438,7 @@ impl Base {
             let listed = Node::<ipc::Service>::list(&self.iox, |state| {
                 match state {
                     NodeState::Dead(view) => {
-                        let _ = view.try_remove_stale_resources();
+                        let _ = view.blocking_remove_stale_resources(Duration::from_millis(500));
                     }
                     _ => others += 1,
                 }
@@ -908,6 +912,41 @@ impl ServerTransport for IpcServerTransport {
             notifier: &p.notifier,
         };
         handle(active.user_header(), active.payload(), &mut responder)
+    }
+
+    fn linger(&mut self, max: Duration) -> Result<(), ProtocolError> {
+        let p = self.ports()?;
+        let clients = || p.step_service.dynamic_config().number_of_clients();
+        let got = self.base.wait(
+            &p.node,
+            &p.listener,
+            Some(Instant::now() + max),
+            " while lingering after a refusal",
+            &clients,
+            &mut || {
+                p.step
+                    .receive()
+                    .map_err(|e| ProtocolError::ipc("receive a step request", e))
+            },
+        );
+        if let Ok(Waited::Got(active)) = got {
+            let h = active.user_header();
+            let ack = StepReplyHeader {
+                magic: wire::MAGIC,
+                status: wire::STATUS_SHUTDOWN_ACK,
+                step: h.step,
+                iteration: h.iteration,
+                protocol_version: crate::PROTOCOL_VERSION,
+                ..Default::default()
+            };
+            let mut responder = IpcResponder {
+                active: &active,
+                notifier: &p.notifier,
+            };
+            responder.reply(&ack, 0, &mut |_| true)?;
+        }
+        // Peer gone, dead or silent: nothing more to wait for.
+        Ok(())
     }
 
     fn peer(&self) -> String {

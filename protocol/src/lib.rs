@@ -19,6 +19,8 @@
 //! Units on the wire are SI (metres, pascals, seconds): the fluid converts from its
 //! nondimensional variables at this boundary.
 
+#![warn(missing_docs)]
+
 pub mod client;
 pub mod codec;
 pub mod error;

@@ -42,7 +42,10 @@ pub fn serve_with<T: ServerTransport, S: StructureSolver>(
     if let Some(h) = hello {
         // The handshake went out whatever the version, so that the fluid can report both;
         // a structure refusing the fluid stops here.
-        core.check_hello(&h, &transport.peer())?;
+        if let Err(e) = core.check_hello(&h, &transport.peer()) {
+            transport.linger(std::time::Duration::from_secs(2))?;
+            return Err(e);
+        }
     }
     loop {
         let mut control = Control::Continue;

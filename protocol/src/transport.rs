@@ -62,6 +62,15 @@ pub trait ServerTransport {
     /// Waits for the next step request and lets `handle` answer it through the responder.
     fn serve_step(&mut self, handle: &mut RequestHandler<'_>) -> Result<(), ProtocolError>;
 
+    /// After refusing the fluid at the handshake: keeps the session open until the fluid has
+    /// read the handshake and sent its next request (answered with a shutdown
+    /// acknowledgement), or left, or `max` passed, so that dropping the transport does not
+    /// take the handshake away unread. Default: returns at once.
+    fn linger(&mut self, max: std::time::Duration) -> Result<(), ProtocolError> {
+        let _ = max;
+        Ok(())
+    }
+
     /// A description of the peer for error messages.
     fn peer(&self) -> String;
 }

@@ -132,6 +132,7 @@ fn structure_refuses_a_fluid_of_another_protocol_version() {
             .node_count(),
         4
     );
+    drop(t); // a raw transport sends no shutdown: the lingering structure sees us leave
     let err = server.join().unwrap().unwrap_err();
     let text = err.to_string();
     assert!(
@@ -139,7 +140,6 @@ fn structure_refuses_a_fluid_of_another_protocol_version() {
         "{text}"
     );
     assert!(text.contains("fluid node 'bubblefsi-fluid'"), "{text}");
-    drop(t);
     assert_clean(&cfg);
 }
 
