@@ -9,6 +9,7 @@
 
 pub mod bem;
 pub mod case;
+pub mod coupling;
 pub mod driver;
 pub mod dynamics;
 pub mod elliptic;

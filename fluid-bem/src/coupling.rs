@@ -1,0 +1,598 @@
+//! Partitioned coupling of the fluid with structures, owned by the fluid (the master) and
+//! independent of which structure solver answers: explicit staggered exchange, and implicit
+//! iterations per step (the structure restarts each iteration from its last accepted state) with
+//! constant or Aitken relaxation or IQN-ILS (interface quasi-Newton with inverse least squares,
+//! Degroote et al. 2009) on the structure's end-of-step state.
+//!
+//! Units: everything here is nondimensional (R_max, P_o, T); a [`StructureLink`] converts at
+//! the process boundary.
+
+use crate::dynamics::{Event, SimError, Simulation};
+use crate::scene::{BodyGeometry, BodyMotion, Kinematics};
+
+/// End-of-window state of a structure's wetted nodes: (r, z) pairs per node.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InterfaceState {
+    pub displacement: Vec<f64>,
+    pub velocity: Vec<f64>,
+}
+
+impl InterfaceState {
+    fn flat(&self) -> Vec<f64> {
+        self.displacement
+            .iter()
+            .chain(&self.velocity)
+            .copied()
+            .collect()
+    }
+    fn from_flat(v: &[f64]) -> Self {
+        let n = v.len() / 2;
+        InterfaceState {
+            displacement: v[..n].to_vec(),
+            velocity: v[n..].to_vec(),
+        }
+    }
+}
+
+/// The structure side of one coupled body.
+pub trait StructureLink {
+    /// Advances over the window [t, t + dt] from the last accepted state under the nodal
+    /// pressures at the end of the window (P / P_o, one per wetted node), in coupling iteration
+    /// `iteration` of window `step`; returns the state at the end of the window.
+    fn advance(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        pressures: &[f64],
+    ) -> Result<InterfaceState, String>;
+    /// Window `step` is accepted: the structure commits its last result.
+    fn accept(&mut self, step: u64) -> Result<(), String>;
+    /// A name for messages (the structure process).
+    fn name(&self) -> String;
+}
+
+/// Interface acceleration of the implicit iterations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Acceleration {
+    Constant {
+        omega: f64,
+    },
+    Aitken {
+        initial_omega: f64,
+    },
+    /// IQN-ILS with columns kept from the last `reuse` windows.
+    IqnIls {
+        initial_omega: f64,
+        reuse: usize,
+    },
+}
+
+/// The coupling scheme.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scheme {
+    /// One exchange per step, the fluid running on the structure's predicted motion.
+    Explicit,
+    /// Iterations per step until the structure's end state is a fixed point.
+    Implicit(Acceleration),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CouplingOptions {
+    pub scheme: Scheme,
+    /// Convergence: |residual| <= relative_tolerance * |state| + absolute_tolerance.
+    pub relative_tolerance: f64,
+    pub absolute_tolerance: f64,
+    pub max_iterations: u32,
+}
+
+impl Default for CouplingOptions {
+    fn default() -> Self {
+        CouplingOptions {
+            scheme: Scheme::Implicit(Acceleration::IqnIls {
+                initial_omega: 0.1,
+                reuse: 8,
+            }),
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-10,
+            max_iterations: 50,
+        }
+    }
+}
+
+/// Why a coupled run cannot go on.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CouplingError {
+    #[error("{0}")]
+    Fluid(#[from] SimError),
+    #[error("structure {name}: {message}")]
+    Structure { name: String, message: String },
+    #[error("coupling did not converge in window {step} at t = {t:.6}: residual {residual:.3e} after {iterations} iterations")]
+    NotConverged {
+        step: u64,
+        t: f64,
+        iterations: u32,
+        residual: f64,
+    },
+    #[error("explicit coupling diverges at t = {t:.6} (window {step}): the interface mismatch grew {growth:.2e} times in {steps} steps, the added-mass instability of a light structure; use implicit coupling")]
+    Diverged {
+        step: u64,
+        t: f64,
+        growth: f64,
+        steps: usize,
+    },
+}
+
+/// Motion of a coupled body over one window: cubic Hermite interpolation of the nodal
+/// displacements between the start and the end state (velocities its derivative,
+/// accelerations its second derivative).
+#[derive(Clone, Debug)]
+pub struct WindowMotion {
+    pub t0: f64,
+    pub t1: f64,
+    pub start: InterfaceState,
+    pub end: InterfaceState,
+}
+
+impl BodyMotion for WindowMotion {
+    fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
+        let h = (self.t1 - self.t0).max(1e-300);
+        let s = ((t - self.t0) / h).clamp(0.0, 1.0);
+        let (s2, s3) = (s * s, s * s * s);
+        let (h00, h10, h01, h11) = (
+            2.0 * s3 - 3.0 * s2 + 1.0,
+            s3 - 2.0 * s2 + s,
+            -2.0 * s3 + 3.0 * s2,
+            s3 - s2,
+        );
+        let (d00, d10, d01, d11) = (
+            6.0 * s2 - 6.0 * s,
+            3.0 * s2 - 4.0 * s + 1.0,
+            -6.0 * s2 + 6.0 * s,
+            3.0 * s2 - 2.0 * s,
+        );
+        let (e00, e10, e01, e11) = (
+            12.0 * s - 6.0,
+            6.0 * s - 4.0,
+            -12.0 * s + 6.0,
+            6.0 * s - 2.0,
+        );
+        let n = g.len();
+        let mut k = Kinematics {
+            r: vec![0.0; n],
+            z: vec![0.0; n],
+            vr: vec![0.0; n],
+            vz: vec![0.0; n],
+            ar: vec![0.0; n],
+            az: vec![0.0; n],
+        };
+        for j in 0..n {
+            for c in 0..2 {
+                let i = 2 * j + c;
+                let (x0, v0, x1, v1) = (
+                    self.start.displacement[i],
+                    self.start.velocity[i],
+                    self.end.displacement[i],
+                    self.end.velocity[i],
+                );
+                let x = h00 * x0 + h10 * h * v0 + h01 * x1 + h11 * h * v1;
+                let v = (d00 * x0 + d10 * h * v0 + d01 * x1 + d11 * h * v1) / h;
+                let a = (e00 * x0 + e10 * h * v0 + e01 * x1 + e11 * h * v1) / (h * h);
+                if c == 0 {
+                    k.r[j] = g.r[j] + x;
+                    k.vr[j] = v;
+                    k.ar[j] = a;
+                } else {
+                    k.z[j] = g.z[j] + x;
+                    k.vz[j] = v;
+                    k.az[j] = a;
+                }
+            }
+        }
+        k
+    }
+}
+
+/// A body of the scene whose wetted surface is moved by a structure.
+pub struct CoupledBody {
+    /// Index of the body in the scene (its nodes are the structure's wetted nodes).
+    pub body: usize,
+    pub link: Box<dyn StructureLink>,
+    /// Accepted state at the start of the current window.
+    pub state: InterfaceState,
+    /// Estimate of the nodal accelerations at the start of the window (for the predictor).
+    acceleration: Vec<f64>,
+    /// IQN-ILS columns from past windows: (residual differences, output differences).
+    past_columns: Vec<Vec<(Vec<f64>, Vec<f64>)>>,
+    /// Explicit scheme: recent interface mismatches.
+    mismatches: Vec<f64>,
+}
+
+impl CoupledBody {
+    /// A body at rest in its reference configuration.
+    pub fn new(body: usize, nodes: usize, link: Box<dyn StructureLink>) -> Self {
+        CoupledBody {
+            body,
+            link,
+            state: InterfaceState {
+                displacement: vec![0.0; 2 * nodes],
+                velocity: vec![0.0; 2 * nodes],
+            },
+            acceleration: vec![0.0; 2 * nodes],
+            past_columns: Vec::new(),
+            mismatches: Vec::new(),
+        }
+    }
+
+    fn predict(&self, dt: f64) -> InterfaceState {
+        let s = &self.state;
+        InterfaceState {
+            displacement: s
+                .displacement
+                .iter()
+                .zip(&s.velocity)
+                .zip(&self.acceleration)
+                .map(|((x, v), a)| x + dt * v + 0.5 * dt * dt * a)
+                .collect(),
+            velocity: s
+                .velocity
+                .iter()
+                .zip(&self.acceleration)
+                .map(|(v, a)| v + dt * a)
+                .collect(),
+        }
+    }
+}
+
+/// Iteration counts of a coupled run.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CouplingStats {
+    pub windows: u64,
+    pub iterations: u64,
+    pub max_iterations: u32,
+}
+
+impl CouplingStats {
+    pub fn mean_iterations(&self) -> f64 {
+        if self.windows == 0 {
+            0.0
+        } else {
+            self.iterations as f64 / self.windows as f64
+        }
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Least-squares solution of min |V c + r| for the columns `v` (modified Gram-Schmidt QR,
+/// dropping columns that are nearly dependent on the previous ones).
+fn least_squares(v: &[Vec<f64>], r: &[f64]) -> (Vec<f64>, Vec<usize>) {
+    let mut q: Vec<Vec<f64>> = Vec::new();
+    let mut rr: Vec<Vec<f64>> = Vec::new();
+    let mut kept = Vec::new();
+    for (i, col) in v.iter().enumerate() {
+        let mut w = col.clone();
+        let n0 = norm(&w);
+        let mut coef = Vec::with_capacity(q.len() + 1);
+        for qj in &q {
+            let c: f64 = qj.iter().zip(&w).map(|(a, b)| a * b).sum();
+            for (x, y) in w.iter_mut().zip(qj) {
+                *x -= c * y;
+            }
+            coef.push(c);
+        }
+        let nw = norm(&w);
+        if nw <= 1e-10 * n0.max(1e-300) {
+            continue;
+        }
+        for x in &mut w {
+            *x /= nw;
+        }
+        coef.push(nw);
+        q.push(w);
+        rr.push(coef);
+        kept.push(i);
+    }
+    // R c = -Q^T r
+    let m = q.len();
+    let rhs: Vec<f64> = q
+        .iter()
+        .map(|qj| -qj.iter().zip(r).map(|(a, b)| a * b).sum::<f64>())
+        .collect();
+    let mut c = vec![0.0; m];
+    for i in (0..m).rev() {
+        let mut s = rhs[i];
+        for j in i + 1..m {
+            s -= rr[j][i] * c[j];
+        }
+        c[i] = s / rr[i][i];
+    }
+    (c, kept)
+}
+
+/// Advances the coupled system by one window. Returns the fluid's event, if any, and the
+/// number of coupling iterations used.
+pub fn coupled_step(
+    sim: &mut Simulation,
+    bodies: &mut [CoupledBody],
+    opts: &CouplingOptions,
+    stats: &mut CouplingStats,
+) -> Result<Option<Event>, CouplingError> {
+    sim.check_step_budget()?;
+    let t = sim.time();
+    let step = sim.steps as u64;
+    let mut dt = sim.proposed_dt();
+    'window: loop {
+        if dt < 1e-12 {
+            return Err(SimError::StepUnderflow {
+                t,
+                dt,
+                reason: "coupled window rejected repeatedly".into(),
+            }
+            .into());
+        }
+        let mut inputs: Vec<InterfaceState> = bodies.iter().map(|b| b.predict(dt)).collect();
+        // per body, this window's history of (input, output)
+        let mut history: Vec<Vec<(Vec<f64>, Vec<f64>)>> = vec![Vec::new(); bodies.len()];
+        let mut omegas: Vec<f64> = vec![0.0; bodies.len()];
+        for iteration in 0..opts.max_iterations.max(1) {
+            for (b, input) in bodies.iter().zip(&inputs) {
+                sim.set_motion(
+                    b.body,
+                    Box::new(WindowMotion {
+                        t0: t,
+                        t1: t + dt,
+                        start: b.state.clone(),
+                        end: input.clone(),
+                    }),
+                );
+            }
+            let attempt = match sim.attempt(dt) {
+                Ok(a) => a,
+                Err(_) => {
+                    sim.rejected_steps += 1;
+                    dt *= 0.25;
+                    continue 'window;
+                }
+            };
+            if iteration == 0 && attempt.error > 1.0 {
+                sim.rejected_steps += 1;
+                dt *= Simulation::step_factor(attempt.error);
+                continue 'window;
+            }
+            let pressures = sim.attempt_pressures(&attempt)?;
+            let mut converged = true;
+            let mut worst = 0.0f64;
+            let mut outputs = Vec::with_capacity(bodies.len());
+            for (bi, b) in bodies.iter_mut().enumerate() {
+                let out = b
+                    .link
+                    .advance(step, t, dt, iteration, &pressures.bodies[b.body])
+                    .map_err(|message| CouplingError::Structure {
+                        name: b.link.name(),
+                        message,
+                    })?;
+                let (x_in, x_out) = (inputs[bi].flat(), out.flat());
+                let r: Vec<f64> = x_out.iter().zip(&x_in).map(|(o, i)| o - i).collect();
+                let rn = norm(&r);
+                let bound = opts.relative_tolerance * norm(&x_out) + opts.absolute_tolerance;
+                worst = worst.max(rn / bound.max(1e-300));
+                if rn > bound {
+                    converged = false;
+                }
+                history[bi].push((x_in, x_out));
+                outputs.push(out);
+            }
+            let done = matches!(opts.scheme, Scheme::Explicit) || converged;
+            if done {
+                stats.windows += 1;
+                stats.iterations += u64::from(iteration + 1);
+                stats.max_iterations = stats.max_iterations.max(iteration + 1);
+                let event = sim.commit(attempt)?;
+                for (bi, (b, out)) in bodies.iter_mut().zip(outputs).enumerate() {
+                    b.link
+                        .accept(step)
+                        .map_err(|message| CouplingError::Structure {
+                            name: b.link.name(),
+                            message,
+                        })?;
+                    if matches!(opts.scheme, Scheme::Explicit) {
+                        let mismatch = norm(
+                            &history[bi][0]
+                                .1
+                                .iter()
+                                .zip(&history[bi][0].0)
+                                .map(|(o, i)| o - i)
+                                .collect::<Vec<_>>(),
+                        );
+                        b.mismatches.push(mismatch);
+                        if b.mismatches.len() > 8 {
+                            b.mismatches.remove(0);
+                        }
+                        let m = &b.mismatches;
+                        let growing =
+                            m.len() == 8 && m.windows(2).all(|w| w[1] > 1.5 * w[0]) && m[7] > 1e-8;
+                        if growing {
+                            return Err(CouplingError::Diverged {
+                                step,
+                                t: t + dt,
+                                growth: m[7] / m[0],
+                                steps: 7,
+                            });
+                        }
+                    }
+                    b.acceleration = out
+                        .velocity
+                        .iter()
+                        .zip(&b.state.velocity)
+                        .map(|(v1, v0)| (v1 - v0) / dt)
+                        .collect();
+                    b.state = out;
+                    if let Scheme::Implicit(Acceleration::IqnIls { reuse, .. }) = opts.scheme {
+                        let h = &history[bi];
+                        let cols: Vec<(Vec<f64>, Vec<f64>)> = h
+                            .windows(2)
+                            .map(|w| {
+                                let r0: Vec<f64> =
+                                    w[0].1.iter().zip(&w[0].0).map(|(o, i)| o - i).collect();
+                                let r1: Vec<f64> =
+                                    w[1].1.iter().zip(&w[1].0).map(|(o, i)| o - i).collect();
+                                (
+                                    r1.iter().zip(&r0).map(|(a, b)| a - b).collect(),
+                                    w[1].1.iter().zip(&w[0].1).map(|(a, b)| a - b).collect(),
+                                )
+                            })
+                            .collect();
+                        b.past_columns.insert(0, cols);
+                        b.past_columns.truncate(reuse);
+                    }
+                }
+                return Ok(event);
+            }
+            // next input per body
+            for (bi, b) in bodies.iter().enumerate() {
+                let h = &history[bi];
+                let (x_in, x_out) = h.last().expect("history");
+                let r: Vec<f64> = x_out.iter().zip(x_in).map(|(o, i)| o - i).collect();
+                let next: Vec<f64> = match opts.scheme {
+                    Scheme::Explicit => unreachable!(),
+                    Scheme::Implicit(Acceleration::Constant { omega }) => {
+                        x_in.iter().zip(&r).map(|(x, r)| x + omega * r).collect()
+                    }
+                    Scheme::Implicit(Acceleration::Aitken { initial_omega }) => {
+                        let omega = if h.len() < 2 {
+                            initial_omega
+                        } else {
+                            let (p_in, p_out) = &h[h.len() - 2];
+                            let r0: Vec<f64> = p_out.iter().zip(p_in).map(|(o, i)| o - i).collect();
+                            let dr: Vec<f64> = r.iter().zip(&r0).map(|(a, b)| a - b).collect();
+                            let den: f64 = dr.iter().map(|x| x * x).sum();
+                            if den > 0.0 {
+                                -omegas[bi] * r0.iter().zip(&dr).map(|(a, b)| a * b).sum::<f64>()
+                                    / den
+                            } else {
+                                omegas[bi]
+                            }
+                        };
+                        omegas[bi] = omega;
+                        x_in.iter().zip(&r).map(|(x, r)| x + omega * r).collect()
+                    }
+                    Scheme::Implicit(Acceleration::IqnIls { initial_omega, .. }) => {
+                        // columns of this window (newest first), then those of past windows
+                        let mut v_cols = Vec::new();
+                        let mut w_cols = Vec::new();
+                        for k in (1..h.len()).rev() {
+                            let rk: Vec<f64> =
+                                h[k].1.iter().zip(&h[k].0).map(|(o, i)| o - i).collect();
+                            let rk0: Vec<f64> = h[k - 1]
+                                .1
+                                .iter()
+                                .zip(&h[k - 1].0)
+                                .map(|(o, i)| o - i)
+                                .collect();
+                            v_cols.push(
+                                rk.iter()
+                                    .zip(&rk0)
+                                    .map(|(a, b)| a - b)
+                                    .collect::<Vec<f64>>(),
+                            );
+                            w_cols.push(
+                                h[k].1
+                                    .iter()
+                                    .zip(&h[k - 1].1)
+                                    .map(|(a, b)| a - b)
+                                    .collect::<Vec<f64>>(),
+                            );
+                        }
+                        for past in &b.past_columns {
+                            for (v, w) in past.iter().rev() {
+                                v_cols.push(v.clone());
+                                w_cols.push(w.clone());
+                            }
+                        }
+                        if v_cols.is_empty() {
+                            x_in.iter()
+                                .zip(&r)
+                                .map(|(x, r)| x + initial_omega * r)
+                                .collect()
+                        } else {
+                            let (c, kept) = least_squares(&v_cols, &r);
+                            let mut next = x_out.clone();
+                            for (ci, &k) in c.iter().zip(&kept) {
+                                for (n, w) in next.iter_mut().zip(&w_cols[k]) {
+                                    *n += ci * w;
+                                }
+                            }
+                            next
+                        }
+                    }
+                };
+                inputs[bi] = InterfaceState::from_flat(&next);
+            }
+            if iteration + 1 == opts.max_iterations.max(1) {
+                return Err(CouplingError::NotConverged {
+                    step,
+                    t,
+                    iterations: iteration + 1,
+                    residual: worst,
+                });
+            }
+        }
+        unreachable!("the iteration loop returns");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn least_squares_solves_a_consistent_system_and_drops_dependent_columns() {
+        let v = vec![
+            vec![1.0, 0.0, 0.0],
+            vec![1.0, 1.0, 0.0],
+            vec![2.0, 1.0, 0.0],
+        ];
+        let r = vec![-3.0, -2.0, 0.0];
+        let (c, kept) = least_squares(&v, &r);
+        assert_eq!(kept, vec![0, 1]);
+        // 1 * c0 + 1 * c1 = 3, c1 = 2
+        assert_relative_eq!(c[0], 1.0, epsilon = 1e-12);
+        assert_relative_eq!(c[1], 2.0, epsilon = 1e-12);
+    }
+
+    #[test]
+    fn window_motion_interpolates_end_states_and_is_consistent() {
+        let g = BodyGeometry {
+            r: vec![0.0, 1.0, 0.0],
+            z: vec![1.0, 0.0, -1.0],
+            corners: vec![],
+        };
+        let m = WindowMotion {
+            t0: 1.0,
+            t1: 1.5,
+            start: InterfaceState {
+                displacement: vec![0.0, 0.1, 0.0, 0.1, 0.0, 0.1],
+                velocity: vec![0.0, 2.0, 0.0, 2.0, 0.0, 2.0],
+            },
+            end: InterfaceState {
+                displacement: vec![0.0, 1.2, 0.0, 1.2, 0.0, 1.2],
+                velocity: vec![0.0, 2.4, 0.0, 2.4, 0.0, 2.4],
+            },
+        };
+        let k0 = m.kinematics(1.0, &g);
+        let k1 = m.kinematics(1.5, &g);
+        assert_relative_eq!(k0.z[0], 1.1, epsilon = 1e-14);
+        assert_relative_eq!(k1.z[2], 0.2, epsilon = 1e-14);
+        assert_relative_eq!(k0.vz[1], 2.0, epsilon = 1e-12);
+        assert_relative_eq!(k1.vz[1], 2.4, epsilon = 1e-12);
+        // velocity is the derivative of position
+        let (a, b) = (m.kinematics(1.2, &g), m.kinematics(1.2 + 1e-6, &g));
+        assert_relative_eq!((b.z[0] - a.z[0]) / 1e-6, a.vz[0], max_relative = 1e-5);
+        assert_relative_eq!((b.vz[0] - a.vz[0]) / 1e-6, a.az[0], max_relative = 1e-4);
+    }
+}
