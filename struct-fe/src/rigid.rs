@@ -27,7 +27,11 @@ fn dot(a: V3, b: V3) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn cross(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 fn mat_vec(m: &M3, v: V3) -> V3 {
     [dot(m[0], v), dot(m[1], v), dot(m[2], v)]
@@ -53,7 +57,11 @@ fn solve3(m: &M3, b: V3) -> V3 {
     let det = dot(m[0], cross(m[1], m[2]));
     let cols = |j: usize| [m[0][j], m[1][j], m[2][j]];
     let (c0, c1, c2) = (cols(0), cols(1), cols(2));
-    [dot(b, cross(c1, c2)) / det, dot(c0, cross(b, c2)) / det, dot(c0, cross(c1, b)) / det]
+    [
+        dot(b, cross(c1, c2)) / det,
+        dot(c0, cross(b, c2)) / det,
+        dot(c0, cross(c1, b)) / det,
+    ]
 }
 
 /// Cayley transform of the rotation vector w: (I - W/2)^-1 (I + W/2), W = hat(w).
@@ -61,9 +69,21 @@ fn cayley(w: V3) -> M3 {
     let (x, y, z) = (w[0] / 2.0, w[1] / 2.0, w[2] / 2.0);
     let d = 1.0 + x * x + y * y + z * z;
     [
-        [(1.0 + x * x - y * y - z * z) / d, 2.0 * (x * y - z) / d, 2.0 * (x * z + y) / d],
-        [2.0 * (x * y + z) / d, (1.0 - x * x + y * y - z * z) / d, 2.0 * (y * z - x) / d],
-        [2.0 * (x * z - y) / d, 2.0 * (y * z + x) / d, (1.0 - x * x - y * y + z * z) / d],
+        [
+            (1.0 + x * x - y * y - z * z) / d,
+            2.0 * (x * y - z) / d,
+            2.0 * (x * z + y) / d,
+        ],
+        [
+            2.0 * (x * y + z) / d,
+            (1.0 - x * x + y * y - z * z) / d,
+            2.0 * (y * z - x) / d,
+        ],
+        [
+            2.0 * (x * z - y) / d,
+            2.0 * (y * z + x) / d,
+            (1.0 - x * x - y * y + z * z) / d,
+        ],
     ]
 }
 
@@ -95,7 +115,11 @@ pub enum RigidSurface {
     /// Meridian nodes (r, z) from the top axis point to the bottom one (liquid outside).
     Axisymmetric { nodes: Vec<[f64; 2]> },
     /// 3D nodes with triangles and quadrilaterals, counter-clockwise seen from the liquid.
-    Mesh { nodes: Vec<V3>, triangles: Vec<[usize; 3]>, quads: Vec<[usize; 4]> },
+    Mesh {
+        nodes: Vec<V3>,
+        triangles: Vec<[usize; 3]>,
+        quads: Vec<[usize; 4]>,
+    },
 }
 
 impl RigidSurface {
@@ -123,12 +147,22 @@ impl RigidSurface {
                     -PI * (z2 - z1) * (r1 * r1 + r1 * r2 + r2 * r2) / 3.0
                 })
                 .sum(),
-            RigidSurface::Mesh { nodes, triangles, quads } => {
+            RigidSurface::Mesh {
+                nodes,
+                triangles,
+                quads,
+            } => {
                 let tri = |a: V3, b: V3, c: V3| dot(a, cross(b, c)) / 6.0;
-                triangles.iter().map(|t| tri(nodes[t[0]], nodes[t[1]], nodes[t[2]])).sum::<f64>()
+                triangles
+                    .iter()
+                    .map(|t| tri(nodes[t[0]], nodes[t[1]], nodes[t[2]]))
+                    .sum::<f64>()
                     + quads
                         .iter()
-                        .map(|q| tri(nodes[q[0]], nodes[q[1]], nodes[q[2]]) + tri(nodes[q[0]], nodes[q[2]], nodes[q[3]]))
+                        .map(|q| {
+                            tri(nodes[q[0]], nodes[q[1]], nodes[q[2]])
+                                + tri(nodes[q[0]], nodes[q[2]], nodes[q[3]])
+                        })
                         .sum::<f64>()
             }
         }
@@ -145,12 +179,18 @@ impl RigidSurface {
                     .zip(pressures.windows(2))
                     .map(|(w, p)| {
                         let (r1, r2) = (w[0][0], w[1][0]);
-                        -2.0 * PI * (r2 - r1) * (p[0] * r1 / 3.0 + (p[0] * r2 + p[1] * r1) / 6.0 + p[1] * r2 / 3.0)
+                        -2.0 * PI
+                            * (r2 - r1)
+                            * (p[0] * r1 / 3.0 + (p[0] * r2 + p[1] * r1) / 6.0 + p[1] * r2 / 3.0)
                     })
                     .sum();
                 ([0.0, 0.0, fz], [0.0; 3])
             }
-            RigidSurface::Mesh { nodes, triangles, quads } => {
+            RigidSurface::Mesh {
+                nodes,
+                triangles,
+                quads,
+            } => {
                 let mut f = [0.0; 3];
                 let mut m = [0.0; 3];
                 let mut tri = |a: usize, b: usize, c: usize| {
@@ -232,17 +272,27 @@ pub struct RigidBody {
 impl RigidBody {
     pub fn new(spec: RigidBodySpec) -> Result<Self, RigidError> {
         if !(spec.mass_kg.is_finite() && spec.mass_kg > 0.0) {
-            return Err(RigidError::Invalid(format!("mass must be positive (got {})", spec.mass_kg)));
+            return Err(RigidError::Invalid(format!(
+                "mass must be positive (got {})",
+                spec.mass_kg
+            )));
         }
         let i = &spec.inertia_kg_m2;
         let det = dot(i[0], cross(i[1], i[2]));
         if !(det.is_finite() && det > 0.0 && i[0][0] > 0.0 && i[1][1] > 0.0 && i[2][2] > 0.0) {
-            return Err(RigidError::Invalid("the inertia tensor must be symmetric positive definite".into()));
+            return Err(RigidError::Invalid(
+                "the inertia tensor must be symmetric positive definite".into(),
+            ));
         }
         if matches!(spec.surface, RigidSurface::Axisymmetric { .. })
-            && [0usize, 1, 3, 4, 5].iter().any(|&d| spec.dofs[d] != Dof::Fixed)
+            && [0usize, 1, 3, 4, 5]
+                .iter()
+                .any(|&d| spec.dofs[d] != Dof::Fixed)
         {
-            return Err(RigidError::Invalid("an axisymmetric body can only translate along its axis: fix the other five DOFs".into()));
+            return Err(RigidError::Invalid(
+                "an axisymmetric body can only translate along its axis: fix the other five DOFs"
+                    .into(),
+            ));
         }
         let state = RigidState {
             time_s: 0.0,
@@ -253,7 +303,11 @@ impl RigidBody {
             force_n: [0.0; 3],
             moment_n_m: [0.0; 3],
         };
-        Ok(RigidBody { spec, state, saved: None })
+        Ok(RigidBody {
+            spec,
+            state,
+            saved: None,
+        })
     }
 
     /// Sets the initial velocities (world, m/s) and angular velocity (body axes, rad/s).
@@ -267,26 +321,39 @@ impl RigidBody {
     pub fn kinetic_energy(&self) -> f64 {
         let s = &self.state;
         let w = s.angular_velocity;
-        0.5 * self.spec.mass_kg * dot(s.velocity_m_s, s.velocity_m_s) + 0.5 * dot(w, mat_vec(&self.spec.inertia_kg_m2, w))
+        0.5 * self.spec.mass_kg * dot(s.velocity_m_s, s.velocity_m_s)
+            + 0.5 * dot(w, mat_vec(&self.spec.inertia_kg_m2, w))
     }
 
     /// Angular momentum about the centre of mass in world axes.
     pub fn angular_momentum(&self) -> V3 {
-        mat_vec(&self.state.rotation, mat_vec(&self.spec.inertia_kg_m2, self.state.angular_velocity))
+        mat_vec(
+            &self.state.rotation,
+            mat_vec(&self.spec.inertia_kg_m2, self.state.angular_velocity),
+        )
     }
 
     /// World position of wetted node j.
     pub fn node_position(&self, j: usize) -> V3 {
         let x = self.spec.surface.reference_position(j);
         let c = self.spec.centre_of_mass_m;
-        add(add(c, self.state.displacement_m), mat_vec(&self.state.rotation, sub(x, c)))
+        add(
+            add(c, self.state.displacement_m),
+            mat_vec(&self.state.rotation, sub(x, c)),
+        )
     }
 
     /// World velocity of wetted node j.
     pub fn node_velocity(&self, j: usize) -> V3 {
         let s = &self.state;
-        let arm = sub(self.node_position(j), add(self.spec.centre_of_mass_m, s.displacement_m));
-        add(s.velocity_m_s, cross(mat_vec(&s.rotation, s.angular_velocity), arm))
+        let arm = sub(
+            self.node_position(j),
+            add(self.spec.centre_of_mass_m, s.displacement_m),
+        );
+        add(
+            s.velocity_m_s,
+            cross(mat_vec(&s.rotation, s.angular_velocity), arm),
+        )
     }
 
     /// Force and moment (world, about the centre of mass) of nodal pressures on the surface in
@@ -294,9 +361,15 @@ impl RigidBody {
     pub fn surface_load(&self, pressures: &[f64]) -> Result<(V3, V3), RigidError> {
         let n = self.spec.surface.node_count();
         if pressures.len() != n {
-            return Err(RigidError::LoadSize { given: pressures.len(), expected: n });
+            return Err(RigidError::LoadSize {
+                given: pressures.len(),
+                expected: n,
+            });
         }
-        let (f_ref, m_ref) = self.spec.surface.load(pressures, self.spec.centre_of_mass_m);
+        let (f_ref, m_ref) = self
+            .spec
+            .surface
+            .load(pressures, self.spec.centre_of_mass_m);
         let r = &self.state.rotation;
         Ok((mat_vec(r, f_ref), mat_vec(r, m_ref)))
     }
@@ -356,7 +429,12 @@ impl RigidBody {
             force_n: f1,
             moment_n_m: m1,
         };
-        let finite = state.displacement_m.iter().chain(&state.velocity_m_s).chain(&state.angular_velocity).all(|v| v.is_finite());
+        let finite = state
+            .displacement_m
+            .iter()
+            .chain(&state.velocity_m_s)
+            .chain(&state.angular_velocity)
+            .all(|v| v.is_finite());
         if !finite {
             return Err(RigidError::NotFinite(t1));
         }
@@ -394,10 +472,23 @@ mod tests {
             centre_of_mass_m: [0.0; 3],
             inertia_kg_m2: [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
             gravity_m_s2: [0.0; 3],
-            dofs: [Dof::Free, Dof::Free, Dof::Free, Dof::Free, Dof::Free, Dof::Free],
-            surface: RigidSurface::Mesh { nodes: vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], triangles: vec![[0, 1, 2]], quads: vec![] },
+            dofs: [
+                Dof::Free,
+                Dof::Free,
+                Dof::Free,
+                Dof::Free,
+                Dof::Free,
+                Dof::Free,
+            ],
+            surface: RigidSurface::Mesh {
+                nodes: vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+                triangles: vec![[0, 1, 2]],
+                quads: vec![],
+            },
         };
-        RigidBody::new(spec).unwrap().with_velocity([0.0; 3], [1.0, 0.0, 1.0])
+        RigidBody::new(spec)
+            .unwrap()
+            .with_velocity([0.0; 3], [1.0, 0.0, 1.0])
     }
 
     /// Torque-free asymmetric top, I = diag(1, 2, 3), omega0 = (1, 0, 1) rad/s: energy and
@@ -434,7 +525,14 @@ mod tests {
         assert_relative_eq!(period, 6.935668, max_relative = 1e-5);
         // the attitude stays orthogonal
         let r = &b.state.rotation;
-        let rtr = mat_mul(&[[r[0][0], r[1][0], r[2][0]], [r[0][1], r[1][1], r[2][1]], [r[0][2], r[1][2], r[2][2]]], r);
+        let rtr = mat_mul(
+            &[
+                [r[0][0], r[1][0], r[2][0]],
+                [r[0][1], r[1][1], r[2][1]],
+                [r[0][2], r[1][2], r[2][2]],
+            ],
+            r,
+        );
         for i in 0..3 {
             for j in 0..3 {
                 assert_relative_eq!(rtr[i][j], if i == j { 1.0 } else { 0.0 }, epsilon = 1e-12);
@@ -463,7 +561,11 @@ mod tests {
                 triangles.push([ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)]);
             }
         }
-        RigidSurface::Mesh { nodes, triangles, quads: vec![] }
+        RigidSurface::Mesh {
+            nodes,
+            triangles,
+            quads: vec![],
+        }
     }
 
     /// A closed faceted surface: a uniform pressure gives no net force, a hydrostatic one the
@@ -472,7 +574,9 @@ mod tests {
     fn uniform_and_hydrostatic_pressure_on_closed_surfaces() {
         let (rho, g) = (1000.0, 9.81);
         let mesh = sphere_mesh(12, 24);
-        let RigidSurface::Mesh { nodes, .. } = &mesh else { unreachable!() };
+        let RigidSurface::Mesh { nodes, .. } = &mesh else {
+            unreachable!()
+        };
         let uniform = vec![2.0e5; nodes.len()];
         let hydro: Vec<f64> = nodes.iter().map(|x| 1.0e5 - rho * g * x[2]).collect();
         let (f, m) = mesh.load(&uniform, [0.0; 3]);
@@ -489,7 +593,9 @@ mod tests {
                 [if i == 0 || i == n { 0.0 } else { th.sin() }, th.cos()]
             })
             .collect();
-        let axi = RigidSurface::Axisymmetric { nodes: meridian.clone() };
+        let axi = RigidSurface::Axisymmetric {
+            nodes: meridian.clone(),
+        };
         let (f, _) = axi.load(&vec![3.0e5; n + 1], [0.0; 3]);
         assert!(f[2].abs() < 1e-8);
         let hydro: Vec<f64> = meridian.iter().map(|x| 1.0e5 - rho * g * x[1]).collect();
@@ -503,7 +609,9 @@ mod tests {
         spec.mass_kg = 0.0;
         assert!(RigidBody::new(spec.clone()).is_err());
         spec.mass_kg = 1.0;
-        spec.surface = RigidSurface::Axisymmetric { nodes: vec![[0.0, 1.0], [1.0, 0.0], [0.0, -1.0]] };
+        spec.surface = RigidSurface::Axisymmetric {
+            nodes: vec![[0.0, 1.0], [1.0, 0.0], [0.0, -1.0]],
+        };
         let e = RigidBody::new(spec).unwrap_err().to_string();
         assert!(e.contains("axis"), "{e}");
     }
