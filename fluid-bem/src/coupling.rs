@@ -15,21 +15,29 @@ use crate::scene::{BodyGeometry, BodyMotion, Kinematics};
 pub struct InterfaceState {
     pub displacement: Vec<f64>,
     pub velocity: Vec<f64>,
+    pub acceleration: Option<Vec<f64>>,
 }
 
 impl InterfaceState {
     fn flat(&self) -> Vec<f64> {
-        self.displacement
+        let mut v: Vec<f64> = self
+            .displacement
             .iter()
             .chain(&self.velocity)
             .copied()
-            .collect()
+            .collect();
+        if let Some(a) = &self.acceleration {
+            v.extend_from_slice(a);
+        }
+        v
     }
-    fn from_flat(v: &[f64]) -> Self {
-        let n = v.len() / 2;
+    fn from_flat(v: &[f64], with_acceleration: bool) -> Self {
+        let parts = if with_acceleration { 3 } else { 2 };
+        let n = v.len() / parts;
         InterfaceState {
             displacement: v[..n].to_vec(),
-            velocity: v[n..].to_vec(),
+            velocity: v[n..2 * n].to_vec(),
+            acceleration: with_acceleration.then(|| v[2 * n..].to_vec()),
         }
     }
 }
@@ -135,29 +143,53 @@ pub struct WindowMotion {
     pub end: InterfaceState,
 }
 
+/// Value, first and second derivative (in s) of the Hermite basis on [0, 1]: cubic for
+/// (p0, p0', p1, p1'), quintic when the second derivatives (p0'', p1'') are given too.
+fn hermite(s: f64, quintic: bool) -> [[f64; 6]; 3] {
+    // coefficients of the basis polynomials in powers of s (order: p0, p0', p0'', p1'', p1', p1)
+    const CUBIC: [[f64; 6]; 6] = [
+        [1.0, 0.0, -3.0, 2.0, 0.0, 0.0],
+        [0.0, 1.0, -2.0, 1.0, 0.0, 0.0],
+        [0.0; 6],
+        [0.0; 6],
+        [0.0, 0.0, -1.0, 1.0, 0.0, 0.0],
+        [0.0, 0.0, 3.0, -2.0, 0.0, 0.0],
+    ];
+    const QUINTIC: [[f64; 6]; 6] = [
+        [1.0, 0.0, 0.0, -10.0, 15.0, -6.0],
+        [0.0, 1.0, 0.0, -6.0, 8.0, -3.0],
+        [0.0, 0.0, 0.5, -1.5, 1.5, -0.5],
+        [0.0, 0.0, 0.0, 0.5, -1.0, 0.5],
+        [0.0, 0.0, 0.0, -4.0, 7.0, -3.0],
+        [0.0, 0.0, 0.0, 10.0, -15.0, 6.0],
+    ];
+    let c = if quintic { &QUINTIC } else { &CUBIC };
+    let mut out = [[0.0; 6]; 3];
+    for (b, coef) in c.iter().enumerate() {
+        let (mut v, mut d, mut dd) = (0.0, 0.0, 0.0);
+        for (p, &a) in coef.iter().enumerate() {
+            let pf = p as f64;
+            v += a * s.powi(p as i32);
+            if p >= 1 {
+                d += a * pf * s.powi(p as i32 - 1);
+            }
+            if p >= 2 {
+                dd += a * pf * (pf - 1.0) * s.powi(p as i32 - 2);
+            }
+        }
+        out[0][b] = v;
+        out[1][b] = d;
+        out[2][b] = dd;
+    }
+    out
+}
+
 impl BodyMotion for WindowMotion {
     fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
         let h = (self.t1 - self.t0).max(1e-300);
         let s = ((t - self.t0) / h).clamp(0.0, 1.0);
-        let (s2, s3) = (s * s, s * s * s);
-        let (h00, h10, h01, h11) = (
-            2.0 * s3 - 3.0 * s2 + 1.0,
-            s3 - 2.0 * s2 + s,
-            -2.0 * s3 + 3.0 * s2,
-            s3 - s2,
-        );
-        let (d00, d10, d01, d11) = (
-            6.0 * s2 - 6.0 * s,
-            3.0 * s2 - 4.0 * s + 1.0,
-            -6.0 * s2 + 6.0 * s,
-            3.0 * s2 - 2.0 * s,
-        );
-        let (e00, e10, e01, e11) = (
-            12.0 * s - 6.0,
-            6.0 * s - 4.0,
-            -12.0 * s + 6.0,
-            6.0 * s - 2.0,
-        );
+        let quintic = self.start.acceleration.is_some() && self.end.acceleration.is_some();
+        let basis = hermite(s, quintic);
         let n = g.len();
         let mut k = Kinematics {
             r: vec![0.0; n],
@@ -170,15 +202,22 @@ impl BodyMotion for WindowMotion {
         for j in 0..n {
             for c in 0..2 {
                 let i = 2 * j + c;
-                let (x0, v0, x1, v1) = (
+                let a0 = self.start.acceleration.as_ref().map_or(0.0, |a| a[i]);
+                let a1 = self.end.acceleration.as_ref().map_or(0.0, |a| a[i]);
+                let data = [
                     self.start.displacement[i],
-                    self.start.velocity[i],
+                    h * self.start.velocity[i],
+                    h * h * a0,
+                    h * h * a1,
+                    h * self.end.velocity[i],
                     self.end.displacement[i],
-                    self.end.velocity[i],
+                ];
+                let comb = |row: &[f64; 6]| row.iter().zip(&data).map(|(b, d)| b * d).sum::<f64>();
+                let (x, v, a) = (
+                    comb(&basis[0]),
+                    comb(&basis[1]) / h,
+                    comb(&basis[2]) / (h * h),
                 );
-                let x = h00 * x0 + h10 * h * v0 + h01 * x1 + h11 * h * v1;
-                let v = (d00 * x0 + d10 * h * v0 + d01 * x1 + d11 * h * v1) / h;
-                let a = (e00 * x0 + e10 * h * v0 + e01 * x1 + e11 * h * v1) / (h * h);
                 if c == 0 {
                     k.r[j] = g.r[j] + x;
                     k.vr[j] = v;
@@ -211,13 +250,21 @@ pub struct CoupledBody {
 
 impl CoupledBody {
     /// A body at rest in its reference configuration.
-    pub fn new(body: usize, nodes: usize, link: Box<dyn StructureLink>) -> Self {
+    /// `initial_acceleration`: the structure's nodal accelerations at t = 0 if it provides
+    /// accelerations (every window is then a quintic in time), else None.
+    pub fn new(
+        body: usize,
+        nodes: usize,
+        link: Box<dyn StructureLink>,
+        initial_acceleration: Option<Vec<f64>>,
+    ) -> Self {
         CoupledBody {
             body,
             link,
             state: InterfaceState {
                 displacement: vec![0.0; 2 * nodes],
                 velocity: vec![0.0; 2 * nodes],
+                acceleration: initial_acceleration,
             },
             acceleration: vec![0.0; 2 * nodes],
             past_columns: Vec::new(),
@@ -241,6 +288,7 @@ impl CoupledBody {
                 .zip(&self.acceleration)
                 .map(|(v, a)| v + dt * a)
                 .collect(),
+            acceleration: s.acceleration.clone(),
         }
     }
 }
@@ -424,12 +472,15 @@ pub fn coupled_step(
                             });
                         }
                     }
-                    b.acceleration = out
-                        .velocity
-                        .iter()
-                        .zip(&b.state.velocity)
-                        .map(|(v1, v0)| (v1 - v0) / dt)
-                        .collect();
+                    b.acceleration = match &out.acceleration {
+                        Some(a) => a.clone(),
+                        None => out
+                            .velocity
+                            .iter()
+                            .zip(&b.state.velocity)
+                            .map(|(v1, v0)| (v1 - v0) / dt)
+                            .collect(),
+                    };
                     b.state = out;
                     if let Scheme::Implicit(Acceleration::IqnIls { reuse, .. }) = opts.scheme {
                         let h = &history[bi];
@@ -530,7 +581,7 @@ pub fn coupled_step(
                         }
                     }
                 };
-                inputs[bi] = InterfaceState::from_flat(&next);
+                inputs[bi] = InterfaceState::from_flat(&next, b.state.acceleration.is_some());
             }
             if iteration + 1 == opts.max_iterations.max(1) {
                 return Err(CouplingError::NotConverged {
@@ -578,10 +629,12 @@ mod tests {
             start: InterfaceState {
                 displacement: vec![0.0, 0.1, 0.0, 0.1, 0.0, 0.1],
                 velocity: vec![0.0, 2.0, 0.0, 2.0, 0.0, 2.0],
+                acceleration: None,
             },
             end: InterfaceState {
                 displacement: vec![0.0, 1.2, 0.0, 1.2, 0.0, 1.2],
                 velocity: vec![0.0, 2.4, 0.0, 2.4, 0.0, 2.4],
+                acceleration: None,
             },
         };
         let k0 = m.kinematics(1.0, &g);
@@ -594,5 +647,29 @@ mod tests {
         let (a, b) = (m.kinematics(1.2, &g), m.kinematics(1.2 + 1e-6, &g));
         assert_relative_eq!((b.z[0] - a.z[0]) / 1e-6, a.vz[0], max_relative = 1e-5);
         assert_relative_eq!((b.vz[0] - a.vz[0]) / 1e-6, a.az[0], max_relative = 1e-4);
+        // quintic: reproduces the end accelerations and constant acceleration exactly
+        let (x0, v0, acc) = (0.3, -1.0, 2.5);
+        let at = |t: f64| InterfaceState {
+            displacement: vec![0.0, x0 + v0 * t + 0.5 * acc * t * t],
+            velocity: vec![0.0, v0 + acc * t],
+            acceleration: Some(vec![0.0, acc]),
+        };
+        let g1 = BodyGeometry {
+            r: vec![0.0],
+            z: vec![0.0],
+            corners: vec![],
+        };
+        let q = WindowMotion {
+            t0: 0.0,
+            t1: 0.4,
+            start: at(0.0),
+            end: at(0.4),
+        };
+        for t in [0.0, 0.13, 0.4] {
+            let k = q.kinematics(t, &g1);
+            assert_relative_eq!(k.z[0], x0 + v0 * t + 0.5 * acc * t * t, epsilon = 1e-13);
+            assert_relative_eq!(k.vz[0], v0 + acc * t, epsilon = 1e-12);
+            assert_relative_eq!(k.az[0], acc, epsilon = 1e-11);
+        }
     }
 }
