@@ -123,11 +123,12 @@ pub enum CouplingError {
         iterations: u32,
         residual: f64,
     },
-    #[error("explicit coupling diverges at t = {t:.6} (window {step}): the interface mismatch grew {growth:.2e} times in {steps} steps, the added-mass instability of a light structure; use implicit coupling")]
+    #[error("explicit coupling diverges at t = {t:.6} (window {step}): the interface mismatch did not decay in {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling")]
     Diverged {
         step: u64,
         t: f64,
         growth: f64,
+        share: f64,
         steps: usize,
     },
 }
@@ -461,14 +462,21 @@ pub fn coupled_step(
                             b.mismatches.remove(0);
                         }
                         let m = &b.mismatches;
-                        let growing =
-                            m.len() == 8 && m.windows(2).all(|w| w[1] > 1.5 * w[0]) && m[7] > 1e-8;
-                        if growing {
+                        // a mismatch that does not decay and stays a sizeable part of the
+                        // interface state: the added-mass instability (growing, or neutral
+                        // with a persistent oscillation)
+                        let state_size = norm(&history[bi][0].1);
+                        let stuck = m.len() == 8
+                            && m.windows(2).all(|w| w[1] > 0.9 * w[0])
+                            && m[7] > 0.1 * state_size
+                            && m[7] > 1e-12;
+                        if stuck {
                             return Err(CouplingError::Diverged {
                                 step,
                                 t: t + dt,
                                 growth: m[7] / m[0],
                                 steps: 7,
+                                share: m[7] / state_size.max(1e-300),
                             });
                         }
                     }

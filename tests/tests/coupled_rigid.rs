@@ -1,0 +1,222 @@
+//! Issue 3 (fluid side), acceptance 2 and 3, with the rigid body of `struct_fe::rigid` linked
+//! in this process: a sphere released from rest in still liquid, a neutrally buoyant body, and
+//! the added-mass stability of explicit and implicit coupling for light spheres.
+
+use fluid_bem::bem::Wall;
+use fluid_bem::coupling::{
+    coupled_step, Acceleration, CoupledBody, CouplingError, CouplingOptions, CouplingStats,
+    InterfaceState, Scheme, StructureLink, WindowMotion,
+};
+use fluid_bem::dynamics::Simulation;
+use fluid_bem::scene::{Body, BodyGeometry, BubbleSpec, Numerics, Scene};
+use struct_fe::rigid::{Dof, RigidBody, RigidBodySpec, RigidSurface};
+
+/// Gravity in nondimensional form, rho g R / P_o.
+const GRAVITY: f64 = 0.01;
+
+/// The rigid body as a structure, nondimensional units (rho = P_o = R = 1).
+struct RigidLink {
+    body: RigidBody,
+}
+
+impl RigidLink {
+    fn state(&self) -> InterfaceState {
+        let b = &self.body;
+        let n = b.spec.surface.node_count();
+        let az = b.state.force_n[2] / b.spec.mass_kg + b.spec.gravity_m_s2[2];
+        let pairs = |v: f64| (0..n).flat_map(|_| [0.0, v]).collect::<Vec<f64>>();
+        InterfaceState {
+            displacement: pairs(b.state.displacement_m[2]),
+            velocity: pairs(b.state.velocity_m_s[2]),
+            acceleration: Some(pairs(az)),
+        }
+    }
+}
+
+impl StructureLink for RigidLink {
+    fn advance(
+        &mut self,
+        _step: u64,
+        _t: f64,
+        dt: f64,
+        iteration: u32,
+        pressures: &[f64],
+    ) -> Result<InterfaceState, String> {
+        if iteration == 0 {
+            self.body.checkpoint();
+        } else {
+            self.body.restore();
+        }
+        self.body
+            .advance(dt, pressures)
+            .map_err(|e| e.to_string())?;
+        Ok(self.state())
+    }
+    fn accept(&mut self, _step: u64) -> Result<(), String> {
+        Ok(())
+    }
+    fn name(&self) -> String {
+        "in-process rigid sphere".into()
+    }
+}
+
+/// A free sphere of radius 1 at the origin with density ratio `density` to the liquid; the
+/// bubble is a small one in equilibrium 200 radii away.
+fn setup(density: f64) -> (Simulation, Vec<CoupledBody>) {
+    let geometry = BodyGeometry::sphere(0.0, 1.0, 32);
+    let rest = InterfaceState {
+        displacement: vec![0.0; 2 * geometry.len()],
+        velocity: vec![0.0; 2 * geometry.len()],
+        acceleration: None,
+    };
+    let scene = Scene {
+        bubble: BubbleSpec {
+            initial_radius: 0.1,
+            center_z: 200.0,
+            strength: 1.0,
+            polytropic_index: 1.4,
+            vapour_pressure: 0.0,
+            surface_tension: 0.0,
+            segments: 16,
+            initial_potential: 0.0,
+        },
+        gravity: GRAVITY,
+        wall: Wall::None,
+        bodies: vec![Body {
+            name: "sphere".into(),
+            geometry: geometry.clone(),
+            motion: Box::new(WindowMotion {
+                t0: 0.0,
+                t1: 1.0,
+                start: rest.clone(),
+                end: rest,
+            }),
+        }],
+        probes: vec![],
+        numerics: Numerics {
+            dt_max: 0.05,
+            ..Default::default()
+        },
+        end_time: 10.0,
+    };
+    let sim = Simulation::new(scene).unwrap();
+    // the mass is that of the faceted volume the structure integrates its loads over
+    let surface = RigidSurface::Axisymmetric {
+        nodes: geometry
+            .r
+            .iter()
+            .zip(&geometry.z)
+            .map(|(r, z)| [*r, *z])
+            .collect(),
+    };
+    let mass = density * surface.volume();
+    let spec = RigidBodySpec {
+        mass_kg: mass,
+        centre_of_mass_m: [0.0; 3],
+        inertia_kg_m2: [
+            [0.4 * mass, 0.0, 0.0],
+            [0.0, 0.4 * mass, 0.0],
+            [0.0, 0.0, 0.4 * mass],
+        ],
+        gravity_m_s2: [0.0, 0.0, -GRAVITY],
+        dofs: [
+            Dof::Fixed,
+            Dof::Fixed,
+            Dof::Free,
+            Dof::Fixed,
+            Dof::Fixed,
+            Dof::Fixed,
+        ],
+        surface,
+    };
+    let mut body = RigidBody::new(spec).unwrap();
+    body.set_initial_load(&sim.pressures().unwrap().bodies[0])
+        .unwrap();
+    let link = RigidLink { body };
+    let a0 = link.state().acceleration;
+    let coupled = CoupledBody::new(0, geometry.len(), Box::new(link), a0);
+    (sim, vec![coupled])
+}
+
+fn implicit_iqn() -> CouplingOptions {
+    CouplingOptions {
+        scheme: Scheme::Implicit(Acceleration::IqnIls {
+            initial_omega: 0.1,
+            reuse: 8,
+        }),
+        ..Default::default()
+    }
+}
+
+/// a0 = (rho_f V - m) g / (m + rho_f V / 2) (references/structures.md s. 2: +4.905, -3.924 and
+/// -8.048 m/s^2 at 500, 2000 and 7850 kg/m^3 in water).
+#[test]
+fn sphere_released_from_rest_starts_with_the_added_mass_acceleration() {
+    for density in [0.5, 2.0, 7.85] {
+        let (mut sim, mut bodies) = setup(density);
+        let mut stats = CouplingStats::default();
+        for _ in 0..6 {
+            coupled_step(&mut sim, &mut bodies, &implicit_iqn(), &mut stats).unwrap();
+        }
+        let a = bodies[0].state.acceleration.as_ref().unwrap()[1];
+        let expected = (1.0 - density) * GRAVITY / (density + 0.5);
+        println!("density {density}: a = {a:.6e}, expected {expected:.6e} (t = {:.2e}), {:.2} iterations per window", sim.time(), stats.mean_iterations());
+        assert!(
+            (a / expected - 1.0).abs() < 0.01,
+            "density {density}: {a} vs {expected}"
+        );
+    }
+}
+
+#[test]
+fn neutrally_buoyant_body_stays_at_rest() {
+    let (mut sim, mut bodies) = setup(1.0);
+    let mut stats = CouplingStats::default();
+    for _ in 0..10 {
+        coupled_step(&mut sim, &mut bodies, &implicit_iqn(), &mut stats).unwrap();
+    }
+    let v = bodies[0].state.velocity[1];
+    let x = bodies[0].state.displacement[1];
+    println!("neutral: v = {v:.3e}, x = {x:.3e} at t = {:.3}", sim.time());
+    // at rest the pressure is hydrostatic, whose integral over the facets is exact: any motion
+    // comes from the far bubble's field and round-off
+    assert!(v.abs() < 1e-9 && x.abs() < 1e-9);
+}
+
+/// Added-mass ratios 1 (500 kg/m^3) and 5 (100 kg/m^3): explicit coupling diverges and says
+/// so; implicit IQN-ILS converges (target under 6 iterations per window at ratio 5).
+#[test]
+fn explicit_coupling_diverges_and_iqn_ils_converges_for_light_spheres() {
+    for density in [0.5, 0.1] {
+        let (mut sim, mut bodies) = setup(density);
+        let explicit = CouplingOptions {
+            scheme: Scheme::Explicit,
+            ..Default::default()
+        };
+        let mut stats = CouplingStats::default();
+        let mut outcome = Ok(None);
+        for _ in 0..400 {
+            outcome = coupled_step(&mut sim, &mut bodies, &explicit, &mut stats);
+            if outcome.is_err() {
+                break;
+            }
+        }
+        match &outcome {
+            Err(e @ CouplingError::Diverged { .. }) => println!("density {density}: explicit: {e}"),
+            other => panic!(
+                "density {density}: explicit coupling should diverge, got {other:?} at t = {}",
+                sim.time()
+            ),
+        }
+        let (mut sim, mut bodies) = setup(density);
+        let mut stats = CouplingStats::default();
+        for _ in 0..40 {
+            coupled_step(&mut sim, &mut bodies, &implicit_iqn(), &mut stats).unwrap();
+        }
+        let a = bodies[0].state.acceleration.as_ref().unwrap()[1];
+        let expected = (1.0 - density) * GRAVITY / (density + 0.5);
+        println!("density {density}: IQN-ILS {:.2} iterations per window (max {}), a = {a:.4e} ({expected:.4e})", stats.mean_iterations(), stats.max_iterations);
+        assert!(stats.mean_iterations() < 6.0);
+        assert!((a / expected - 1.0).abs() < 0.01);
+    }
+}
