@@ -21,7 +21,8 @@ pub struct StepInput<'a> {
     pub dt: f64,
     /// Coupling iteration within the step.
     pub iteration: u32,
-    /// The request's flags (checkpoint flags are already applied when `advance` runs).
+    /// The request's flags (checkpoint flags are already applied when `advance` runs;
+    /// [`StepFlags::INITIAL_LOADS`] is set when [`StructureSolver::initial_loads`] runs).
     pub flags: StepFlags,
     /// Pressures or tractions.
     pub load_kind: LoadKind,
@@ -68,6 +69,21 @@ pub trait StructureSolver {
         out: &mut Kinematics<'_>,
     ) -> Result<(), SolverError>;
 
+    /// A request with [`StepFlags::INITIAL_LOADS`]: `input.loads` act at `input.time` on the
+    /// initial state. Set the load state (for instance the consistent initial acceleration
+    /// `M a0 = f(t0) - C v0 - K u0`, or the loads the first trapezoidal step starts from) and
+    /// write the current kinematics, without advancing (`input.dt` is ignored). Called at most
+    /// once, before the first [`advance`](Self::advance) (again only if an earlier call
+    /// failed).
+    ///
+    /// Required (no default): a solver whose first step uses the loads at its start must take
+    /// them from here, and one that has no use for them still has to report its initial state.
+    fn initial_loads(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError>;
+
     /// Saves the current state (the start of a coupling window).
     fn checkpoint(&mut self) -> Result<(), SolverError>;
 
@@ -101,6 +117,7 @@ pub struct ServerCore<S> {
     last_converged: Option<u64>,
     steps_served: u64,
     last: Option<(u64, u32)>,
+    initial_loads_done: bool,
 }
 
 impl<S: StructureSolver> ServerCore<S> {
@@ -122,6 +139,7 @@ impl<S: StructureSolver> ServerCore<S> {
             last_converged: None,
             steps_served: 0,
             last: None,
+            initial_loads_done: false,
         })
     }
 
@@ -135,7 +153,8 @@ impl<S: StructureSolver> ServerCore<S> {
         self.solver
     }
 
-    /// Number of step requests answered with kinematics.
+    /// Number of advances answered with kinematics (an [`StepFlags::INITIAL_LOADS`] request
+    /// is not an advance and is not counted).
     pub fn steps_served(&self) -> u64 {
         self.steps_served
     }
@@ -262,6 +281,29 @@ impl<S: StructureSolver> ServerCore<S> {
         if !(h.dt > 0.0 && h.dt.is_finite()) {
             return Err(format!("dt = {} is not a positive finite time", h.dt));
         }
+        if flags.contains(StepFlags::INITIAL_LOADS) {
+            if flags != StepFlags::INITIAL_LOADS {
+                return Err(format!(
+                    "initial-loads cannot be combined with other flags (flags {:#x})",
+                    flags.0
+                ));
+            }
+            if h.step != 0 || h.iteration != 0 {
+                return Err(format!(
+                    "initial-loads must be sent as step 0 iteration 0, not step {} iteration {}",
+                    h.step, h.iteration
+                ));
+            }
+            if let Some((s, it)) = self.last {
+                return Err(format!(
+                    "initial-loads after the first advance (step {s} iteration {it})"
+                ));
+            }
+            if self.initial_loads_done {
+                return Err("initial-loads sent twice".into());
+            }
+            return Ok(kind);
+        }
         if flags.contains(StepFlags::RESTORE_CHECKPOINT) && !self.have_checkpoint {
             return Err("restore-checkpoint requested but no checkpoint was written".into());
         }
@@ -312,7 +354,10 @@ impl<S: StructureSolver> ServerCore<S> {
             out.reply(&rh, 0, &mut |_| true)?;
             return Ok(Control::Shutdown);
         }
-        self.last = Some((h.step, h.iteration));
+        let initial = flags.contains(StepFlags::INITIAL_LOADS);
+        if !initial {
+            self.last = Some((h.step, h.iteration));
+        }
         if flags.contains(StepFlags::RESTORE_CHECKPOINT) {
             if let Err(e) = self.solver.restore() {
                 self.send_error(h, &format!("restore failed: {e}"), out)?;
@@ -360,7 +405,12 @@ impl<S: StructureSolver> ServerCore<S> {
                 velocities: vel,
                 accelerations: if accelerations { Some(acc) } else { None },
             };
-            match solver.advance(&input, &mut k) {
+            let result = if initial {
+                solver.initial_loads(&input, &mut k)
+            } else {
+                solver.advance(&input, &mut k)
+            };
+            match result {
                 Ok(()) => true,
                 Err(e) => {
                     failure = Some(e);
@@ -368,12 +418,17 @@ impl<S: StructureSolver> ServerCore<S> {
                 }
             }
         })?;
+        let what = if initial { "initial-loads" } else { "advance" };
         if !sent {
-            let e = failure.map_or_else(|| "advance failed".to_string(), |e| e.to_string());
-            self.send_error(h, &format!("advance failed: {e}"), out)?;
+            let e = failure.map_or_else(|| format!("{what} failed"), |e| e.to_string());
+            self.send_error(h, &format!("{what} failed: {e}"), out)?;
             return Ok(Control::Continue);
         }
-        self.steps_served += 1;
+        if initial {
+            self.initial_loads_done = true;
+        } else {
+            self.steps_served += 1;
+        }
         Ok(Control::Continue)
     }
 }
@@ -396,6 +451,13 @@ impl<S: StructureSolver + ?Sized> StructureSolver for &mut S {
         out: &mut Kinematics<'_>,
     ) -> Result<(), SolverError> {
         (**self).advance(input, out)
+    }
+    fn initial_loads(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        (**self).initial_loads(input, out)
     }
     fn checkpoint(&mut self) -> Result<(), SolverError> {
         (**self).checkpoint()

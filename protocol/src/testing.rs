@@ -169,6 +169,9 @@ pub struct EchoSolver {
     /// Add `counter` to the displacements (makes checkpoints visible; breaks the
     /// pure echo).
     pub count_in_reply: bool,
+    /// Initial-loads requests answered (they reply with the echo of the loads and the current
+    /// counter, without counting an advance).
+    pub initial_loads: u64,
 }
 
 impl EchoSolver {
@@ -183,6 +186,30 @@ impl EchoSolver {
             saved: 0,
             converged: vec![],
             count_in_reply: false,
+            initial_loads: 0,
+        }
+    }
+
+    fn write(&self, input: &StepInput<'_>, out: &mut Kinematics<'_>) {
+        let d = self.surface.geometry.dimension();
+        let c = input.components;
+        let n = self.surface.node_count();
+        let extra = if self.count_in_reply {
+            self.counter as f64
+        } else {
+            0.0
+        };
+        for i in 0..n {
+            for k in 0..d {
+                // Component k of node i follows load component min(k, c-1), sign (-1)^k.
+                let x = input.loads[i * c + k.min(c - 1)];
+                let s = if k & 1 == 0 { x } else { -x };
+                out.displacements[i * d + k] = if extra != 0.0 { s + extra } else { s };
+                out.velocities[i * d + k] = -s;
+                if let Some(a) = out.accelerations.as_deref_mut() {
+                    a[i * d + k] = x;
+                }
+            }
         }
     }
 }
@@ -216,26 +243,17 @@ impl StructureSolver for EchoSolver {
         }
         self.advances += 1;
         self.counter += 1;
-        let d = self.surface.geometry.dimension();
-        let c = input.components;
-        let n = self.surface.node_count();
-        let extra = if self.count_in_reply {
-            self.counter as f64
-        } else {
-            0.0
-        };
-        for i in 0..n {
-            for k in 0..d {
-                // Component k of node i follows load component min(k, c-1), sign (-1)^k.
-                let x = input.loads[i * c + k.min(c - 1)];
-                let s = if k & 1 == 0 { x } else { -x };
-                out.displacements[i * d + k] = if extra != 0.0 { s + extra } else { s };
-                out.velocities[i * d + k] = -s;
-                if let Some(a) = out.accelerations.as_deref_mut() {
-                    a[i * d + k] = x;
-                }
-            }
-        }
+        self.write(input, out);
+        Ok(())
+    }
+
+    fn initial_loads(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        self.initial_loads += 1;
+        self.write(input, out);
         Ok(())
     }
 

@@ -206,8 +206,14 @@ impl StepFlags {
     pub const CONVERGED: StepFlags = StepFlags(4);
     /// Stop: do not advance, acknowledge and end the session.
     pub const SHUTDOWN: StepFlags = StepFlags(8);
+    /// The loads are those acting at `time` on the initial state: the structure sets its load
+    /// state (e.g. a consistent initial acceleration) and replies with its current kinematics
+    /// without advancing (`dt` must be > 0 as always and is ignored). Sent at most once, alone,
+    /// as the first step request (step 0, iteration 0), before the first advance; it takes no
+    /// part in the step / iteration ordering (the first advance is step 0, iteration 0 again).
+    pub const INITIAL_LOADS: StepFlags = StepFlags(16);
     /// Every defined bit.
-    pub const ALL: StepFlags = StepFlags(15);
+    pub const ALL: StepFlags = StepFlags(31);
 
     /// Whether every bit of `other` is set.
     pub fn contains(self, other: StepFlags) -> bool {

@@ -1,5 +1,6 @@
 //! The in-process and the iceoryx2 transports give identical results for the same scripted
-//! exchange (implicit coupling with checkpoints, a traction step, error replies).
+//! exchange (initial loads, implicit coupling with checkpoints, a traction step, error
+//! replies).
 
 mod common;
 
@@ -60,6 +61,22 @@ fn script<T: ClientTransport>(client: &mut Client<T>) -> Vec<Outcome> {
         load_kind: LoadKind::Pressure,
         loads: &p0,
     }));
+    // Initial loads combined with another flag are refused; alone they are answered.
+    let pi = bit_pattern_loads(NODES, 77);
+    for flags in [
+        StepFlags::INITIAL_LOADS | StepFlags::WRITE_CHECKPOINT,
+        StepFlags::INITIAL_LOADS,
+    ] {
+        record(client.step(&StepRequest {
+            step: 0,
+            time: 0.0,
+            dt: 1e-3,
+            iteration: 0,
+            flags,
+            load_kind: LoadKind::Pressure,
+            loads: &pi,
+        }));
+    }
     for step in 0..5u64 {
         for iteration in 0..3u32 {
             let flags = if iteration == 0 {
@@ -84,6 +101,16 @@ fn script<T: ClientTransport>(client: &mut Client<T>) -> Vec<Outcome> {
             }));
         }
     }
+    // Initial loads after the first advance are refused.
+    record(client.step(&StepRequest {
+        step: 0,
+        time: 0.0,
+        dt: 1e-3,
+        iteration: 0,
+        flags: StepFlags::INITIAL_LOADS,
+        load_kind: LoadKind::Pressure,
+        loads: &pi,
+    }));
     // An out-of-order request is refused.
     record(client.step(&StepRequest {
         step: 1,
@@ -136,7 +163,12 @@ fn in_process_and_iceoryx2_agree_bitwise() {
     let (summary, served) = server.join().unwrap();
     assert_clean(&cfg);
 
-    assert_eq!(local_outcomes.len(), 18);
+    assert_eq!(local_outcomes.len(), 21);
+    // The initial-loads reply is the echo of its loads with the counter still at 0.
+    let (d, v, a) = protocol::testing::echo_expected(&bit_pattern_loads(NODES, 77));
+    let mut want = vec![0u64, 0];
+    want.extend(d.iter().chain(&v).chain(&a).map(|x| x.to_bits()));
+    assert_eq!(local_outcomes[2], Outcome::Reply(want));
     assert_eq!(local_outcomes, ipc_outcomes);
     let errors: Vec<_> = local_outcomes
         .iter()
@@ -145,16 +177,22 @@ fn in_process_and_iceoryx2_agree_bitwise() {
             _ => None,
         })
         .collect();
-    assert_eq!(errors.len(), 2, "{errors:?}");
+    assert_eq!(errors.len(), 4, "{errors:?}");
     assert!(
         errors[0].contains("no checkpoint was written"),
         "{}",
         errors[0]
     );
+    assert!(errors[1].contains("cannot be combined"), "{}", errors[1]);
     assert!(
-        errors[1].contains("does not follow step 4 iteration 2"),
+        errors[2].contains("initial-loads after the first advance"),
         "{}",
-        errors[1]
+        errors[2]
+    );
+    assert!(
+        errors[3].contains("does not follow step 4 iteration 2"),
+        "{}",
+        errors[3]
     );
     // 15 implicit iterations + 1 traction step advanced; the CONVERGED flags reached the
     // solver once per window, the shutdown's for the last step.
@@ -164,6 +202,8 @@ fn in_process_and_iceoryx2_agree_bitwise() {
     // step.
     assert_eq!(served.counter, 6);
     assert_eq!(served.advances, 16);
+    assert_eq!(served.initial_loads, 1);
+    assert_eq!(local_solver.initial_loads, 1);
     assert_eq!(local_solver.converged, served.converged);
     assert_eq!(local_solver.counter, served.counter);
     assert_eq!(local_solver.advances, served.advances);

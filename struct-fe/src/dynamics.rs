@@ -332,6 +332,7 @@ struct State {
 pub struct TransientSolver {
     sys: SparseSystem,
     params: SchemeParameters,
+    initial: InitialState,
     state: State,
     saved: Option<State>,
 }
@@ -346,39 +347,31 @@ impl TransientSolver {
         initial: InitialState,
     ) -> Result<Self> {
         let params = scheme.parameters()?;
-        let f0 = model.load(initial_pressures_pa)?;
-        let n = model.equations();
-        let (u, v) = match initial {
-            InitialState::Rest => (vec![0.0; n], vec![0.0; n]),
-            InitialState::StaticEquilibrium => (model.static_solve(&f0)?, vec![0.0; n]),
-            InitialState::Given {
-                displacement_m,
-                velocity_m_s,
-            } => (
-                model.restrict(&displacement_m),
-                model.restrict(&velocity_m_s),
-            ),
-        };
         let mut sys = SparseSystem::new(model);
-        let a = consistent_acceleration(&mut sys, &u, &v, &f0)?;
-        let kin = Kinematics { u, v, a };
-        let mut energy = EnergyBalance::default();
-        let (ke, se) = energies(&sys, &kin);
-        energy.kinetic_j = ke;
-        energy.strain_j = se;
-        energy.initial_j = ke + se;
+        let state = initial_state(&mut sys, &initial, 0.0, initial_pressures_pa)?;
         Ok(TransientSolver {
             sys,
             params,
-            state: State {
-                time_s: 0.0,
-                kin,
-                force: f0,
-                energy,
-                steps: 0,
-            },
+            initial,
+            state,
             saved: None,
         })
+    }
+
+    /// Replaces the initial load before the first step: the run restarts at `time_s` as if
+    /// built with `initial_pressures_pa` (the initial state is rebuilt from the
+    /// [`InitialState`] given at construction: a static equilibrium is solved again under the
+    /// new load; the consistent initial acceleration is recomputed in every case). This is how
+    /// a coupling server applies the fluid's initial pressures. Fails after the first step.
+    pub fn set_initial_loads(&mut self, time_s: f64, initial_pressures_pa: &[f64]) -> Result<()> {
+        if self.state.steps > 0 {
+            return Err(StructError::InitialLoadsAfterStart {
+                steps: self.state.steps,
+            });
+        }
+        self.state = initial_state(&mut self.sys, &self.initial, time_s, initial_pressures_pa)?;
+        self.saved = None;
+        Ok(())
     }
 
     pub fn model(&self) -> &Model {
@@ -446,7 +439,8 @@ impl TransientSolver {
         Ok(())
     }
 
-    fn wetted_state(&self) -> StepState {
+    /// Motion of the wetted nodes now.
+    pub fn wetted_state(&self) -> StepState {
         let m = &self.sys.model;
         let nodes = &m.wetted.structure_nodes;
         StepState {
@@ -456,6 +450,40 @@ impl TransientSolver {
             acceleration_m_s2: m.probe(&self.state.kin.a, nodes),
         }
     }
+}
+
+/// The state at `time_s` for the initial description and the initial wetted pressures.
+fn initial_state(
+    sys: &mut SparseSystem,
+    initial: &InitialState,
+    time_s: f64,
+    initial_pressures_pa: &[f64],
+) -> Result<State> {
+    let model = &sys.model;
+    let f0 = model.load(initial_pressures_pa)?;
+    let n = model.equations();
+    let (u, v) = match initial {
+        InitialState::Rest => (vec![0.0; n], vec![0.0; n]),
+        InitialState::StaticEquilibrium => (model.static_solve(&f0)?, vec![0.0; n]),
+        InitialState::Given {
+            displacement_m,
+            velocity_m_s,
+        } => (model.restrict(displacement_m), model.restrict(velocity_m_s)),
+    };
+    let a = consistent_acceleration(sys, &u, &v, &f0)?;
+    let kin = Kinematics { u, v, a };
+    let mut energy = EnergyBalance::default();
+    let (ke, se) = energies(sys, &kin);
+    energy.kinetic_j = ke;
+    energy.strain_j = se;
+    energy.initial_j = ke + se;
+    Ok(State {
+        time_s,
+        kin,
+        force: f0,
+        energy,
+        steps: 0,
+    })
 }
 
 fn energies(sys: &SparseSystem, k: &Kinematics) -> (f64, f64) {

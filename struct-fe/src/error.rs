@@ -101,6 +101,9 @@ pub enum StructError {
         #[source]
         source: std::io::Error,
     },
+    /// Initial loads set after the run started.
+    #[error("initial loads can only be set before the first step ({steps} steps done)")]
+    InitialLoadsAfterStart { steps: usize },
     /// restore() without a checkpoint.
     #[error("restore() called without a prior checkpoint()")]
     NoCheckpoint,

@@ -10,7 +10,9 @@
 //! the full circumference, 2 pi r). Numerical kernels do no I/O; only [`io`] touches files.
 //!
 //! The entry point for a coupling server is [`StructureSolver`], implemented by
-//! [`dynamics::TransientSolver`].
+//! [`dynamics::TransientSolver`]; with the `server` feature, `server` adapts it and
+//! [`rigid::RigidBody`] to the coupling protocol, and `config` builds either from a structure
+//! file (`docs/STRUCTURE.md`).
 
 // Index loops over DOF components and equations mirror the formulas; iterator chains would not.
 #![allow(clippy::needless_range_loop)]
@@ -47,4 +49,8 @@ pub trait StructureSolver {
     /// Returns to the last checkpoint (kept, so it can be restored again).
     fn restore(&mut self) -> Result<()>;
 }
+#[cfg(feature = "server")]
+pub mod config;
 pub mod rigid;
+#[cfg(feature = "server")]
+pub mod server;

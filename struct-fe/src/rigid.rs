@@ -64,6 +64,25 @@ fn solve3(m: &M3, b: V3) -> V3 {
     ]
 }
 
+/// Symmetric (to 1e-12 of the largest entry) with positive leading principal minors.
+pub fn is_symmetric_positive_definite(m: &M3) -> bool {
+    let big = m.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+    if !(big.is_finite() && big > 0.0) {
+        return false;
+    }
+    for i in 0..3 {
+        for j in 0..i {
+            if (m[i][j] - m[j][i]).abs() > 1e-12 * big {
+                return false;
+            }
+        }
+    }
+    let d1 = m[0][0];
+    let d2 = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+    let d3 = dot(m[0], cross(m[1], m[2]));
+    d1 > 0.0 && d2 > 0.0 && d3 > 0.0
+}
+
 /// Cayley transform of the rotation vector w: (I - W/2)^-1 (I + W/2), W = hat(w).
 fn cayley(w: V3) -> M3 {
     let (x, y, z) = (w[0] / 2.0, w[1] / 2.0, w[2] / 2.0);
@@ -107,6 +126,18 @@ impl Dof {
             }
         }
     }
+
+    /// Slope of the piecewise-linear velocity history just before `t` (the segment
+    /// `t_{i-1} < t <= t_i`); 0 before the first and after the last sample.
+    fn prescribed_acceleration(samples: &[(f64, f64)], t: f64) -> f64 {
+        match samples.iter().position(|&(ts, _)| ts >= t) {
+            None | Some(0) => 0.0,
+            Some(i) => {
+                let ((t0, v0), (t1, v1)) = (samples[i - 1], samples[i]);
+                (v1 - v0) / (t1 - t0)
+            }
+        }
+    }
 }
 
 /// The wetted surface of a rigid body, in the body's reference configuration.
@@ -130,7 +161,9 @@ impl RigidSurface {
         }
     }
 
-    fn reference_position(&self, j: usize) -> V3 {
+    /// Position of node j in the reference configuration (an axisymmetric node (r, z) is the
+    /// point (r, 0, z)).
+    pub fn reference_position(&self, j: usize) -> V3 {
         match self {
             RigidSurface::Axisymmetric { nodes } => [nodes[j][0], 0.0, nodes[j][1]],
             RigidSurface::Mesh { nodes, .. } => nodes[j],
@@ -277,9 +310,7 @@ impl RigidBody {
                 spec.mass_kg
             )));
         }
-        let i = &spec.inertia_kg_m2;
-        let det = dot(i[0], cross(i[1], i[2]));
-        if !(det.is_finite() && det > 0.0 && i[0][0] > 0.0 && i[1][1] > 0.0 && i[2][2] > 0.0) {
+        if !is_symmetric_positive_definite(&spec.inertia_kg_m2) {
             return Err(RigidError::Invalid(
                 "the inertia tensor must be symmetric positive definite".into(),
             ));
@@ -354,6 +385,45 @@ impl RigidBody {
             s.velocity_m_s,
             cross(mat_vec(&s.rotation, s.angular_velocity), arm),
         )
+    }
+
+    /// Accelerations of the current state from the equations of motion: the centre of mass's
+    /// (world, m/s^2) and the angular acceleration (body axes, rad/s^2). Free translations:
+    /// `F / m + g` with the last loads (the end-of-step acceleration of the trapezoidal rule,
+    /// so `v1 = v0 + dt (a0 + a1) / 2` holds for them); free rotations: Euler's equations
+    /// `I w' = tau - w x I w` at the current state (the midpoint rule defines no end-of-step
+    /// angular acceleration of its own); fixed DOFs: 0; prescribed DOFs: the slope of the
+    /// velocity history just before the current time.
+    pub fn accelerations(&self) -> (V3, V3) {
+        let s = &self.state;
+        let m = self.spec.mass_kg;
+        let mut a = add(scale(s.force_n, 1.0 / m), self.spec.gravity_m_s2);
+        let inertia = &self.spec.inertia_kg_m2;
+        let w = s.angular_velocity;
+        let tau = mat_t_vec(&s.rotation, s.moment_n_m);
+        let mut alpha = solve3(inertia, sub(tau, cross(w, mat_vec(inertia, w))));
+        for d in 0..6 {
+            let x = if d < 3 { &mut a[d] } else { &mut alpha[d - 3] };
+            match &self.spec.dofs[d] {
+                Dof::Free => {}
+                Dof::Fixed => *x = 0.0,
+                Dof::Prescribed(samples) => *x = Dof::prescribed_acceleration(samples, s.time_s),
+            }
+        }
+        (a, alpha)
+    }
+
+    /// World acceleration of wetted node j (see [`RigidBody::accelerations`]).
+    pub fn node_acceleration(&self, j: usize) -> V3 {
+        let s = &self.state;
+        let (a, alpha) = self.accelerations();
+        let arm = sub(
+            self.node_position(j),
+            add(self.spec.centre_of_mass_m, s.displacement_m),
+        );
+        let w = mat_vec(&s.rotation, s.angular_velocity);
+        let alpha_w = mat_vec(&s.rotation, alpha);
+        add(add(a, cross(alpha_w, arm)), cross(w, cross(w, arm)))
     }
 
     /// Force and moment (world, about the centre of mass) of nodal pressures on the surface in

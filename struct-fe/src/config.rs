@@ -1,0 +1,708 @@
+//! Structure files (TOML, SI): what `struct-fe serve` reads. A file describes either a rigid
+//! body (`kind = "rigid"`, tables `[rigid]` and `[surface]`) or an axisymmetric finite-element
+//! model (`kind = "fe"`, table `[fe]`). Every key is documented in `docs/STRUCTURE.md`.
+//!
+//! Errors are one line and name the key (`rigid.mass_kg = -1: ...`); syntax errors and unknown
+//! keys carry the line and column.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use crate::dynamics::{InitialState, TimeScheme, TransientSolver};
+use crate::element::{Formulation, MassMatrix};
+use crate::material::Material;
+use crate::mesh::{PlateMesh, SphereMesh};
+use crate::model::{EdgePressure, Model, ModelSpec, Support};
+use crate::rigid::{is_symmetric_positive_definite, Dof, RigidBody, RigidBodySpec, RigidSurface};
+use crate::server::{FeServer, RigidServer};
+
+/// A structure file that cannot be used: the message names the key (or line) at fault.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{0}")]
+pub struct ConfigError(pub String);
+
+fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
+    Err(ConfigError(msg.into()))
+}
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureFile {
+    /// "rigid" or "fe".
+    pub kind: String,
+    pub rigid: Option<RigidTable>,
+    pub surface: Option<SurfaceTable>,
+    pub fe: Option<FeTable>,
+}
+
+/// `[rigid]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RigidTable {
+    pub mass_kg: f64,
+    pub centre_of_mass_m: [f64; 3],
+    pub inertia_kg_m2: [[f64; 3]; 3],
+    pub gravity_m_s2: [f64; 3],
+    /// x, y, z, rx, ry, rz: "free", "fixed" or a prescribed-velocity table.
+    pub dofs: Vec<toml::Value>,
+    pub initial_velocity_m_s: Option<[f64; 3]>,
+    pub initial_angular_velocity_rad_s: Option<[f64; 3]>,
+}
+
+/// `[surface]` (rigid bodies).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SurfaceTable {
+    /// "axisymmetric" or "3d".
+    pub geometry: String,
+    pub nodes_m: Vec<Vec<f64>>,
+    #[serde(default)]
+    pub triangles: Vec<[usize; 3]>,
+    #[serde(default)]
+    pub quads: Vec<[usize; 4]>,
+}
+
+/// `[fe]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeTable {
+    /// "plate", "sphere" or "gmsh".
+    pub mesh: String,
+    pub plate: Option<PlateTable>,
+    pub sphere: Option<SphereTable>,
+    /// Gmsh file (relative paths from the structure file's folder).
+    pub gmsh_file: Option<PathBuf>,
+    pub material: MaterialTable,
+    /// Material of a plate's rigid rim (default: `material`).
+    pub rim_material: Option<MaterialTable>,
+    /// "incompatible-modes" (default), "b-bar" or "plain".
+    pub formulation: Option<String>,
+    /// "consistent" (default) or "lumped".
+    pub mass_matrix: Option<String>,
+    /// "average-acceleration" (default), `{ hht_alpha = .. }` or
+    /// `{ generalized_alpha_rho_inf = .. }`.
+    pub scheme: Option<toml::Value>,
+    /// "rest" (default) or "static-equilibrium".
+    pub initial_state: Option<String>,
+    pub wetted_group: Option<String>,
+    #[serde(default)]
+    pub supports: Vec<SupportTable>,
+    pub rigid_regions: Option<Vec<String>>,
+    pub internal_pressure_pa: Option<f64>,
+    pub internal_pressure_group: Option<String>,
+}
+
+/// `[fe.plate]`: the parameters of [`PlateMesh`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateTable {
+    pub flexible_radius_m: f64,
+    pub thickness_m: f64,
+    pub radial_elements: usize,
+    pub thickness_elements: usize,
+    pub rigid_outer_radius_m: Option<f64>,
+    #[serde(default)]
+    pub rigid_radial_elements: usize,
+    #[serde(default)]
+    pub z_bottom_m: f64,
+}
+
+/// `[fe.sphere]`: the parameters of [`SphereMesh`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereTable {
+    pub inner_radius_m: f64,
+    pub outer_radius_m: f64,
+    pub circumferential_elements: usize,
+    pub thickness_elements: usize,
+    #[serde(default)]
+    pub centre_z_m: f64,
+}
+
+/// `[fe.material]`: isotropic, linear elastic, Rayleigh damping.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialTable {
+    pub youngs_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    pub density_kg_m3: f64,
+    #[serde(default)]
+    pub rayleigh_alpha_per_s: f64,
+    #[serde(default)]
+    pub rayleigh_beta_s: f64,
+}
+
+/// One entry of `fe.supports`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportTable {
+    pub group: String,
+    #[serde(default)]
+    pub fix_r: bool,
+    #[serde(default)]
+    pub fix_z: bool,
+}
+
+/// A structure ready to serve (built once per process: the variants' sizes do not matter).
+#[allow(clippy::large_enum_variant)]
+pub enum Structure {
+    Rigid(RigidServer),
+    Fe(FeServer),
+}
+
+impl Structure {
+    /// One-line description for logs.
+    pub fn describe(&self) -> String {
+        use protocol::StructureSolver as _;
+        match self {
+            Structure::Rigid(s) => format!(
+                "rigid body of {} kg, {} wetted nodes",
+                s.body().spec.mass_kg,
+                s.wetted_surface().node_count()
+            ),
+            Structure::Fe(s) => format!(
+                "finite-element model: {} elements, {} equations, {} wetted nodes",
+                s.solver().model().mesh.elements.len(),
+                s.solver().model().equations(),
+                s.wetted_surface().node_count()
+            ),
+        }
+    }
+}
+
+/// Parses the TOML text (syntax errors and unknown keys with line and column).
+pub fn parse(text: &str) -> Result<StructureFile, ConfigError> {
+    toml::from_str::<StructureFile>(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| {
+                let before = &text[..s.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                format!("line {line}, column {column}: ")
+            })
+            .unwrap_or_default();
+        ConfigError(format!("{at}{}", e.message().trim().replace('\n', " ")))
+    })
+}
+
+/// Reads, parses and builds the structure of a file (the file name prefixes every message).
+pub fn load(path: &Path) -> Result<Structure, ConfigError> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError(format!("{name}: {e}")))?;
+    let file = parse(&text).map_err(|e| ConfigError(format!("{name}: {}", e.0)))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    build(file, dir).map_err(|e| ConfigError(format!("{name}: {}", e.0)))
+}
+
+/// Builds the structure (`dir`: where relative file names start).
+pub fn build(file: StructureFile, dir: &Path) -> Result<Structure, ConfigError> {
+    match file.kind.as_str() {
+        "rigid" => {
+            if file.fe.is_some() {
+                return err("[fe] is for kind = \"fe\"; a rigid body has [rigid] and [surface]");
+            }
+            let Some(rigid) = file.rigid else {
+                return err("kind = \"rigid\" needs a [rigid] table");
+            };
+            let Some(surface) = file.surface else {
+                return err("kind = \"rigid\" needs a [surface] table");
+            };
+            Ok(Structure::Rigid(RigidServer::new(build_rigid(
+                rigid, surface,
+            )?)))
+        }
+        "fe" => {
+            if file.rigid.is_some() || file.surface.is_some() {
+                return err(
+                    "[rigid] and [surface] are for kind = \"rigid\"; a finite-element model has [fe]",
+                );
+            }
+            let Some(fe) = file.fe else {
+                return err("kind = \"fe\" needs an [fe] table");
+            };
+            Ok(Structure::Fe(FeServer::new(build_fe(fe, dir)?)))
+        }
+        other => err(format!("kind = \"{other}\": expected \"rigid\" or \"fe\"")),
+    }
+}
+
+fn finite(key: &str, v: &[f64]) -> Result<(), ConfigError> {
+    if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+        return err(format!("{key}: {x} is not a finite number"));
+    }
+    Ok(())
+}
+
+fn number(key: &str, v: &toml::Value) -> Result<f64, ConfigError> {
+    match v {
+        toml::Value::Float(x) if x.is_finite() => Ok(*x),
+        toml::Value::Integer(i) => Ok(*i as f64),
+        other => err(format!("{key}: expected a finite number, got {other}")),
+    }
+}
+
+fn numbers(key: &str, v: &toml::Value) -> Result<Vec<f64>, ConfigError> {
+    match v {
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .map(|(i, x)| number(&format!("{key}[{i}]"), x))
+            .collect(),
+        other => err(format!("{key}: expected an array of numbers, got {other}")),
+    }
+}
+
+const DOF_NAMES: [&str; 6] = ["x", "y", "z", "rx", "ry", "rz"];
+
+fn parse_dof(i: usize, v: &toml::Value) -> Result<Dof, ConfigError> {
+    let key = format!("rigid.dofs[{i}] ({})", DOF_NAMES[i]);
+    match v {
+        toml::Value::String(s) if s == "free" => Ok(Dof::Free),
+        toml::Value::String(s) if s == "fixed" => Ok(Dof::Fixed),
+        toml::Value::Table(t) => {
+            if let Some(k) = t
+                .keys()
+                .find(|k| *k != "prescribed_times_s" && *k != "prescribed_velocities")
+            {
+                return err(format!(
+                    "{key}: unknown key `{k}` (expected prescribed_times_s, prescribed_velocities)"
+                ));
+            }
+            let get = |k: &str| {
+                t.get(k)
+                    .ok_or_else(|| ConfigError(format!("{key}: missing `{k}`")))
+                    .and_then(|v| numbers(&format!("{key}.{k}"), v))
+            };
+            let times = get("prescribed_times_s")?;
+            let vels = get("prescribed_velocities")?;
+            if times.is_empty() || times.len() != vels.len() {
+                return err(format!(
+                    "{key}: prescribed_times_s and prescribed_velocities need the same number (>= 1) of samples, got {} and {}",
+                    times.len(),
+                    vels.len()
+                ));
+            }
+            if let Some(w) = times.windows(2).position(|w| w[1] <= w[0]) {
+                return err(format!(
+                    "{key}.prescribed_times_s must increase strictly (sample {} is {} s, sample {} is {} s)",
+                    w,
+                    times[w],
+                    w + 1,
+                    times[w + 1]
+                ));
+            }
+            Ok(Dof::Prescribed(times.into_iter().zip(vels).collect()))
+        }
+        other => err(format!(
+            "{key}: expected \"free\", \"fixed\" or {{ prescribed_times_s = [...], prescribed_velocities = [...] }}, got {other}"
+        )),
+    }
+}
+
+fn build_surface(s: SurfaceTable) -> Result<RigidSurface, ConfigError> {
+    let n = s.nodes_m.len();
+    match s.geometry.as_str() {
+        "axisymmetric" => {
+            if !s.triangles.is_empty() || !s.quads.is_empty() {
+                return err("surface.triangles / surface.quads are for geometry = \"3d\"; an axisymmetric meridian is its node sequence");
+            }
+            if n < 2 {
+                return err(format!(
+                    "surface.nodes_m: an axisymmetric meridian needs at least 2 nodes (got {n})"
+                ));
+            }
+            let mut nodes = Vec::with_capacity(n);
+            for (i, p) in s.nodes_m.iter().enumerate() {
+                let key = format!("surface.nodes_m[{i}]");
+                let [r, z] = p[..] else {
+                    return err(format!(
+                        "{key}: an axisymmetric node is [r, z] (got {} values)",
+                        p.len()
+                    ));
+                };
+                finite(&key, &[r, z])?;
+                if r < 0.0 {
+                    return err(format!("{key}: r = {r} m < 0"));
+                }
+                nodes.push([r, z]);
+            }
+            if let Some(i) = nodes.windows(2).position(|w| w[0] == w[1]) {
+                return err(format!(
+                    "surface.nodes_m[{}] and [{}] coincide: a segment of zero length",
+                    i,
+                    i + 1
+                ));
+            }
+            let surface = RigidSurface::Axisymmetric { nodes };
+            let RigidSurface::Axisymmetric { nodes } = &surface else {
+                unreachable!()
+            };
+            if nodes[0][0] == 0.0 && nodes[n - 1][0] == 0.0 && surface.volume() <= 0.0 {
+                return err("surface.nodes_m: the closed meridian encloses a negative volume: order the nodes from the top axis point to the bottom one (liquid outside)");
+            }
+            Ok(surface)
+        }
+        "3d" => {
+            let mut nodes = Vec::with_capacity(n);
+            for (i, p) in s.nodes_m.iter().enumerate() {
+                let key = format!("surface.nodes_m[{i}]");
+                let [x, y, z] = p[..] else {
+                    return err(format!(
+                        "{key}: a 3d node is [x, y, z] (got {} values)",
+                        p.len()
+                    ));
+                };
+                finite(&key, &[x, y, z])?;
+                nodes.push([x, y, z]);
+            }
+            if s.triangles.is_empty() && s.quads.is_empty() {
+                return err("surface: a 3d surface needs triangles and/or quads");
+            }
+            let mut edges = std::collections::HashMap::new();
+            for (name, list) in [
+                (
+                    "triangles",
+                    s.triangles.iter().map(|t| t.to_vec()).collect::<Vec<_>>(),
+                ),
+                ("quads", s.quads.iter().map(|q| q.to_vec()).collect()),
+            ] {
+                for (k, el) in list.iter().enumerate() {
+                    if let Some(&j) = el.iter().find(|&&j| j >= n) {
+                        return err(format!(
+                            "surface.{name}[{k}]: node {j} does not exist ({n} nodes, numbered from 0)"
+                        ));
+                    }
+                    for a in 0..el.len() {
+                        let (p, q) = (el[a], el[(a + 1) % el.len()]);
+                        if p == q {
+                            return err(format!("surface.{name}[{k}]: node {p} repeated"));
+                        }
+                        *edges.entry((p, q)).or_insert(0usize) += 1;
+                    }
+                }
+            }
+            let surface = RigidSurface::Mesh {
+                nodes,
+                triangles: s.triangles,
+                quads: s.quads,
+            };
+            // A closed, consistently oriented surface has every edge once in each direction.
+            let closed = edges
+                .iter()
+                .all(|(&(p, q), &c)| c == 1 && edges.get(&(q, p)) == Some(&1));
+            if closed && surface.volume() <= 0.0 {
+                return err("surface: the closed surface encloses a negative volume: order every facet counter-clockwise seen from the liquid");
+            }
+            Ok(surface)
+        }
+        other => err(format!(
+            "surface.geometry = \"{other}\": expected \"axisymmetric\" or \"3d\""
+        )),
+    }
+}
+
+fn build_rigid(r: RigidTable, s: SurfaceTable) -> Result<RigidBody, ConfigError> {
+    if !(r.mass_kg.is_finite() && r.mass_kg > 0.0) {
+        return err(format!(
+            "rigid.mass_kg = {}: must be a positive finite mass",
+            r.mass_kg
+        ));
+    }
+    finite("rigid.centre_of_mass_m", &r.centre_of_mass_m)?;
+    finite("rigid.gravity_m_s2", &r.gravity_m_s2)?;
+    finite("rigid.inertia_kg_m2", r.inertia_kg_m2.as_flattened())?;
+    if !is_symmetric_positive_definite(&r.inertia_kg_m2) {
+        return err(format!(
+            "rigid.inertia_kg_m2 = {:?}: must be symmetric positive definite",
+            r.inertia_kg_m2
+        ));
+    }
+    if r.dofs.len() != 6 {
+        return err(format!(
+            "rigid.dofs: 6 entries (x, y, z, rx, ry, rz) expected, got {}",
+            r.dofs.len()
+        ));
+    }
+    let dofs: Vec<Dof> = r
+        .dofs
+        .iter()
+        .enumerate()
+        .map(|(i, v)| parse_dof(i, v))
+        .collect::<Result<_, _>>()?;
+    let v0 = r.initial_velocity_m_s.unwrap_or([0.0; 3]);
+    let w0 = r.initial_angular_velocity_rad_s.unwrap_or([0.0; 3]);
+    finite("rigid.initial_velocity_m_s", &v0)?;
+    finite("rigid.initial_angular_velocity_rad_s", &w0)?;
+    let surface = build_surface(s)?;
+    if matches!(surface, RigidSurface::Axisymmetric { .. }) {
+        if let Some(i) = [0usize, 1, 3, 4, 5]
+            .into_iter()
+            .find(|&i| dofs[i] != Dof::Fixed)
+        {
+            return err(format!(
+                "rigid.dofs[{i}] ({}) must be \"fixed\" for an axisymmetric surface: only z can move",
+                DOF_NAMES[i]
+            ));
+        }
+        if r.centre_of_mass_m[0] != 0.0 || r.centre_of_mass_m[1] != 0.0 {
+            return err(format!(
+                "rigid.centre_of_mass_m = {:?}: an axisymmetric body has its centre of mass on the axis (x = y = 0)",
+                r.centre_of_mass_m
+            ));
+        }
+        if r.gravity_m_s2[0] != 0.0 || r.gravity_m_s2[1] != 0.0 {
+            return err(format!(
+                "rigid.gravity_m_s2 = {:?}: gravity must be along the axis (z) for an axisymmetric body",
+                r.gravity_m_s2
+            ));
+        }
+        if v0[0] != 0.0 || v0[1] != 0.0 || w0 != [0.0; 3] {
+            return err("rigid.initial_velocity_m_s / initial_angular_velocity_rad_s: an axisymmetric body can only move along z");
+        }
+    }
+    let dofs: [Dof; 6] = dofs.try_into().expect("six DOFs checked");
+    let spec = RigidBodySpec {
+        mass_kg: r.mass_kg,
+        centre_of_mass_m: r.centre_of_mass_m,
+        inertia_kg_m2: r.inertia_kg_m2,
+        gravity_m_s2: r.gravity_m_s2,
+        dofs,
+        surface,
+    };
+    let body = RigidBody::new(spec).map_err(|e| ConfigError(format!("rigid: {e}")))?;
+    Ok(body.with_velocity(v0, w0))
+}
+
+fn material(key: &str, m: &MaterialTable) -> Result<Material, ConfigError> {
+    let mat = Material::isotropic(key, m.youngs_modulus_pa, m.poisson_ratio, m.density_kg_m3)
+        .with_rayleigh(m.rayleigh_alpha_per_s, m.rayleigh_beta_s);
+    // The material's own checks name the table ("material \"fe.material\": ...").
+    mat.validate().map_err(|e| ConfigError(e.to_string()))?;
+    Ok(mat)
+}
+
+fn scheme(v: Option<&toml::Value>) -> Result<TimeScheme, ConfigError> {
+    let s = match v {
+        None => return Ok(TimeScheme::AverageAcceleration),
+        Some(toml::Value::String(s)) if s == "average-acceleration" => {
+            TimeScheme::AverageAcceleration
+        }
+        Some(toml::Value::Table(t)) if t.len() == 1 && t.contains_key("hht_alpha") => {
+            TimeScheme::Hht {
+                alpha: number("fe.scheme.hht_alpha", &t["hht_alpha"])?,
+            }
+        }
+        Some(toml::Value::Table(t))
+            if t.len() == 1 && t.contains_key("generalized_alpha_rho_inf") =>
+        {
+            TimeScheme::GeneralizedAlpha {
+                rho_inf: number(
+                    "fe.scheme.generalized_alpha_rho_inf",
+                    &t["generalized_alpha_rho_inf"],
+                )?,
+            }
+        }
+        Some(other) => {
+            return err(format!(
+                "fe.scheme = {other}: expected \"average-acceleration\", {{ hht_alpha = .. }} or {{ generalized_alpha_rho_inf = .. }}"
+            ))
+        }
+    };
+    s.parameters()
+        .map_err(|e| ConfigError(format!("fe.scheme: {e}")))?;
+    Ok(s)
+}
+
+fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
+    let fail = |e: crate::StructError| ConfigError(e.to_string());
+    let only = |key: &str, present: bool, mesh: &str| -> Result<(), ConfigError> {
+        if present {
+            return err(format!("fe.{key} is not used with fe.mesh = \"{mesh}\""));
+        }
+        Ok(())
+    };
+    let mut materials = vec![material("fe.material", &fe.material)?];
+    let (mesh, default_wetted, default_internal, has_rim) = match fe.mesh.as_str() {
+        "plate" => {
+            only("sphere", fe.sphere.is_some(), "plate")?;
+            only("gmsh_file", fe.gmsh_file.is_some(), "plate")?;
+            let Some(p) = fe.plate else {
+                return err("fe.mesh = \"plate\" needs an [fe.plate] table");
+            };
+            let gen = PlateMesh {
+                flexible_radius_m: p.flexible_radius_m,
+                thickness_m: p.thickness_m,
+                radial_elements: p.radial_elements,
+                thickness_elements: p.thickness_elements,
+                rigid_outer_radius_m: p.rigid_outer_radius_m,
+                rigid_radial_elements: p.rigid_radial_elements,
+                z_bottom_m: p.z_bottom_m,
+            };
+            let mesh = gen
+                .generate()
+                .map_err(|e| ConfigError(format!("fe.plate: {e}")))?;
+            let rim = p.rigid_outer_radius_m.is_some();
+            (mesh, Some("top"), Some("bottom"), rim)
+        }
+        "sphere" => {
+            only("plate", fe.plate.is_some(), "sphere")?;
+            only("gmsh_file", fe.gmsh_file.is_some(), "sphere")?;
+            let Some(s) = fe.sphere else {
+                return err("fe.mesh = \"sphere\" needs an [fe.sphere] table");
+            };
+            let gen = SphereMesh {
+                inner_radius_m: s.inner_radius_m,
+                outer_radius_m: s.outer_radius_m,
+                circumferential_elements: s.circumferential_elements,
+                thickness_elements: s.thickness_elements,
+                centre_z_m: s.centre_z_m,
+            };
+            let mesh = gen
+                .generate()
+                .map_err(|e| ConfigError(format!("fe.sphere: {e}")))?;
+            (mesh, Some("outer"), Some("inner"), false)
+        }
+        "gmsh" => {
+            only("plate", fe.plate.is_some(), "gmsh")?;
+            only("sphere", fe.sphere.is_some(), "gmsh")?;
+            let Some(f) = &fe.gmsh_file else {
+                return err("fe.mesh = \"gmsh\" needs fe.gmsh_file");
+            };
+            let path = dir.join(f);
+            let mesh = crate::io::gmsh::read(&path)
+                .map_err(|e| ConfigError(format!("fe.gmsh_file: {e}")))?;
+            (mesh, None, None, false)
+        }
+        other => {
+            return err(format!(
+                "fe.mesh = \"{other}\": expected \"plate\", \"sphere\" or \"gmsh\""
+            ))
+        }
+    };
+    if has_rim {
+        let rim = fe.rim_material.as_ref().unwrap_or(&fe.material);
+        materials.push(material("fe.rim_material", rim)?);
+    } else if fe.rim_material.is_some() {
+        return err("fe.rim_material is only used by a plate with fe.plate.rigid_outer_radius_m");
+    }
+    let mut spec = ModelSpec::new(mesh, materials);
+    spec.formulation = match fe.formulation.as_deref() {
+        None | Some("incompatible-modes") => Formulation::IncompatibleModes,
+        Some("b-bar") => Formulation::MeanDilatation,
+        Some("plain") => Formulation::Plain,
+        Some(other) => {
+            return err(format!(
+            "fe.formulation = \"{other}\": expected \"incompatible-modes\", \"b-bar\" or \"plain\""
+        ))
+        }
+    };
+    spec.mass_matrix = match fe.mass_matrix.as_deref() {
+        None | Some("consistent") => MassMatrix::Consistent,
+        Some("lumped") => MassMatrix::Lumped,
+        Some(other) => {
+            return err(format!(
+                "fe.mass_matrix = \"{other}\": expected \"consistent\" or \"lumped\""
+            ))
+        }
+    };
+    let scheme = scheme(fe.scheme.as_ref())?;
+    let initial = match fe.initial_state.as_deref() {
+        None | Some("rest") => InitialState::Rest,
+        Some("static-equilibrium") => InitialState::StaticEquilibrium,
+        Some(other) => {
+            return err(format!(
+                "fe.initial_state = \"{other}\": expected \"rest\" or \"static-equilibrium\""
+            ))
+        }
+    };
+    let wetted = match (&fe.wetted_group, default_wetted) {
+        (Some(g), _) => g.clone(),
+        (None, Some(g)) => g.to_string(),
+        (None, None) => return err("fe.wetted_group is required with fe.mesh = \"gmsh\""),
+    };
+    let has_group = |g: &str| spec.mesh.group_nodes(g).is_ok();
+    if spec.mesh.group_edges(&wetted).is_err() {
+        return err(format!(
+            "fe.wetted_group = \"{wetted}\": the mesh has no edge group of that name (groups: {})",
+            spec.mesh.group_names()
+        ));
+    }
+    for (i, s) in fe.supports.iter().enumerate() {
+        if !(s.fix_r || s.fix_z) {
+            return err(format!(
+                "fe.supports[{i}] (group \"{}\"): set fix_r and/or fix_z to true",
+                s.group
+            ));
+        }
+        if !has_group(&s.group) {
+            return err(format!(
+                "fe.supports[{i}].group = \"{}\": no such group (groups: {})",
+                s.group,
+                spec.mesh.group_names()
+            ));
+        }
+    }
+    spec.supports = fe
+        .supports
+        .iter()
+        .map(|s| Support {
+            group: s.group.clone(),
+            fix_r: s.fix_r,
+            fix_z: s.fix_z,
+        })
+        .collect();
+    spec.rigid_regions = match fe.rigid_regions {
+        Some(r) => r,
+        None if has_rim => vec!["rigid".into()],
+        None => vec![],
+    };
+    for (i, g) in spec.rigid_regions.iter().enumerate() {
+        if !has_group(g) {
+            return err(format!(
+                "fe.rigid_regions[{i}] = \"{g}\": no such group (groups: {})",
+                spec.mesh.group_names()
+            ));
+        }
+    }
+    spec.wetted_group = Some(wetted);
+    match (fe.internal_pressure_pa, &fe.internal_pressure_group) {
+        (None, Some(_)) => {
+            return err("fe.internal_pressure_group is given without fe.internal_pressure_pa")
+        }
+        (None, None) => {}
+        (Some(p), group) => {
+            if !p.is_finite() {
+                return err(format!(
+                    "fe.internal_pressure_pa = {p}: must be a finite pressure"
+                ));
+            }
+            let group = match (group, default_internal) {
+                (Some(g), _) => g.clone(),
+                (None, Some(g)) => g.to_string(),
+                (None, None) => {
+                    return err("fe.internal_pressure_group is required with fe.mesh = \"gmsh\"")
+                }
+            };
+            if spec.mesh.group_edges(&group).is_err() {
+                return err(format!(
+                    "fe.internal_pressure_group = \"{group}\": the mesh has no edge group of that name (groups: {})",
+                    spec.mesh.group_names()
+                ));
+            }
+            spec.constant_pressures = vec![EdgePressure {
+                group,
+                pressure_pa: p,
+            }];
+        }
+    }
+    let model = Model::new(spec).map_err(fail)?;
+    let n_wet = model.wetted.nodes_rz_m.len();
+    TransientSolver::new(model, scheme, &vec![0.0; n_wet], initial).map_err(|e| {
+        ConfigError(format!(
+            "setting up the transient run (initial wetted pressures 0 Pa until the fluid's initial loads): {e}"
+        ))
+    })
+}
