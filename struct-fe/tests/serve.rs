@@ -175,7 +175,7 @@ radial_elements = 20
 thickness_elements = 2
 "#;
 
-fn plate_direct() -> TransientSolver {
+fn plate_model() -> Model {
     let mesh = PlateMesh::simple(0.5, 0.00625, 20, 2).generate().unwrap();
     let mat = Material::isotropic("steel", 200e9, 0.3, 7850.0).with_rayleigh(0.0, 1e-6);
     let mut spec = ModelSpec::new(mesh, vec![mat]);
@@ -185,7 +185,11 @@ fn plate_direct() -> TransientSolver {
         group: "bottom".into(),
         pressure_pa: 1e5,
     }];
-    let model = Model::new(spec).unwrap();
+    Model::new(spec).unwrap()
+}
+
+fn plate_direct() -> TransientSolver {
+    let model = plate_model();
     let n = model.wetted.nodes_rz_m.len();
     TransientSolver::new(
         model,
@@ -694,4 +698,146 @@ fn bad_structure_files_exit_2_naming_the_key() {
         .output()
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
+}
+
+/// Every TOML example of docs/STRUCTURE.md builds, and serves its initial loads.
+#[test]
+fn the_examples_of_docs_structure_md_build() {
+    let doc = include_str!("../../docs/STRUCTURE.md");
+    let blocks: Vec<&str> = doc
+        .split("```toml\n")
+        .skip(1)
+        .map(|b| b.split("```").next().unwrap())
+        .collect();
+    assert_eq!(blocks.len(), 3);
+    for b in blocks {
+        let s = config::build(config::parse(b).unwrap(), std::path::Path::new("."))
+            .unwrap_or_else(|e| panic!("{e}\n{b}"));
+        println!("docs example: {}", s.describe());
+        match s {
+            Structure::Rigid(r) => initial_loads_reply(r),
+            Structure::Fe(f) => initial_loads_reply(f),
+        }
+    }
+
+    fn initial_loads_reply<S: protocol::StructureSolver>(s: S) {
+        let n = s.wetted_surface().node_count();
+        let mut client = Client::connect(
+            LocalTransport::new(s).unwrap(),
+            &ClientExpectations::default(),
+        )
+        .unwrap();
+        let r = client
+            .step(&StepRequest {
+                step: 0,
+                time: 0.0,
+                dt: 1e-5,
+                iteration: 0,
+                flags: StepFlags::INITIAL_LOADS,
+                load_kind: LoadKind::Pressure,
+                loads: &vec![5.9e5; n],
+            })
+            .unwrap();
+        assert!(r.accelerations.unwrap().iter().all(|a| a.is_finite()));
+        client.shutdown().unwrap();
+    }
+}
+
+/// A 3D rigid cube spinning and translating through LocalTransport: the replied node
+/// displacements, velocities and accelerations are those of the rigid motion (differences of
+/// the replies agree with their midpoint values to O(dt^2)).
+#[test]
+fn rigid_cube_in_3d_replies_the_rigid_motion_of_its_nodes() {
+    let mut nodes = String::new();
+    for k in 0..8 {
+        let c = |b: usize| if k >> b & 1 == 1 { 0.5 } else { -0.5 };
+        nodes += &format!("[{:?}, {:?}, {:?}], ", c(0), c(1), c(2));
+    }
+    // node k = x + 2 y + 4 z; faces counter-clockwise seen from outside
+    let text = format!(
+        r#"kind = "rigid"
+[rigid]
+mass_kg = 10.0
+centre_of_mass_m = [0.0, 0.0, 0.0]
+inertia_kg_m2 = [[2.0, 0.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, 4.0]]
+gravity_m_s2 = [0.0, 0.0, -9.81]
+dofs = ["free", "free", "free", "free", "free", "free"]
+initial_velocity_m_s = [0.1, 0.0, 0.0]
+initial_angular_velocity_rad_s = [0.3, 0.0, 2.0]
+[surface]
+geometry = "3d"
+nodes_m = [{nodes}]
+quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]]
+"#
+    );
+    let Structure::Rigid(server) =
+        config::build(config::parse(&text).unwrap(), std::path::Path::new(".")).unwrap()
+    else {
+        panic!("rigid")
+    };
+    let mut client = Client::connect(
+        LocalTransport::new(server).unwrap(),
+        &ClientExpectations {
+            nodes: Some(8),
+            geometry: Some(GeometryKind::ThreeDimensional),
+        },
+    )
+    .unwrap();
+    let p = vec![1e5; 8];
+    let dt = 1e-4;
+    let req = |step: u64, flags| StepRequest {
+        step,
+        time: step as f64 * dt,
+        dt,
+        iteration: 0,
+        flags,
+        load_kind: LoadKind::Pressure,
+        loads: &p,
+    };
+    let mut prev = client.step(&req(0, StepFlags::INITIAL_LOADS)).unwrap();
+    // uniform pressure: no net force or moment, gravity only
+    assert!((prev.accelerations.as_ref().unwrap()[2] + 9.81).abs() < 3.0);
+    let mut worst: f64 = 0.0;
+    for k in 0..50u64 {
+        let r = client.step(&req(k, StepFlags::NONE)).unwrap();
+        let a0 = prev.accelerations.as_ref().unwrap();
+        let a1 = r.accelerations.as_ref().unwrap();
+        for i in 0..24 {
+            let dx = (r.displacements[i] - prev.displacements[i]) / dt;
+            let vm = 0.5 * (r.velocities[i] + prev.velocities[i]);
+            let dv = (r.velocities[i] - prev.velocities[i]) / dt;
+            let am = 0.5 * (a0[i] + a1[i]);
+            worst = worst.max((dx - vm).abs()).max((dv - am).abs() / 10.0);
+        }
+        prev = r;
+    }
+    println!("3D rigid cube: worst mismatch of replied kinematics vs differences {worst:.2e}");
+    assert!(worst < 1e-6, "{worst:e}");
+    client.shutdown().unwrap();
+}
+
+/// `set_initial_loads` rebuilds the state exactly as a construction with those pressures
+/// (consistent acceleration; static equilibrium solved again), and only before the first step.
+#[test]
+fn set_initial_loads_equals_construction_with_those_loads() {
+    for initial in [InitialState::Rest, InitialState::StaticEquilibrium] {
+        let build = |p: &[f64]| {
+            TransientSolver::new(
+                plate_model(),
+                TimeScheme::AverageAcceleration,
+                p,
+                initial.clone(),
+            )
+            .unwrap()
+        };
+        let n = plate_direct().wetted_surface().nodes_rz_m.len();
+        let p: Vec<f64> = (0..n).map(|i| 1e5 + 37.0 * i as f64).collect();
+        let mut late = build(&vec![0.0; n]);
+        late.set_initial_loads(0.0, &p).unwrap();
+        let direct = build(&p);
+        assert_eq!(late.kinematics(), direct.kinematics(), "{initial:?}");
+        assert_eq!(late.energy(), direct.energy());
+        late.advance(1e-5, &p).unwrap();
+        assert!(late.set_initial_loads(1e-5, &p).is_err());
+    }
 }
