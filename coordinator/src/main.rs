@@ -26,6 +26,13 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        /// Where structures run: "process" (struct-fe, the default) or "in-process".
+        #[arg(long, default_value = "process")]
+        structure: String,
+        /// Your own structure program (with its arguments) instead of struct-fe; it gets the
+        /// structure file and `--prefix P --service S` (docs/PROTOCOL.md, docs/STRUCTURE.md).
+        #[arg(long)]
+        structure_cmd: Option<String>,
     },
     /// Validate a case file and print the resolved scene with its derived scales.
     Check { case: PathBuf },
@@ -71,11 +78,29 @@ fn init_logging(log_file: Option<PathBuf>) {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result: Result<(), CommandError> = match cli.command {
-        Command::Run { case, out, quiet } => {
+        Command::Run {
+            case,
+            out,
+            quiet,
+            structure,
+            structure_cmd,
+        } => {
+            use coordinator::io::structure::StructureMode;
+            let mode = match (structure.as_str(), structure_cmd) {
+                (_, Some(cmd)) => Ok(StructureMode::Command(cmd)),
+                ("process", None) => Ok(StructureMode::Process),
+                ("in-process", None) => Ok(StructureMode::InProcess),
+                (other, None) => Err(CommandError::Input(format!(
+                    "--structure {other}: use \"process\" or \"in-process\""
+                ))),
+            };
             // validate first: bad input leaves no directory and no log behind
-            coordinator::io::run::prepare(&case, out.as_deref()).and_then(|(resolved, dir)| {
+            mode.and_then(|mode| {
+                coordinator::io::run::prepare(&case, out.as_deref()).map(|r| (r, mode))
+            })
+            .and_then(|((resolved, dir), mode)| {
                 init_logging(Some(dir.join("run.log")));
-                coordinator::io::run::run_resolved(resolved, &dir, quiet)
+                coordinator::io::run::run_resolved(resolved, &dir, quiet, &mode)
                     .map(|_| println!("{}", dir.join("summary.json").display()))
             })
         }

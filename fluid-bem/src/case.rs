@@ -3,6 +3,7 @@
 //! string; reading the file is `crate::io`'s job. Every key is documented in `cases/README.md`.
 
 use crate::bem::{QuadratureOptions, Wall};
+use crate::coupling::{Acceleration, CouplingOptions, InterfaceState, Scheme, WindowMotion};
 use crate::rayleigh_plesset::max_radius_from_energy;
 use crate::scene::{
     Body, BodyGeometry, BodyMotion, BubbleSpec, Fixed, Numerics, PrescribedTranslation, Probe,
@@ -29,6 +30,8 @@ pub struct CaseFile {
     pub probes: Vec<ProbeInput>,
     #[serde(default)]
     pub numerics: NumericsInput,
+    #[serde(default)]
+    pub coupling: CouplingInput,
     #[serde(default)]
     pub output: OutputInput,
 }
@@ -111,6 +114,50 @@ pub struct BodyInput {
     pub motion: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prescribed: Option<PrescribedInput>,
+    /// For motion = "structure": the structure that moves this body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<StructureInput>,
+}
+
+/// A structure moving a body's wetted surface (served by `struct-fe`, another program, or
+/// run inside the fluid process).
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StructureInput {
+    /// "rigid": a rigid body translating along the axis (the only free DOF in axisymmetry).
+    pub kind: String,
+    pub mass_kg: f64,
+}
+
+/// Coupling of the fluid with the structures.
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CouplingInput {
+    /// "implicit" (default) or "explicit".
+    pub scheme: String,
+    /// Implicit: "iqn-ils" (default), "aitken" or "constant".
+    pub acceleration: String,
+    /// Relaxation factor of the first iteration (and of every one with "constant").
+    pub relaxation: f64,
+    /// IQN-ILS: windows whose columns are reused.
+    pub reuse: usize,
+    pub relative_tolerance: f64,
+    pub absolute_tolerance: f64,
+    pub max_iterations: u32,
+}
+
+impl Default for CouplingInput {
+    fn default() -> Self {
+        CouplingInput {
+            scheme: "implicit".into(),
+            acceleration: "iqn-ils".into(),
+            relaxation: 0.1,
+            reuse: 0,
+            relative_tolerance: 1e-6,
+            absolute_tolerance: 1e-10,
+            max_iterations: 50,
+        }
+    }
 }
 
 fn default_motion() -> String {
@@ -240,6 +287,27 @@ pub struct Resolved {
     pub charge: Option<ChargeResolution>,
     /// Body names (same order as the scene's bodies).
     pub body_names: Vec<String>,
+    /// Bodies moved by a structure, in body order.
+    pub structures: Vec<StructureSpec>,
+    pub coupling: CouplingOptions,
+}
+
+/// A structure-driven body, SI.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StructureSpec {
+    pub body: usize,
+    pub name: String,
+    pub kind: StructureKind,
+    /// Wetted nodes (r, z), m, from the top axis point to the bottom one.
+    pub nodes_m: Vec<[f64; 2]>,
+    /// The body's reference centre on the axis, m.
+    pub centre_z_m: f64,
+    pub gravity_m_s2: f64,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum StructureKind {
+    Rigid { mass_kg: f64 },
 }
 
 /// A case-file problem, with the key it concerns.
@@ -526,6 +594,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
 
     let mut bodies = Vec::new();
     let mut names: Vec<String> = Vec::new();
+    let mut structures = Vec::new();
     for (i, bi) in case.bodies.iter().enumerate() {
         let key = |k: &str| format!("body[{i}].{k}");
         if names.contains(&bi.name) || bi.name.trim().is_empty() || bi.name == "bubble" {
@@ -702,13 +771,67 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         .collect(),
                 })
             }
+            "structure" => {
+                let st = bi.structure.as_ref().ok_or_else(|| {
+                    invalid(
+                        &key("structure"),
+                        "motion = \"structure\" needs a [body.structure] table",
+                    )
+                })?;
+                let kind = match st.kind.as_str() {
+                    "rigid" => StructureKind::Rigid {
+                        mass_kg: positive(&key("structure.mass_kg"), st.mass_kg)?,
+                    },
+                    other => {
+                        return Err(invalid(
+                            &key("structure.kind"),
+                            format!("unknown structure \"{other}\" (rigid)"),
+                        ))
+                    }
+                };
+                let centre_z_m = match bi.center_m.as_deref() {
+                    Some(c) => on_axis(&key("center_m"), c)?,
+                    None => 0.5 * (geometry.z[0] + geometry.z[geometry.len() - 1]) * length,
+                };
+                structures.push(StructureSpec {
+                    body: i,
+                    name: bi.name.clone(),
+                    kind,
+                    nodes_m: geometry
+                        .r
+                        .iter()
+                        .zip(&geometry.z)
+                        .map(|(r, z)| [r * length, z * length])
+                        .collect(),
+                    centre_z_m,
+                    gravity_m_s2: g,
+                });
+                let n = geometry.len();
+                let rest = InterfaceState {
+                    displacement: vec![0.0; 2 * n],
+                    velocity: vec![0.0; 2 * n],
+                    acceleration: None,
+                };
+                Box::new(WindowMotion {
+                    t0: 0.0,
+                    t1: 1.0,
+                    start: rest.clone(),
+                    end: rest,
+                })
+            }
             other => {
                 return Err(invalid(
                     &key("motion"),
-                    format!("unknown motion \"{other}\" (fixed, prescribed)"),
+                    format!("unknown motion \"{other}\" (fixed, prescribed, structure)"),
                 ))
             }
         };
+        if bi.structure.is_some() && bi.motion != "structure" {
+            return Err(invalid(
+                &key("structure"),
+                "only allowed with motion = \"structure\"",
+            ));
+        }
         names.push(bi.name.clone());
         bodies.push(Body {
             name: bi.name.clone(),
@@ -777,12 +900,56 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         numerics,
         end_time: end,
     };
+    let coupling = coupling_options(&case.coupling)?;
     Ok(Resolved {
         case,
         scene,
         scales,
         charge,
         body_names: names,
+        structures,
+        coupling,
+    })
+}
+
+fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {
+    let omega = positive("coupling.relaxation", c.relaxation)?;
+    if omega > 1.0 {
+        return Err(invalid("coupling.relaxation", "must lie in (0, 1]"));
+    }
+    let scheme = match c.scheme.as_str() {
+        "explicit" => Scheme::Explicit,
+        "implicit" => Scheme::Implicit(match c.acceleration.as_str() {
+            "iqn-ils" => Acceleration::IqnIls {
+                initial_omega: omega,
+                reuse: c.reuse,
+            },
+            "aitken" => Acceleration::Aitken {
+                initial_omega: omega,
+            },
+            "constant" => Acceleration::Constant { omega },
+            other => {
+                return Err(invalid(
+                    "coupling.acceleration",
+                    format!("unknown \"{other}\" (iqn-ils, aitken, constant)"),
+                ))
+            }
+        }),
+        other => {
+            return Err(invalid(
+                "coupling.scheme",
+                format!("unknown \"{other}\" (implicit, explicit)"),
+            ))
+        }
+    };
+    if c.max_iterations == 0 {
+        return Err(invalid("coupling.max_iterations", "must be at least 1"));
+    }
+    Ok(CouplingOptions {
+        scheme,
+        relative_tolerance: positive("coupling.relative_tolerance", c.relative_tolerance)?,
+        absolute_tolerance: non_negative("coupling.absolute_tolerance", c.absolute_tolerance)?,
+        max_iterations: c.max_iterations,
     })
 }
 

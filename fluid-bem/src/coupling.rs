@@ -44,6 +44,9 @@ impl InterfaceState {
 
 /// The structure side of one coupled body.
 pub trait StructureLink {
+    /// Hands the structure the loads at t = 0 (P / P_o per wetted node) and returns its
+    /// state then, with its initial accelerations if it provides them.
+    fn initialize(&mut self, pressures: &[f64]) -> Result<InterfaceState, String>;
     /// Advances over the window [t, t + dt] from the last accepted state under the nodal
     /// pressures at the end of the window (P / P_o, one per wetted node), in coupling iteration
     /// `iteration` of window `step`; returns the state at the end of the window.
@@ -98,9 +101,11 @@ pub struct CouplingOptions {
 impl Default for CouplingOptions {
     fn default() -> Self {
         CouplingOptions {
+            // no reuse by default: the fluid's windows change length from step to step, and
+            // columns of other windows then mislead the first iterations
             scheme: Scheme::Implicit(Acceleration::IqnIls {
                 initial_omega: 0.1,
-                reuse: 8,
+                reuse: 0,
             }),
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-10,
@@ -374,6 +379,9 @@ pub fn coupled_step(
     let t = sim.time();
     let step = sim.steps as u64;
     let mut dt = sim.proposed_dt();
+    // exchanges with the structures in this window, across retries with a smaller dt (the
+    // structure sees one sequence of iterations per window, restarting from its checkpoint)
+    let mut exchanges: u32 = 0;
     'window: loop {
         if dt < 1e-12 {
             return Err(SimError::StepUnderflow {
@@ -401,13 +409,18 @@ pub fn coupled_step(
             }
             let attempt = match sim.attempt(dt) {
                 Ok(a) => a,
-                Err(_) => {
+                Err(e) => {
+                    tracing::debug!("window {step} at t = {t:.6e}, dt = {dt:.3e}, iteration {iteration}: fluid attempt failed: {e}");
                     sim.rejected_steps += 1;
                     dt *= 0.25;
                     continue 'window;
                 }
             };
             if iteration == 0 && attempt.error > 1.0 {
+                tracing::debug!(
+                    "window {step} at t = {t:.6e}: dt = {dt:.3e} rejected, error {:.3e}",
+                    attempt.error
+                );
                 sim.rejected_steps += 1;
                 dt *= Simulation::step_factor(attempt.error);
                 continue 'window;
@@ -419,7 +432,7 @@ pub fn coupled_step(
             for (bi, b) in bodies.iter_mut().enumerate() {
                 let out = b
                     .link
-                    .advance(step, t, dt, iteration, &pressures.bodies[b.body])
+                    .advance(step, t, dt, exchanges, &pressures.bodies[b.body])
                     .map_err(|message| CouplingError::Structure {
                         name: b.link.name(),
                         message,
@@ -435,6 +448,7 @@ pub fn coupled_step(
                 history[bi].push((x_in, x_out));
                 outputs.push(out);
             }
+            exchanges += 1;
             let done = matches!(opts.scheme, Scheme::Explicit) || converged;
             if done {
                 stats.windows += 1;

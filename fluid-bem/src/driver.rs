@@ -2,6 +2,7 @@
 //! across runs (extrema located by cubic Hermite interpolation between steps, probe peaks by
 //! parabolic refinement). Pure: output goes through the [`Observer`] the caller supplies.
 
+use crate::coupling::{coupled_step, CoupledBody, CouplingError, CouplingOptions, CouplingStats};
 use crate::dynamics::{Diagnostics, Event, SimError, Simulation};
 use std::f64::consts::PI;
 
@@ -31,6 +32,8 @@ pub enum Stop {
 pub enum RunError {
     #[error("{0}")]
     Simulation(#[from] SimError),
+    #[error("{0}")]
+    Coupling(#[from] CouplingError),
     #[error("output: {0}")]
     Output(String),
 }
@@ -213,6 +216,31 @@ pub fn drive(
     sim: &mut Simulation,
     observer: &mut dyn Observer,
 ) -> (Result<Stop, RunError>, Tracker) {
+    drive_with(sim, observer, |sim| sim.step().map_err(RunError::from))
+}
+
+/// Like [`drive`], with the bodies in `coupled` moved by their structures through the
+/// partitioned coupling of [`crate::coupling`].
+pub fn drive_coupled(
+    sim: &mut Simulation,
+    observer: &mut dyn Observer,
+    coupled: &mut [CoupledBody],
+    options: &CouplingOptions,
+    stats: &mut CouplingStats,
+) -> (Result<Stop, RunError>, Tracker) {
+    if coupled.is_empty() {
+        return drive(sim, observer);
+    }
+    drive_with(sim, observer, |sim| {
+        coupled_step(sim, coupled, options, stats).map_err(RunError::from)
+    })
+}
+
+fn drive_with(
+    sim: &mut Simulation,
+    observer: &mut dyn Observer,
+    mut step: impl FnMut(&mut Simulation) -> Result<Option<Event>, RunError>,
+) -> (Result<Stop, RunError>, Tracker) {
     let d0 = sim.diagnostics();
     let mut tracker = Tracker::new(sim, &d0);
     if let Err(e) = observer.on_step(sim, &d0) {
@@ -225,9 +253,9 @@ pub fn drive(
             tracker.stop = Some(Stop::EndTime);
             return (Ok(Stop::EndTime), tracker);
         }
-        let ev = match sim.step() {
+        let ev = match step(sim) {
             Ok(ev) => ev,
-            Err(e) => return (Err(e.into()), tracker),
+            Err(e) => return (Err(e), tracker),
         };
         let d = sim.diagnostics();
         tracker.update(&d, vapour);

@@ -74,6 +74,13 @@ pub struct RunOut {
     pub fluid_nodes: usize,
     /// Simulated time reached (s).
     pub end_time_s: f64,
+    /// Coupled runs: accepted windows, mean coupling iterations per window, the most in one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_windows: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_iterations: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_coupling_iterations: Option<u32>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -179,6 +186,9 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
             redistributions: f.redistributions,
             fluid_nodes: f.fluid_nodes,
             end_time_s: tr.last.t * s.time_s,
+            coupling_windows: None,
+            coupling_iterations: None,
+            max_coupling_iterations: None,
         },
         charge: f.charge.map(|c| ChargeOut {
             explosive: c.explosive.clone(),

@@ -34,6 +34,12 @@ impl RigidLink {
 }
 
 impl StructureLink for RigidLink {
+    fn initialize(&mut self, pressures: &[f64]) -> Result<InterfaceState, String> {
+        self.body
+            .set_initial_load(pressures)
+            .map_err(|e| e.to_string())?;
+        Ok(self.state())
+    }
     fn advance(
         &mut self,
         _step: u64,

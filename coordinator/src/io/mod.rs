@@ -3,6 +3,7 @@
 pub mod check;
 pub mod figures;
 pub mod run;
+pub mod structure;
 pub mod study;
 
 use crate::CommandError;

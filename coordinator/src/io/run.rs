@@ -1,11 +1,12 @@
 //! `bubblefsi run`: runs a case into its run directory with progress and a log file.
 
 use super::load_case;
+use super::structure::{open_links, StructureMode};
 use crate::CommandError;
 use fluid_bem::case::Resolved;
 use fluid_bem::driver::Observer;
 use fluid_bem::dynamics::{Diagnostics, Simulation};
-use fluid_bem::io::run::{run_to_dir, RunReport};
+use fluid_bem::io::run::{run_coupled_to_dir, RunReport};
 use fluid_bem::summary::Summary;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -70,14 +71,20 @@ pub fn run(
     case: &Path,
     out: Option<&Path>,
     quiet: bool,
+    mode: &StructureMode,
 ) -> Result<(PathBuf, Summary), CommandError> {
     let (resolved, dir) = prepare(case, out)?;
-    let summary = run_resolved(resolved, &dir, quiet)?;
+    let summary = run_resolved(resolved, &dir, quiet, mode)?;
     Ok((dir, summary))
 }
 
 /// Runs a validated case into `dir`. Ok only for a completed run.
-pub fn run_resolved(resolved: Resolved, dir: &Path, quiet: bool) -> Result<Summary, CommandError> {
+pub fn run_resolved(
+    resolved: Resolved,
+    dir: &Path,
+    quiet: bool,
+    mode: &StructureMode,
+) -> Result<Summary, CommandError> {
     let dir = dir.to_path_buf();
     let bar = if !quiet && std::io::stderr().is_terminal() {
         let b = ProgressBar::new(1000);
@@ -96,8 +103,15 @@ pub fn run_resolved(resolved: Resolved, dir: &Path, quiet: bool) -> Result<Summa
         last_line: Instant::now(),
     };
     tracing::info!("running {} into {}", resolved.case.name, dir.display());
+    let links = if resolved.structures.is_empty() {
+        Vec::new()
+    } else {
+        tracing::info!("{} structure(s), {:?}", resolved.structures.len(), mode);
+        open_links(&resolved.structures, resolved.scales, mode, &dir)
+            .map_err(CommandError::Failed)?
+    };
     let report: RunReport =
-        run_to_dir(resolved, &dir, &mut progress).map_err(CommandError::Failed)?;
+        run_coupled_to_dir(resolved, &dir, &mut progress, links).map_err(CommandError::Failed)?;
     if let Some(b) = &progress.bar {
         b.finish_and_clear();
     }

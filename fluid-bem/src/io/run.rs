@@ -3,7 +3,8 @@
 
 use super::output::{write_summary, RunWriter};
 use crate::case::Resolved;
-use crate::driver::{drive, Observer, RunError, Stop, Tracker};
+use crate::coupling::{CoupledBody, CouplingError, CouplingStats, StructureLink};
+use crate::driver::{drive_coupled, Observer, RunError, Stop, Tracker};
 use crate::dynamics::{Diagnostics, Simulation};
 use crate::summary::{build, RunFacts, Summary};
 use std::path::Path;
@@ -36,6 +37,24 @@ pub fn run_to_dir(
     dir: &Path,
     extra: &mut dyn Observer,
 ) -> Result<RunReport, String> {
+    run_coupled_to_dir(resolved, dir, extra, Vec::new())
+}
+
+/// Like [`run_to_dir`], with one structure link per structure-driven body of the case (in
+/// the order of `resolved.structures`).
+pub fn run_coupled_to_dir(
+    resolved: Resolved,
+    dir: &Path,
+    extra: &mut dyn Observer,
+    links: Vec<Box<dyn StructureLink>>,
+) -> Result<RunReport, String> {
+    if links.len() != resolved.structures.len() {
+        return Err(format!(
+            "{} structure links for {} structure-driven bodies",
+            links.len(),
+            resolved.structures.len()
+        ));
+    }
     let start = Instant::now();
     let mut writer = RunWriter::create(dir, &resolved)?;
     let Resolved {
@@ -43,6 +62,8 @@ pub fn run_to_dir(
         scene,
         scales,
         charge,
+        structures,
+        coupling,
         ..
     } = resolved;
     let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
@@ -57,14 +78,41 @@ pub fn run_to_dir(
         redistributions: 0,
         fluid_nodes: 0,
     };
+    let mut stats = CouplingStats::default();
     let (outcome, tracker, sim) = match Simulation::new(scene) {
         Ok(mut sim) => {
-            let (outcome, tracker) = {
-                let mut both = Both {
-                    a: &mut writer,
-                    b: extra,
-                };
-                drive(&mut sim, &mut both)
+            let mut coupled = Vec::new();
+            let mut failure = None;
+            for (spec, mut link) in structures.iter().zip(links) {
+                let p0 = sim
+                    .pressures()
+                    .map(|p| p.bodies[spec.body].clone())
+                    .unwrap_or_default();
+                match link.initialize(&p0) {
+                    Ok(state0) => coupled.push(CoupledBody::new(
+                        spec.body,
+                        spec.nodes_m.len(),
+                        link,
+                        state0.acceleration,
+                    )),
+                    Err(message) => {
+                        failure = Some(RunError::Coupling(CouplingError::Structure {
+                            name: link.name(),
+                            message,
+                        }));
+                        break;
+                    }
+                }
+            }
+            let (outcome, tracker) = match failure {
+                Some(e) => (Err(e), Tracker::default()),
+                None => {
+                    let mut both = Both {
+                        a: &mut writer,
+                        b: extra,
+                    };
+                    drive_coupled(&mut sim, &mut both, &mut coupled, &coupling, &mut stats)
+                }
             };
             (outcome, tracker, Some(sim))
         }
@@ -79,6 +127,11 @@ pub fn run_to_dir(
     let finish = writer.finish(sim.as_ref());
     facts.wall_s = start.elapsed().as_secs_f64();
     let mut summary = build(&outcome, &tracker, &facts);
+    if !structures.is_empty() {
+        summary.run.coupling_windows = Some(stats.windows);
+        summary.run.coupling_iterations = Some(stats.mean_iterations());
+        summary.run.max_coupling_iterations = Some(stats.max_iterations);
+    }
     if let Err(e) = &finish {
         summary.status = "failed".into();
         summary.error = Some(format!("output: {e}"));

@@ -1,0 +1,320 @@
+//! Structures behind the coupling protocol: the in-process transport (`--structure
+//! in-process`), the `struct-fe serve` process (`--structure process`, the default) or the
+//! user's own program (`--structure-cmd`), all through `protocol::Client`, so that the three
+//! run the same messages. Converts between the fluid's nondimensional variables and SI.
+
+use fluid_bem::case::{Scales, StructureKind, StructureSpec};
+use fluid_bem::coupling::{InterfaceState, StructureLink};
+use protocol::{
+    Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
+    LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,
+};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+use struct_fe::rigid::{Dof, RigidBody, RigidBodySpec, RigidSurface};
+use struct_fe::server::RigidServer;
+
+/// Where structures run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum StructureMode {
+    InProcess,
+    Process,
+    /// The user's program and arguments; it is given `--prefix P --service S` (and the
+    /// structure file as its first argument).
+    Command(String),
+}
+
+/// The rigid body a structure spec describes (SI).
+pub fn rigid_body(spec: &StructureSpec) -> Result<RigidBody, String> {
+    let StructureKind::Rigid { mass_kg } = spec.kind;
+    let a = spec.nodes_m.iter().map(|n| n[0]).fold(0.0, f64::max);
+    let i = 0.4 * mass_kg * a * a;
+    RigidBody::new(RigidBodySpec {
+        mass_kg,
+        centre_of_mass_m: [0.0, 0.0, spec.centre_z_m],
+        inertia_kg_m2: [[i, 0.0, 0.0], [0.0, i, 0.0], [0.0, 0.0, i]],
+        gravity_m_s2: [0.0, 0.0, -spec.gravity_m_s2],
+        dofs: [
+            Dof::Fixed,
+            Dof::Fixed,
+            Dof::Free,
+            Dof::Fixed,
+            Dof::Fixed,
+            Dof::Fixed,
+        ],
+        surface: RigidSurface::Axisymmetric {
+            nodes: spec.nodes_m.clone(),
+        },
+    })
+    .map_err(|e| e.to_string())
+}
+
+/// The `struct-fe serve` file for a structure spec.
+pub fn structure_file(spec: &StructureSpec) -> String {
+    let StructureKind::Rigid { mass_kg } = spec.kind;
+    let a = spec.nodes_m.iter().map(|n| n[0]).fold(0.0, f64::max);
+    let i = 0.4 * mass_kg * a * a;
+    let nodes: Vec<String> = spec
+        .nodes_m
+        .iter()
+        .map(|n| format!("[{:e}, {:e}]", n[0], n[1]))
+        .collect();
+    format!(
+        "# Written by bubblefsi for body \"{}\" (a rigid body translating along the axis).\nkind = \"rigid\"\n[rigid]\nmass_kg = {mass_kg:e}\ncentre_of_mass_m = [0.0, 0.0, {:e}]\ninertia_kg_m2 = [[{i:e}, 0.0, 0.0], [0.0, {i:e}, 0.0], [0.0, 0.0, {i:e}]]\ngravity_m_s2 = [0.0, 0.0, {:e}]\ndofs = [\"fixed\", \"fixed\", \"free\", \"fixed\", \"fixed\", \"fixed\"]\n[surface]\ngeometry = \"axisymmetric\"\nnodes_m = [{}]\n",
+        spec.name,
+        spec.centre_z_m,
+        -spec.gravity_m_s2,
+        nodes.join(", ")
+    )
+}
+
+/// A structure reached through the protocol.
+pub struct ProtocolLink<T: ClientTransport> {
+    client: Option<Client<T>>,
+    name: String,
+    scales: Scales,
+    reply: StepReply,
+    loads: Vec<f64>,
+    /// The last window was accepted: say so with the next request.
+    converged_pending: bool,
+    child: Option<Child>,
+}
+
+impl<T: ClientTransport> ProtocolLink<T> {
+    fn connect(
+        transport: T,
+        name: String,
+        nodes: usize,
+        scales: Scales,
+        child: Option<Child>,
+    ) -> Result<Self, String> {
+        let client = Client::connect(
+            transport,
+            &ClientExpectations {
+                nodes: Some(nodes),
+                geometry: Some(GeometryKind::Axisymmetric),
+            },
+        )
+        .map_err(|e| format!("structure {name}: {e}"))?;
+        Ok(ProtocolLink {
+            client: Some(client),
+            name,
+            scales,
+            reply: StepReply::default(),
+            loads: vec![0.0; nodes],
+            converged_pending: false,
+            child,
+        })
+    }
+
+    fn exchange(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        flags: StepFlags,
+        pressures: &[f64],
+    ) -> Result<InterfaceState, String> {
+        let s = self.scales;
+        for (l, p) in self.loads.iter_mut().zip(pressures) {
+            *l = p * s.pressure_pa;
+        }
+        let req = StepRequest {
+            step,
+            time: t * s.time_s,
+            dt: dt * s.time_s,
+            iteration,
+            flags,
+            load_kind: LoadKind::Pressure,
+            loads: &self.loads,
+        };
+        let client = self
+            .client
+            .as_mut()
+            .ok_or("the structure session has ended")?;
+        client
+            .step_into(&req, &mut self.reply)
+            .map_err(|e| e.to_string())?;
+        let (l, v, a) = (
+            s.length_m,
+            s.velocity_m_s(),
+            s.length_m / (s.time_s * s.time_s),
+        );
+        Ok(InterfaceState {
+            displacement: self.reply.displacements.iter().map(|x| x / l).collect(),
+            velocity: self.reply.velocities.iter().map(|x| x / v).collect(),
+            acceleration: self
+                .reply
+                .accelerations
+                .as_ref()
+                .map(|acc| acc.iter().map(|x| x / a).collect()),
+        })
+    }
+
+    /// Ends the session (the structure accepts the last result) and waits for its process.
+    pub fn finish(&mut self) -> Result<(), String> {
+        let result = match self.client.take() {
+            Some(c) => c
+                .shutdown()
+                .map(|_| ())
+                .map_err(|e| format!("structure {}: {e}", self.name)),
+            None => Ok(()),
+        };
+        if let Some(mut child) = self.child.take() {
+            for _ in 0..100 {
+                if let Ok(Some(_)) = child.try_wait() {
+                    return result;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        result
+    }
+}
+
+impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
+    fn initialize(&mut self, pressures: &[f64]) -> Result<InterfaceState, String> {
+        // dt must be positive on the wire; it is ignored with INITIAL_LOADS
+        self.exchange(0, 0.0, 1.0, 0, StepFlags::INITIAL_LOADS, pressures)
+    }
+
+    fn advance(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        pressures: &[f64],
+    ) -> Result<InterfaceState, String> {
+        let mut flags = if iteration == 0 {
+            StepFlags::WRITE_CHECKPOINT
+        } else {
+            StepFlags::RESTORE_CHECKPOINT
+        };
+        if iteration == 0 && self.converged_pending {
+            flags = StepFlags(flags.0 | StepFlags::CONVERGED.0);
+        }
+        self.converged_pending = false;
+        self.exchange(step, t, dt, iteration, flags, pressures)
+    }
+
+    fn accept(&mut self, _step: u64) -> Result<(), String> {
+        self.converged_pending = true;
+        Ok(())
+    }
+
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+}
+
+impl<T: ClientTransport> Drop for ProtocolLink<T> {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
+
+static RUN_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A per-run iceoryx2 prefix (process id, time, counter): runs and tests never share one.
+pub fn unique_prefix() -> String {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos())
+        .unwrap_or(0);
+    format!(
+        "bfsi{}x{nanos:x}x{}",
+        std::process::id(),
+        RUN_COUNTER.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// The `struct-fe` binary next to the running executable (or on the PATH).
+pub fn struct_fe_program() -> PathBuf {
+    let here = std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    match here.map(|d| d.join("struct-fe")).filter(|p| p.exists()) {
+        Some(p) => p,
+        None => PathBuf::from("struct-fe"),
+    }
+}
+
+/// Opens one link per structure.
+pub fn open_links(
+    specs: &[StructureSpec],
+    scales: Scales,
+    mode: &StructureMode,
+    run_dir: &Path,
+) -> Result<Vec<Box<dyn StructureLink>>, String> {
+    let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
+    for spec in specs {
+        let name = format!("'{}'", spec.name);
+        match mode {
+            StructureMode::InProcess => {
+                let transport = LocalTransport::new(RigidServer::new(rigid_body(spec)?))
+                    .map_err(|e| e.to_string())?;
+                links.push(Box::new(ProtocolLink::connect(
+                    transport,
+                    format!("{name} (in-process rigid body)"),
+                    spec.nodes_m.len(),
+                    scales,
+                    None,
+                )?));
+            }
+            StructureMode::Process | StructureMode::Command(_) => {
+                std::fs::create_dir_all(run_dir)
+                    .map_err(|e| format!("{}: {e}", run_dir.display()))?;
+                let file = run_dir.join(format!("structure-{}.toml", spec.name));
+                std::fs::write(&file, structure_file(spec))
+                    .map_err(|e| format!("{}: {e}", file.display()))?;
+                let prefix = unique_prefix();
+                let service = format!("bubblefsi/{}", spec.name);
+                let (program, args): (String, Vec<String>) = match mode {
+                    StructureMode::Command(cmd) => {
+                        let mut parts = cmd.split_whitespace().map(String::from);
+                        let program = parts.next().ok_or("--structure-cmd is empty")?;
+                        (program, parts.collect())
+                    }
+                    _ => (
+                        struct_fe_program().display().to_string(),
+                        vec!["serve".into()],
+                    ),
+                };
+                let child = Command::new(&program)
+                    .args(&args)
+                    .arg(&file)
+                    .args(["--prefix", &prefix, "--service", &service])
+                    .stdin(Stdio::null())
+                    .spawn()
+                    .map_err(|e| format!("cannot start the structure process {program}: {e}"))?;
+                let pid = child.id();
+                let cfg = IpcConfig::new(prefix, service);
+                let transport = match IpcClientTransport::connect(&cfg) {
+                    Ok(t) => t,
+                    Err(e) => {
+                        let mut child = child;
+                        let _ = child.kill();
+                        let _ = child.wait();
+                        return Err(format!(
+                            "structure process {program} (pid {pid}) for body {name}: {e}"
+                        ));
+                    }
+                };
+                links.push(Box::new(ProtocolLink::connect(
+                    transport,
+                    format!("{name} (process {program}, pid {pid})"),
+                    spec.nodes_m.len(),
+                    scales,
+                    Some(child),
+                )?));
+            }
+        }
+    }
+    Ok(links)
+}
