@@ -1,0 +1,186 @@
+//! Issue 3 from the command line: the seed paper's rigidly moving sphere with the rigid body
+//! in the fluid process and in the `struct-fe` process (acceptance 1), and a structure process
+//! killed mid-run (acceptance 4).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("bubblefsi-coupled-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// `struct-fe` is found next to `bubblefsi`; build it when this crate's tests run alone.
+fn ensure_struct_fe() {
+    let bin = PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi"));
+    if !bin.with_file_name("struct-fe").exists() {
+        let status = Command::new(env!("CARGO"))
+            .args(["build", "-p", "struct-fe"])
+            .current_dir(root())
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+}
+
+fn history(dir: &Path) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
+}
+
+fn shm_entries() -> Vec<String> {
+    std::fs::read_dir("/dev/shm")
+        .map(|d| {
+            d.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with("bfsi"))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+#[test]
+fn moving_sphere_in_process_and_in_struct_fe_agree() {
+    ensure_struct_fe();
+    let dir = temp("moving");
+    let case = dir.join("case.toml");
+    // the first 40 % of the case keeps the test short: growth to past the maximum
+    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml"))
+        .unwrap()
+        .replace("end_s = 0.0365", "end_s = 0.015");
+    std::fs::write(&case, text).unwrap();
+    for mode in ["in-process", "process"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+            .args([
+                "run",
+                case.to_str().unwrap(),
+                "--quiet",
+                "--structure",
+                mode,
+                "--out",
+            ])
+            .arg(dir.join(mode))
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{mode}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (a, b) = (
+        history(&dir.join("in-process")),
+        history(&dir.join("process")),
+    );
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 20);
+    let mut worst: f64 = 0.0;
+    for (ra, rb) in a.iter().zip(&b) {
+        for (x, y) in ra.iter().zip(rb) {
+            let scale = x.abs().max(y.abs());
+            if scale > 0.0 {
+                worst = worst.max((x - y).abs() / scale);
+            }
+        }
+    }
+    println!("{} steps, largest relative difference {worst:e}", a.len());
+    assert!(worst <= 1e-10);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("process/summary.json")).unwrap())
+            .unwrap();
+    assert!(summary["run"]["coupling_iterations"].as_f64().unwrap() >= 1.0);
+    assert!(
+        std::fs::read_to_string(dir.join("process/structure-sphere.toml"))
+            .unwrap()
+            .contains("kind = \"rigid\"")
+    );
+    assert!(shm_entries()
+        .iter()
+        .all(|n| !n.contains(&format!("bfsi{}", std::process::id()))));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
+    ensure_struct_fe();
+    let dir = temp("kill");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+        .args([
+            "run",
+            "cases/sphere-1.5-moving.toml",
+            "--quiet",
+            "--structure",
+            "process",
+            "--out",
+        ])
+        .arg(dir.join("run"))
+        .current_dir(root())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // wait for the structure process to start serving, then kill it
+    let started = Instant::now();
+    let structure_pid = loop {
+        let out = Command::new("pgrep")
+            .args(["-P", &child.id().to_string(), "struct-fe"])
+            .output()
+            .unwrap();
+        let pids = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        if !pids.is_empty() && dir.join("run/history.csv").exists() {
+            break pids.lines().next().unwrap().to_string();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the structure process did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    Command::new("kill")
+        .args(["-9", &structure_pid])
+        .status()
+        .unwrap();
+    let killed = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            killed.elapsed() < Duration::from_secs(10),
+            "bubblefsi did not stop after the structure died"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let elapsed = killed.elapsed();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    println!(
+        "stopped {elapsed:?} after the kill: {}",
+        stderr.lines().last().unwrap_or("")
+    );
+    assert!(!status.success());
+    assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
+    assert!(
+        stderr.contains("structure") && stderr.contains("struct-fe"),
+        "{stderr}"
+    );
+    // what was written stays readable
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert!(!history(&dir.join("run")).is_empty());
+    let _ = std::fs::remove_dir_all(&dir);
+}
