@@ -62,6 +62,10 @@ pub trait StructureLink {
     fn accept(&mut self, step: u64) -> Result<(), String>;
     /// A name for messages (the structure process).
     fn name(&self) -> String;
+    /// Wall time spent waiting for the structure so far (its solve and the transport), s.
+    fn round_trip_seconds(&self) -> f64 {
+        0.0
+    }
 }
 
 /// Interface acceleration of the implicit iterations.

@@ -81,6 +81,9 @@ pub struct RunOut {
     pub coupling_iterations: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_coupling_iterations: Option<u32>,
+    /// Wall time the fluid waited for its structures (their solves and the exchange), s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure_round_trip_s: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -189,6 +192,7 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
             coupling_windows: None,
             coupling_iterations: None,
             max_coupling_iterations: None,
+            structure_round_trip_s: None,
         },
         charge: f.charge.map(|c| ChargeOut {
             explosive: c.explosive.clone(),

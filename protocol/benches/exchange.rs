@@ -1,7 +1,7 @@
 //! Round trip of one step exchange (N pressures out; N x 2 displacements and N x 2
 //! velocities back, axisymmetric) for N = 100, 10^4, 10^6: the iceoryx2 transport to a
 //! structure in another process against the in-process transport. Figures in
-//! `protocol/BENCHMARKS.md`.
+//! `BENCHMARKS.md` (section "Coupling protocol").
 
 use std::process::{Command, Stdio};
 use std::time::Duration;

@@ -80,6 +80,7 @@ pub struct ProtocolLink<T: ClientTransport> {
     /// The last window was accepted: say so with the next request.
     converged_pending: bool,
     child: Option<Child>,
+    round_trip_s: f64,
 }
 
 impl<T: ClientTransport> ProtocolLink<T> {
@@ -106,6 +107,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
             loads: vec![0.0; nodes],
             converged_pending: false,
             child,
+            round_trip_s: 0.0,
         })
     }
 
@@ -135,9 +137,12 @@ impl<T: ClientTransport> ProtocolLink<T> {
             .client
             .as_mut()
             .ok_or("the structure session has ended")?;
-        client
+        let start = std::time::Instant::now();
+        let result = client
             .step_into(&req, &mut self.reply)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| e.to_string());
+        self.round_trip_s += start.elapsed().as_secs_f64();
+        result?;
         let (l, v, a) = (
             s.length_m,
             s.velocity_m_s(),
@@ -210,6 +215,10 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
 
     fn name(&self) -> String {
         self.name.clone()
+    }
+
+    fn round_trip_seconds(&self) -> f64 {
+        self.round_trip_s
     }
 }
 

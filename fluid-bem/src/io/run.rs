@@ -79,6 +79,7 @@ pub fn run_coupled_to_dir(
         fluid_nodes: 0,
     };
     let mut stats = CouplingStats::default();
+    let mut round_trip_s = 0.0;
     let (outcome, tracker, sim) = match Simulation::new(scene) {
         Ok(mut sim) => {
             let mut coupled = Vec::new();
@@ -114,6 +115,7 @@ pub fn run_coupled_to_dir(
                     drive_coupled(&mut sim, &mut both, &mut coupled, &coupling, &mut stats)
                 }
             };
+            round_trip_s = coupled.iter().map(|c| c.link.round_trip_seconds()).sum();
             (outcome, tracker, Some(sim))
         }
         Err(e) => (Err(RunError::Simulation(e)), Tracker::default(), None),
@@ -131,6 +133,7 @@ pub fn run_coupled_to_dir(
         summary.run.coupling_windows = Some(stats.windows);
         summary.run.coupling_iterations = Some(stats.mean_iterations());
         summary.run.max_coupling_iterations = Some(stats.max_iterations);
+        summary.run.structure_round_trip_s = Some(round_trip_s);
     }
     if let Err(e) = &finish {
         summary.status = "failed".into();
