@@ -8,7 +8,7 @@
 //! computed geometrically. An infinite rigid wall at z = 0 adds the image ring to both kernels.
 
 use crate::kernels::{ring, ring_log_split, SourcePoint};
-use crate::mesh::{BoundaryKind, Geometry, Piece, Topology};
+use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, Piece, Topology};
 use crate::quadrature::{cached_legendre, cached_log};
 use crate::spline;
 use faer::linalg::solvers::{PartialPivLu, Solve};
@@ -77,17 +77,6 @@ fn transform(src: SourcePoint, mirrored: bool) -> SourcePoint {
     }
 }
 
-fn dist_point_segment(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dz) = (b.0 - a.0, b.1 - a.1);
-    let l2 = dx * dx + dz * dz;
-    let t = if l2 > 0.0 {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    ((a.0 + t * dx - p.0).powi(2) + (a.1 + t * dz - p.1).powi(2)).sqrt()
-}
-
 /// Regular integration of [t0, t1] of segment k, bisected near the field point.
 #[allow(clippy::too_many_arguments)]
 fn regular(
@@ -114,7 +103,7 @@ fn regular(
     };
     let len = ((pm.0 - pa.0).powi(2) + (pm.1 - pa.1).powi(2)).sqrt()
         + ((pb.0 - pm.0).powi(2) + (pb.1 - pm.1).powi(2)).sqrt();
-    let d = dist_point_segment(x0, pa, pm).min(dist_point_segment(x0, pm, pb));
+    let d = point_segment_distance(x0, pa, pm).min(point_segment_distance(x0, pm, pb));
     if d >= q.near_ratio * len || depth >= q.max_depth {
         if t0 == 0.0 && t1 == 1.0 {
             for qp in &piece.quad[k] {

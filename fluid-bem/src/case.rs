@@ -4,6 +4,7 @@
 
 use crate::bem::{QuadratureOptions, Wall};
 use crate::coupling::{Acceleration, CouplingOptions, InterfaceState, Scheme, WindowMotion};
+use crate::mesh::point_segment_distance;
 use crate::rayleigh_plesset::max_radius_from_energy;
 use crate::scene::{
     Body, BodyGeometry, BodyMotion, BubbleSpec, Fixed, Numerics, PrescribedTranslation, Probe,
@@ -719,7 +720,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         let (zb, rb) = (zc_m / length, r0_m / length);
         let dmin = (0..geometry.len() - 1)
             .map(|j| {
-                seg_dist(
+                point_segment_distance(
                     (0.0, zb),
                     (geometry.r[j], geometry.z[j]),
                     (geometry.r[j + 1], geometry.z[j + 1]),
@@ -951,17 +952,6 @@ fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {
         absolute_tolerance: non_negative("coupling.absolute_tolerance", c.absolute_tolerance)?,
         max_iterations: c.max_iterations,
     })
-}
-
-fn seg_dist(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dz) = (b.0 - a.0, b.1 - a.1);
-    let l2 = dx * dx + dz * dz;
-    let t = if l2 > 0.0 {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a.0 + t * dx - p.0).hypot(a.1 + t * dz - p.1)
 }
 
 /// Whether an axis point lies inside the body (between its top and bottom axis points).

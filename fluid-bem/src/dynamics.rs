@@ -4,7 +4,7 @@
 //! the detection of jet impact.
 
 use crate::bem::{assemble, potential_at, MixedSystem, Operators, SolveError, StaticBlocks, Wall};
-use crate::mesh::{BoundaryKind, Geometry, GeometryError, Piece, Topology};
+use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, GeometryError, Piece, Topology};
 use crate::ode::{A, B4, B5, C};
 use crate::scene::{BodyMotion, Kinematics, ProbeLocation, Scene};
 use crate::spline;
@@ -983,17 +983,6 @@ impl Simulation {
                 .unwrap_or_default(),
         }
     }
-}
-
-fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
-    let (dx, dz) = (b.0 - a.0, b.1 - a.1);
-    let l2 = dx * dx + dz * dz;
-    let t = if l2 > 0.0 {
-        (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a.0 + t * dx - p.0).hypot(a.1 + t * dz - p.1)
 }
 
 fn partial_arc_length(piece: &Piece, k: usize, t_end: f64) -> f64 {

@@ -10,6 +10,18 @@ use crate::kernels::SourcePoint;
 use crate::quadrature::cached_legendre;
 use crate::spline::{self, CardinalSpline, EndCondition};
 
+/// Distance from the point `p` to the segment from `a` to `b` in the (r, z) plane.
+pub fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f64 {
+    let (dx, dz) = (b.0 - a.0, b.1 - a.1);
+    let l2 = dx * dx + dz * dz;
+    let t = if l2 > 0.0 {
+        (((p.0 - a.0) * dx + (p.1 - a.1) * dz) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a.0 + t * dx - p.0).powi(2) + (a.1 + t * dz - p.1).powi(2)).sqrt()
+}
+
 /// How a piece ends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EndType {
