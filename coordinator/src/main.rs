@@ -29,8 +29,9 @@ enum Command {
         /// Where structures run: "process" (struct-fe, the default) or "in-process".
         #[arg(long, default_value = "process")]
         structure: String,
-        /// Your own structure program (with its arguments) instead of struct-fe; it gets the
-        /// structure file and `--prefix P --service S` (docs/PROTOCOL.md, docs/STRUCTURE.md).
+        /// Your own structure program (with its arguments) instead of struct-fe; `--prefix P
+        /// --service S` are appended and `{structure_file}` is replaced by the structure file
+        /// (docs/PROTOCOL.md, docs/STRUCTURE.md).
         #[arg(long)]
         structure_cmd: Option<String>,
     },
@@ -94,6 +95,11 @@ fn main() -> ExitCode {
                     "--structure {other}: use \"process\" or \"in-process\""
                 ))),
             };
+            // Ctrl-C stops the run after the current step; the structure is shut down and the
+            // outputs are finished
+            let _ = ctrlc::set_handler(|| {
+                coordinator::io::run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
+            });
             // validate first: bad input leaves no directory and no log behind
             mode.and_then(|mode| {
                 coordinator::io::run::prepare(&case, out.as_deref()).map(|r| (r, mode))

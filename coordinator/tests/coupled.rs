@@ -184,3 +184,137 @@ fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
     assert!(!history(&dir.join("run")).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+fn short_moving_case(dir: &Path, end_s: f64) -> PathBuf {
+    let case = dir.join("case.toml");
+    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml"))
+        .unwrap()
+        .replace("end_s = 0.0365", &format!("end_s = {end_s}"));
+    std::fs::write(&case, text).unwrap();
+    case
+}
+
+/// Issue 3, acceptance 5: two coupled runs at the same time on the machine do not interfere
+/// (each has its own iceoryx2 prefix and service names): both complete, with identical
+/// histories.
+#[test]
+fn two_coupled_runs_at_the_same_time_do_not_interfere() {
+    ensure_struct_fe();
+    let dir = temp("parallel");
+    let case = short_moving_case(&dir, 0.008);
+    let spawn = |name: &str| {
+        Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+            .args([
+                "run",
+                case.to_str().unwrap(),
+                "--quiet",
+                "--structure",
+                "process",
+                "--out",
+            ])
+            .arg(dir.join(name))
+            .current_dir(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let (a, b) = (spawn("a"), spawn("b"));
+    for (name, child) in [("a", a), ("b", b)] {
+        let out = child.wait_with_output().unwrap();
+        assert!(
+            out.status.success(),
+            "run {name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (ha, hb) = (history(&dir.join("a")), history(&dir.join("b")));
+    assert!(ha.len() > 10);
+    assert_eq!(ha, hb);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 3, acceptance 4: Ctrl-C (SIGINT) stops the coordinator and its structure process
+/// cleanly, the outputs written so far stay readable, and nothing of the run stays in /dev/shm.
+#[test]
+fn sigint_stops_the_run_and_the_structure_cleanly() {
+    ensure_struct_fe();
+    let dir = temp("sigint");
+    let case = short_moving_case(&dir, 0.0365);
+    let before = shm_entries();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+        .args([
+            "run",
+            case.to_str().unwrap(),
+            "--quiet",
+            "--structure",
+            "process",
+            "--out",
+        ])
+        .arg(dir.join("run"))
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let started = Instant::now();
+    let structure_pid = loop {
+        let out = Command::new("pgrep")
+            .args(["-P", &child.id().to_string(), "struct-fe"])
+            .output()
+            .unwrap();
+        let pids = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        if !pids.is_empty() && dir.join("run/history.csv").exists() {
+            break pids.lines().next().unwrap().to_string();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the structure process did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_millis(300));
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let sent = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            sent.elapsed() < Duration::from_secs(10),
+            "bubblefsi did not stop on SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    println!(
+        "stopped {:?} after SIGINT: {}",
+        sent.elapsed(),
+        stderr.lines().last().unwrap_or("")
+    );
+    assert!(!status.success());
+    assert!(stderr.contains("interrupted"), "{stderr}");
+    // the structure process has ended too
+    let alive = Command::new("kill")
+        .args(["-0", &structure_pid])
+        .stderr(Stdio::null())
+        .status()
+        .unwrap()
+        .success();
+    assert!(!alive, "struct-fe (pid {structure_pid}) is still running");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert!(!history(&dir.join("run")).is_empty());
+    let after: Vec<String> = shm_entries()
+        .into_iter()
+        .filter(|e| !before.contains(e))
+        .collect();
+    assert!(after.is_empty(), "left in /dev/shm: {after:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

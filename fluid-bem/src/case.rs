@@ -145,6 +145,9 @@ pub struct CouplingInput {
     pub relative_tolerance: f64,
     pub absolute_tolerance: f64,
     pub max_iterations: u32,
+    /// How long one exchange with a structure process may take before the structure counts as
+    /// hung and the run stops, s.
+    pub step_timeout_s: f64,
 }
 
 impl Default for CouplingInput {
@@ -157,6 +160,7 @@ impl Default for CouplingInput {
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-10,
             max_iterations: 50,
+            step_timeout_s: 600.0,
         }
     }
 }
@@ -943,6 +947,7 @@ fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {
             ))
         }
     };
+    positive("coupling.step_timeout_s", c.step_timeout_s)?;
     if c.max_iterations == 0 {
         return Err(invalid("coupling.max_iterations", "must be at least 1"));
     }

@@ -9,6 +9,10 @@ use std::f64::consts::PI;
 /// Receives every accepted step (and the initial state as step 0).
 pub trait Observer {
     fn on_step(&mut self, sim: &Simulation, diagnostics: &Diagnostics) -> Result<(), String>;
+    /// Asked after every step: a reason to stop the run now (the user interrupted it).
+    fn stop_requested(&self) -> Option<String> {
+        None
+    }
 }
 
 /// An observer that does nothing.
@@ -36,6 +40,8 @@ pub enum RunError {
     Coupling(#[from] CouplingError),
     #[error("output: {0}")]
     Output(String),
+    #[error("stopped: {0}")]
+    Stopped(String),
 }
 
 /// Nondimensional summary numbers of a run (scaled to SI by the caller).
@@ -261,6 +267,9 @@ fn drive_with(
         tracker.update(&d, vapour);
         if let Err(e) = observer.on_step(sim, &d) {
             return (Err(RunError::Output(e)), tracker);
+        }
+        if let Some(reason) = observer.stop_requested() {
+            return (Err(RunError::Stopped(reason)), tracker);
         }
         if let Some(ev) = ev {
             tracker.stop = Some(Stop::Event(ev.clone()));

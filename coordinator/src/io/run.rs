@@ -13,6 +13,9 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// Set by the SIGINT / SIGTERM handler of the binary: the run stops after the current step.
+pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// Progress on a terminal, plain log lines every few seconds otherwise.
 struct Progress {
     bar: Option<ProgressBar>,
@@ -22,6 +25,12 @@ struct Progress {
 }
 
 impl Observer for Progress {
+    fn stop_requested(&self) -> Option<String> {
+        INTERRUPTED
+            .load(std::sync::atomic::Ordering::Relaxed)
+            .then(|| "interrupted (SIGINT or SIGTERM)".to_string())
+    }
+
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
         let frac = (d.t / self.end).clamp(0.0, 1.0);
         let msg = format!(
@@ -107,8 +116,14 @@ pub fn run_resolved(
         Vec::new()
     } else {
         tracing::info!("{} structure(s), {:?}", resolved.structures.len(), mode);
-        open_links(&resolved.structures, resolved.scales, mode, &dir)
-            .map_err(CommandError::Failed)?
+        open_links(
+            &resolved.structures,
+            resolved.scales,
+            mode,
+            &dir,
+            resolved.case.coupling.step_timeout_s,
+        )
+        .map_err(CommandError::Failed)?
     };
     let report: RunReport =
         run_coupled_to_dir(resolved, &dir, &mut progress, links).map_err(CommandError::Failed)?;

@@ -9,6 +9,7 @@ use protocol::{
     Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
     LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,
 };
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -21,8 +22,9 @@ use struct_fe::server::RigidServer;
 pub enum StructureMode {
     InProcess,
     Process,
-    /// The user's program and arguments; it is given `--prefix P --service S` (and the
-    /// structure file as its first argument).
+    /// The user's program and arguments; `--prefix P --service S` are appended, and
+    /// `{structure_file}` in the arguments is replaced by the path of the structure file the
+    /// coordinator writes (`docs/STRUCTURE.md`).
     Command(String),
 }
 
@@ -260,6 +262,7 @@ pub fn open_links(
     scales: Scales,
     mode: &StructureMode,
     run_dir: &Path,
+    step_timeout_s: f64,
 ) -> Result<Vec<Box<dyn StructureLink>>, String> {
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
     for spec in specs {
@@ -284,26 +287,32 @@ pub fn open_links(
                     .map_err(|e| format!("{}: {e}", file.display()))?;
                 let prefix = unique_prefix();
                 let service = format!("bubblefsi/{}", spec.name);
+                let file_arg = file.display().to_string();
                 let (program, args): (String, Vec<String>) = match mode {
                     StructureMode::Command(cmd) => {
-                        let mut parts = cmd.split_whitespace().map(String::from);
+                        let mut parts = cmd
+                            .split_whitespace()
+                            .map(|a| a.replace("{structure_file}", &file_arg));
                         let program = parts.next().ok_or("--structure-cmd is empty")?;
                         (program, parts.collect())
                     }
                     _ => (
                         struct_fe_program().display().to_string(),
-                        vec!["serve".into()],
+                        vec!["serve".into(), file_arg.clone()],
                     ),
                 };
                 let child = Command::new(&program)
                     .args(&args)
-                    .arg(&file)
                     .args(["--prefix", &prefix, "--service", &service])
                     .stdin(Stdio::null())
+                    // its own process group: a Ctrl-C at the terminal reaches the coordinator,
+                    // which shuts the structure down cleanly
+                    .process_group(0)
                     .spawn()
                     .map_err(|e| format!("cannot start the structure process {program}: {e}"))?;
                 let pid = child.id();
-                let cfg = IpcConfig::new(prefix, service);
+                let mut cfg = IpcConfig::new(prefix, service);
+                cfg.step_timeout = Duration::from_secs_f64(step_timeout_s);
                 let transport = match IpcClientTransport::connect(&cfg) {
                     Ok(t) => t,
                     Err(e) => {

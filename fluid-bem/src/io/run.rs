@@ -21,6 +21,9 @@ impl Observer for Both<'_, '_> {
         self.a.on_step(sim, d)?;
         self.b.on_step(sim, d)
     }
+    fn stop_requested(&self) -> Option<String> {
+        self.a.stop_requested().or_else(|| self.b.stop_requested())
+    }
 }
 
 /// The result of a run whose outputs were written.
