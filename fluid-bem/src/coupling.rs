@@ -125,6 +125,13 @@ pub enum CouplingError {
     Fluid(#[from] SimError),
     #[error("structure {name}: {message}")]
     Structure { name: String, message: String },
+    #[error("coupled window {step} at t = {t:.6}: the step fell to {dt:.3e} without an acceptable window; last problem: {reason} (an unphysical structure response, e.g. wrong units or mass, or an unstable bubble surface)")]
+    WindowUnderflow {
+        step: u64,
+        t: f64,
+        dt: f64,
+        reason: String,
+    },
     #[error("coupling did not converge in window {step} at t = {t:.6}: residual {residual:.3e} after {iterations} iterations")]
     NotConverged {
         step: u64,
@@ -386,14 +393,15 @@ pub fn coupled_step(
     // exchanges with the structures in this window, across retries with a smaller dt (the
     // structure sees one sequence of iterations per window, restarting from its checkpoint)
     let mut exchanges: u32 = 0;
+    let mut last_problem = String::from("none recorded");
     'window: loop {
         if dt < 1e-12 {
-            return Err(SimError::StepUnderflow {
+            return Err(CouplingError::WindowUnderflow {
+                step,
                 t,
                 dt,
-                reason: "coupled window rejected repeatedly".into(),
-            }
-            .into());
+                reason: last_problem,
+            });
         }
         let mut inputs: Vec<InterfaceState> = bodies.iter().map(|b| b.predict(dt)).collect();
         // per body, this window's history of (input, output)
@@ -415,6 +423,7 @@ pub fn coupled_step(
                 Ok(a) => a,
                 Err(e) => {
                     tracing::debug!("window {step} at t = {t:.6e}, dt = {dt:.3e}, iteration {iteration}: fluid attempt failed: {e}");
+                    last_problem = format!("the fluid failed on the structure's motion: {e}");
                     sim.rejected_steps += 1;
                     dt *= 0.25;
                     continue 'window;
@@ -425,6 +434,7 @@ pub fn coupled_step(
                     "window {step} at t = {t:.6e}: dt = {dt:.3e} rejected, error {:.3e}",
                     attempt.error
                 );
+                last_problem = format!("local error {:.3e} times the tolerance", attempt.error);
                 sim.rejected_steps += 1;
                 dt *= Simulation::step_factor(attempt.error);
                 continue 'window;
