@@ -38,6 +38,27 @@ fn history(dir: &Path) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Waits until `child` (a `bubblefsi run`) has started its struct-fe process and begun its
+/// history in `run_dir`; returns the structure's pid.
+fn wait_for_structure(child: &std::process::Child, run_dir: &Path) -> String {
+    let started = Instant::now();
+    loop {
+        let out = Command::new("pgrep")
+            .args(["-P", &child.id().to_string(), "struct-fe"])
+            .output()
+            .unwrap();
+        let pids = String::from_utf8_lossy(&out.stdout).trim().to_string();
+        if !pids.is_empty() && run_dir.join("history.csv").exists() {
+            return pids.lines().next().unwrap().to_string();
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the structure process did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
 fn shm_entries() -> Vec<String> {
     std::fs::read_dir("/dev/shm")
         .map(|d| {
@@ -131,22 +152,7 @@ fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
         .spawn()
         .unwrap();
     // wait for the structure process to start serving, then kill it
-    let started = Instant::now();
-    let structure_pid = loop {
-        let out = Command::new("pgrep")
-            .args(["-P", &child.id().to_string(), "struct-fe"])
-            .output()
-            .unwrap();
-        let pids = String::from_utf8_lossy(&out.stdout).trim().to_string();
-        if !pids.is_empty() && dir.join("run/history.csv").exists() {
-            break pids.lines().next().unwrap().to_string();
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "the structure process did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let structure_pid = wait_for_structure(&child, &dir.join("run"));
     std::thread::sleep(Duration::from_millis(300));
     Command::new("kill")
         .args(["-9", &structure_pid])
@@ -257,22 +263,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let started = Instant::now();
-    let structure_pid = loop {
-        let out = Command::new("pgrep")
-            .args(["-P", &child.id().to_string(), "struct-fe"])
-            .output()
-            .unwrap();
-        let pids = String::from_utf8_lossy(&out.stdout).trim().to_string();
-        if !pids.is_empty() && dir.join("run/history.csv").exists() {
-            break pids.lines().next().unwrap().to_string();
-        }
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "the structure process did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let structure_pid = wait_for_structure(&child, &dir.join("run"));
     std::thread::sleep(Duration::from_millis(300));
     Command::new("kill")
         .args(["-INT", &child.id().to_string()])
