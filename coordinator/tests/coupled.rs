@@ -309,3 +309,79 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     assert!(after.is_empty(), "left in /dev/shm: {after:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 3, acceptance 1 (Python): the moving sphere with the structure written in Python from
+/// docs/PROTOCOL.md (`protocol/examples/python/mass_spring_structure.py`, no spring, the body's
+/// weight) agrees with struct-fe's rigid body: every history column within 1e-8 of its own
+/// largest magnitude (coupling tolerance 1e-12, so that the two structures' different rounding
+/// cannot change the number of iterations). Fails in CI (CI set) if Python's iceoryx2 is missing.
+#[test]
+fn python_structure_agrees_with_struct_fe_on_the_moving_sphere() {
+    let has_python = Command::new("python3")
+        .args(["-c", "import iceoryx2, numpy"])
+        .stderr(Stdio::null())
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if !has_python {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI needs python3 with iceoryx2==0.10.0 and numpy"
+        );
+        println!("skipped: python3 with iceoryx2 and numpy not found");
+        return;
+    }
+    ensure_struct_fe();
+    let dir = temp("python");
+    let case = short_moving_case(&dir, 0.015);
+    let mut text = std::fs::read_to_string(&case).unwrap();
+    text += "\n[coupling]\nrelative_tolerance = 1e-12\nabsolute_tolerance = 1e-14\n";
+    std::fs::write(&case, text).unwrap();
+    let peer = root().join("protocol/examples/python/mass_spring_structure.py");
+    // the sphere of cases/sphere-1.5-moving.toml: 64 segments (65 nodes), radius 4 R_max
+    let python = format!(
+        "python3 {} --nodes=65 --radius=1.774289 --mass=82251 --stiffness=0 --gravity=9.81",
+        peer.display()
+    );
+    for (name, args) in [
+        ("struct-fe", vec!["--structure", "process"]),
+        ("python", vec!["--structure-cmd", python.as_str()]),
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+            .args(["run", case.to_str().unwrap(), "--quiet"])
+            .args(&args)
+            .arg("--out")
+            .arg(dir.join(name))
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let (a, b) = (
+        history(&dir.join("struct-fe")),
+        history(&dir.join("python")),
+    );
+    assert_eq!(a.len(), b.len());
+    let mut worst: f64 = 0.0;
+    for c in 0..a[0].len() {
+        let scale = a.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+        if scale > 0.0 {
+            let d = a
+                .iter()
+                .zip(&b)
+                .map(|(x, y)| (x[c] - y[c]).abs())
+                .fold(0.0, f64::max);
+            worst = worst.max(d / scale);
+        }
+    }
+    println!(
+        "{} steps, largest difference {worst:e} of a column's scale",
+        a.len()
+    );
+    assert!(worst <= 1e-8);
+    let _ = std::fs::remove_dir_all(&dir);
+}

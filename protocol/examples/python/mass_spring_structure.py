@@ -250,11 +250,13 @@ class SolveError(Exception):
 class RigidAxialBody:
     """Rigid body on a spring and damper along the axis, Newmark average acceleration."""
 
-    def __init__(self, r, z, mass, stiffness, damping, u0, v0, initial_force):
+    def __init__(self, r, z, mass, stiffness, damping, u0, v0, initial_force, gravity=0.0):
         self.r = np.asarray(r, dtype=np.float64)
         self.z = np.asarray(z, dtype=np.float64)
         self.n = len(self.r)
         self.m, self.k, self.c = float(mass), float(stiffness), float(damping)
+        # weight along -z: the body's own, in addition to the liquid's pressure
+        self.weight = self.m * float(gravity)
         if not (self.m > 0 and self.k >= 0 and self.c >= 0):
             raise ValueError("mass > 0, stiffness >= 0 and damping >= 0 are required")
         self.u, self.v = float(u0), float(v0)
@@ -286,6 +288,7 @@ class RigidAxialBody:
         return (2.0 * math.pi) * self._sum(self.length * self._s(tz)) / 6.0
 
     def advance(self, dt: float, f: float):
+        f = f - self.weight
         m, k, c = self.m, self.k, self.c
         a0 = 4.0 / (dt * dt)
         a1 = 2.0 / dt
@@ -301,6 +304,7 @@ class RigidAxialBody:
 
     def initial_loads(self, f: float):
         """Loads at the initial time: the consistent initial acceleration."""
+        f = f - self.weight
         a = (f - self.c * self.v - self.k * self.u) / self.m
         if not math.isfinite(a):
             raise SolveError(f"non-finite initial acceleration under F = {f} N")
@@ -821,6 +825,7 @@ def parse(argv):
     p.add_argument("--mass", type=float, default=1.0, help="kg")
     p.add_argument("--stiffness", type=float, default=1.0e4, help="N/m")
     p.add_argument("--damping", type=float, default=0.0, help="N s/m")
+    p.add_argument("--gravity", type=float, default=0.0, help="m/s^2, the body's weight acts along -z")
     p.add_argument("--u0", type=float, default=0.0, help="initial displacement, m")
     p.add_argument("--v0", type=float, default=0.0, help="initial velocity, m/s")
     p.add_argument("--initial-force", type=float, default=0.0, help="F_0 for a_0, N")
@@ -851,7 +856,8 @@ def main(argv) -> int:
         return 2
     try:
         body = RigidAxialBody(
-            r, z, args.mass, args.stiffness, args.damping, args.u0, args.v0, args.initial_force
+            r, z, args.mass, args.stiffness, args.damping, args.u0, args.v0, args.initial_force,
+            args.gravity,
         )
     except ValueError as e:
         print(e, file=sys.stderr)
