@@ -311,17 +311,31 @@ pub fn open_links(
                     .spawn()
                     .map_err(|e| format!("cannot start the structure process {program}: {e}"))?;
                 let pid = child.id();
+                let mut child = child;
                 let mut cfg = IpcConfig::new(prefix, service);
                 cfg.step_timeout = Duration::from_secs_f64(step_timeout_s);
-                let transport = match IpcClientTransport::connect(&cfg) {
-                    Ok(t) => t,
-                    Err(e) => {
-                        let mut child = child;
-                        let _ = child.kill();
-                        let _ = child.wait();
-                        return Err(format!(
-                            "structure process {program} (pid {pid}) for body {name}: {e}"
-                        ));
+                // connect in short attempts, so that a program that exits at once (bad
+                // arguments, a missing interpreter) is reported at once, not at the timeout
+                let total = cfg.connect_timeout;
+                cfg.connect_timeout = Duration::from_millis(500);
+                let started = std::time::Instant::now();
+                let transport = loop {
+                    match IpcClientTransport::connect(&cfg) {
+                        Ok(t) => break t,
+                        Err(e) => {
+                            if let Ok(Some(status)) = child.try_wait() {
+                                return Err(format!(
+                                    "structure process {program} (pid {pid}) for body {name} exited ({status}) before serving; see its message above"
+                                ));
+                            }
+                            if started.elapsed() >= total {
+                                let _ = child.kill();
+                                let _ = child.wait();
+                                return Err(format!(
+                                    "structure process {program} (pid {pid}) for body {name}: {e}"
+                                ));
+                            }
+                        }
                     }
                 };
                 links.push(Box::new(ProtocolLink::connect(
