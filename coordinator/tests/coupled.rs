@@ -30,6 +30,19 @@ fn ensure_struct_fe() {
     }
 }
 
+/// `bubblefsi run CASE --quiet ARGS --out OUT`, run from `cwd`.
+fn bubblefsi_run(case: &Path, args: &[&str], out: &Path, cwd: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_bubblefsi"));
+    c.arg("run")
+        .arg(case)
+        .arg("--quiet")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .current_dir(cwd);
+    c
+}
+
 fn history(dir: &Path) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
     text.lines()
@@ -81,17 +94,7 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
         .replace("end_s = 0.0365", "end_s = 0.015");
     std::fs::write(&case, text).unwrap();
     for mode in ["in-process", "process"] {
-        let out = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-            .args([
-                "run",
-                case.to_str().unwrap(),
-                "--quiet",
-                "--structure",
-                mode,
-                "--out",
-            ])
-            .arg(dir.join(mode))
-            .current_dir(&dir)
+        let out = bubblefsi_run(&case, &["--structure", mode], &dir.join(mode), &dir)
             .output()
             .unwrap();
         assert!(
@@ -136,21 +139,16 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
 fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
     ensure_struct_fe();
     let dir = temp("kill");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-        .args([
-            "run",
-            "cases/sphere-1.5-moving.toml",
-            "--quiet",
-            "--structure",
-            "process",
-            "--out",
-        ])
-        .arg(dir.join("run"))
-        .current_dir(root())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = bubblefsi_run(
+        Path::new("cases/sphere-1.5-moving.toml"),
+        &["--structure", "process"],
+        &dir.join("run"),
+        &root(),
+    )
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
     // wait for the structure process to start serving, then kill it
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
     std::thread::sleep(Duration::from_millis(300));
@@ -209,17 +207,7 @@ fn two_coupled_runs_at_the_same_time_do_not_interfere() {
     let dir = temp("parallel");
     let case = short_moving_case(&dir, 0.008);
     let spawn = |name: &str| {
-        Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-            .args([
-                "run",
-                case.to_str().unwrap(),
-                "--quiet",
-                "--structure",
-                "process",
-                "--out",
-            ])
-            .arg(dir.join(name))
-            .current_dir(&dir)
+        bubblefsi_run(&case, &["--structure", "process"], &dir.join(name), &dir)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -248,17 +236,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     let dir = temp("sigint");
     let case = short_moving_case(&dir, 0.0365);
     let before = shm_entries();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-        .args([
-            "run",
-            case.to_str().unwrap(),
-            "--quiet",
-            "--structure",
-            "process",
-            "--out",
-        ])
-        .arg(dir.join("run"))
-        .current_dir(&dir)
+    let mut child = bubblefsi_run(&case, &["--structure", "process"], &dir.join("run"), &dir)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -347,12 +325,7 @@ fn python_structure_agrees_with_struct_fe_on_the_moving_sphere() {
         ("struct-fe", vec!["--structure", "process"]),
         ("python", vec!["--structure-cmd", python.as_str()]),
     ] {
-        let out = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-            .args(["run", case.to_str().unwrap(), "--quiet"])
-            .args(&args)
-            .arg("--out")
-            .arg(dir.join(name))
-            .current_dir(&dir)
+        let out = bubblefsi_run(&case, &args, &dir.join(name), &dir)
             .output()
             .unwrap();
         assert!(

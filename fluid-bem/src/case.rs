@@ -610,17 +610,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         }
         let geometry = match bi.shape.as_str() {
             "sphere" => {
-                let zc = on_axis(
-                    &key("center_m"),
-                    bi.center_m
-                        .as_deref()
-                        .ok_or_else(|| invalid(&key("center_m"), "missing"))?,
-                )?;
-                let a = positive(
-                    &key("radius_m"),
-                    bi.radius_m
-                        .ok_or_else(|| invalid(&key("radius_m"), "missing"))?,
-                )?;
+                let (zc, a) = centre_and_radius(bi, &key)?;
                 let n = bi.segments.unwrap_or(48);
                 if n < 8 {
                     return Err(invalid(&key("segments"), "must be at least 8"));
@@ -628,17 +618,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                 BodyGeometry::sphere(zc / length, a / length, n)
             }
             "disk" => {
-                let zc = on_axis(
-                    &key("center_m"),
-                    bi.center_m
-                        .as_deref()
-                        .ok_or_else(|| invalid(&key("center_m"), "missing"))?,
-                )?;
-                let a = positive(
-                    &key("radius_m"),
-                    bi.radius_m
-                        .ok_or_else(|| invalid(&key("radius_m"), "missing"))?,
-                )?;
+                let (zc, a) = centre_and_radius(bi, &key)?;
                 let h = positive(
                     &key("thickness_m"),
                     bi.thickness_m
@@ -915,6 +895,22 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         structures,
         coupling,
     })
+}
+
+/// The axial centre and the radius of a sphere or disk body (both required).
+fn centre_and_radius(
+    bi: &BodyInput,
+    key: &dyn Fn(&str) -> String,
+) -> Result<(f64, f64), CaseError> {
+    let centre = bi
+        .center_m
+        .as_deref()
+        .ok_or_else(|| invalid(&key("center_m"), "missing"))?;
+    let zc = on_axis(&key("center_m"), centre)?;
+    let radius = bi
+        .radius_m
+        .ok_or_else(|| invalid(&key("radius_m"), "missing"))?;
+    Ok((zc, positive(&key("radius_m"), radius)?))
 }
 
 fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {

@@ -468,7 +468,7 @@ pub fn coupled_step(
                 stats.windows += 1;
                 stats.iterations += u64::from(iteration + 1);
                 stats.max_iterations = stats.max_iterations.max(iteration + 1);
-                let event = sim.commit(attempt)?;
+                let event = sim.commit_with_pressures(attempt, Some(pressures))?;
                 for (bi, (b, out)) in bodies.iter_mut().zip(outputs).enumerate() {
                     b.link
                         .accept(step)

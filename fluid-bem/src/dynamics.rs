@@ -152,10 +152,6 @@ pub struct Simulation {
     pressures: Option<Pressures>,
 }
 
-fn hypot(a: f64, b: f64) -> f64 {
-    a.hypot(b)
-}
-
 impl Model {
     /// Node positions of all surfaces and the bodies' kinematics at (t, y).
     fn positions(&self, t: f64, y: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<Kinematics>) {
@@ -628,6 +624,16 @@ impl Simulation {
     /// Makes an attempt the new state and finishes the step (pressures, body work, events,
     /// redistribution). Returns the event that ends the run, if one happened.
     pub fn commit(&mut self, attempt: Attempt) -> Result<Option<Event>, SimError> {
+        self.commit_with_pressures(attempt, None)
+    }
+
+    /// [`Simulation::commit`] with the pressures at the attempt's end already solved for
+    /// (the coupling has them from its last exchange), so they are not solved again.
+    pub fn commit_with_pressures(
+        &mut self,
+        attempt: Attempt,
+        pressures: Option<Pressures>,
+    ) -> Result<Option<Event>, SimError> {
         let Attempt {
             dt,
             y,
@@ -642,7 +648,10 @@ impl Simulation {
         self.dt = dt * Self::step_factor(error);
         self.last_dt = dt;
         let power_before = self.last_power;
-        self.refresh_pressures()?;
+        match pressures {
+            Some(p) => self.pressures = Some(p),
+            None => self.refresh_pressures()?,
+        }
         let power = self
             .pressures
             .as_ref()
@@ -951,7 +960,7 @@ impl Simulation {
         // centroid on the axis
         let zcen = moment / v + zc;
         let sph = (0..nb)
-            .map(|j| (hypot(r[j], z[j] - zcen) - req).abs())
+            .map(|j| (r[j].hypot(z[j] - zcen) - req).abs())
             .fold(0.0, f64::max)
             / req;
         Diagnostics {

@@ -237,7 +237,6 @@ impl RigidSurface {
                         f = add(f, df);
                         m = add(m, cross(sub(x, centre), df));
                     }
-                    let _ = (xa, xb, xc);
                 };
                 for t in triangles {
                     tri(t[0], t[1], t[2]);

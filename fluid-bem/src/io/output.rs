@@ -86,7 +86,6 @@ impl RunWriter {
         };
         let s = self.scales;
         let snap = sim.snapshot();
-        let nb = sim.n_bubble();
         let (r, z, phi) = sim.bubble_state();
         let rs: Vec<f64> = r.iter().map(|v| v * s.length_m).collect();
         let zs: Vec<f64> = z.iter().map(|v| v * s.length_m).collect();
@@ -130,7 +129,6 @@ impl RunWriter {
                 point_data: vec![("potential_m2_s", &d.2[..]), ("pressure_pa", &d.3[..])],
             });
         }
-        let _ = nb;
         let file = format!("bubble_{step:06}.vtp");
         let path = self.dir.join(&file);
         write_vtp(&path, &surfaces, self.revolve).map_err(|e| io_err(&path, e))?;
