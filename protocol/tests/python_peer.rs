@@ -305,9 +305,9 @@ fn python_peer_matches_the_rust_model_over_50_windows() {
         r => panic!("expected an error reply, got {r:?}"),
     }
 
-    // Flag 16 (INITIAL_LOADS, not yet in docs/PROTOCOL.md; as the Rust `ServerCore` of this
-    // tree handles it): the loads at t = 0 give the consistent initial acceleration; nothing
-    // advances and the reply holds the initial state. A second one is refused.
+    // Flag 16 (INITIAL_LOADS, PROTOCOL.md section 4): the loads at t = 0 give the consistent
+    // initial acceleration; nothing advances and the reply holds the initial state. A second
+    // one is refused.
     let initial_loads = StepFlags(16);
     let init = StepRequest {
         flags: initial_loads,
@@ -625,8 +625,11 @@ fn python_peer_answers_invalid_requests_with_error_replies() {
     assert_clean(&cfg);
 }
 
+/// The peer lingers after the refusal and keeps its server until the fluid has taken the
+/// acknowledgement: iceoryx2 0.10 discards the unread responses of a server port that is gone,
+/// so a peer that exited at once made this test fail with `PeerGone` under load (7 of 30 runs
+/// beside a release build before the fix).
 #[test]
-#[ignore = "flaky under parallel load: the Python peer sometimes leaves before answering the fluid's request after its refusal (PeerGone); run with --ignored"]
 fn python_peer_refuses_a_fluid_of_another_protocol_version() {
     if !python_available() {
         return;

@@ -68,7 +68,10 @@ and INITIAL_LOADS (flag 16: a_0 = (F(t_0) - c v_0 - k u_0) / m from the loads of
 no advance, the reply holds (u_0, v_0, a_0));
 an error reply (status 1) for an invalid request or a failed solve, and the session goes on;
 a shutdown acknowledgement (status 2) ends it. Waits are sliced (``--slice-ms``, default 20)
-with a liveness check of the fluid's node after every slice.
+with a liveness check of the fluid's node after every slice. After the last reply of a session
+(the shutdown acknowledgement, or the one after refusing the fluid's version) the server port
+is kept until the fluid has taken the reply (PROTOCOL.md section 5, "The last reply"):
+iceoryx2 0.10 discards the unread responses of a server port that is gone.
 """
 
 import argparse
@@ -99,10 +102,11 @@ WRITE_CHECKPOINT = 1
 RESTORE_CHECKPOINT = 2
 CONVERGED = 4
 SHUTDOWN = 8
-# INITIAL_LOADS is not (yet) in docs/PROTOCOL.md; it follows the Rust `ServerCore` of the
-# working tree: alone, as step 0 iteration 0, before the first advance, at most once (again
-# only after a failure); the loads act at `time` on the initial state, nothing advances, and
-# the reply holds the current kinematics.
+# INITIAL_LOADS (PROTOCOL.md section 4, "Message order: the initial loads"): alone, as step 0
+# iteration 0, before the first advance, at most once (again only after a failure); the loads
+# act at `time` on the initial state, nothing advances, and the reply holds the current
+# kinematics. ADDED_MASS (32) is not implemented here: this structure does not declare
+# "added-mass", and a request with that bit is refused as an unknown flag.
 INITIAL_LOADS = 16
 ALL_FLAGS = 31
 
@@ -493,6 +497,29 @@ class Transport:
             if deadline is not None and time.monotonic() >= deadline:
                 raise Timeout(f"nothing from {self.peer_name} {during} in {timeout_s} s")
 
+    def wait_taken(self, active, max_s: float):
+        """After the last reply of a session (a shutdown acknowledgement): keeps the server
+        port until the fluid has taken the reply, i.e. dropped its pending response
+        (``active.is_connected`` turns False), or left, or died, at most ``max_s``.
+
+        Needed because iceoryx2 0.10 discards the unread responses of a server port that is
+        gone: the client's next ``receive()`` updates its connections, drops the one to the
+        departed server with its queue, and the fluid sees the structure leave without an
+        answer. On a loaded machine the fluid may be scheduled only after we exit."""
+        deadline = time.monotonic() + max_s
+        next_check = time.monotonic() + self.slice_s
+        while active.is_connected:
+            now = time.monotonic()
+            if now >= deadline:
+                return
+            if now >= next_check:
+                try:
+                    self.check_peer("after the last reply")
+                except PeerLost:
+                    return
+                next_check = now + self.slice_s
+            time.sleep(0.001)
+
     def wait_until(self, ready, what: str, timeout_s: float):
         deadline = time.monotonic() + timeout_s
         while not ready():
@@ -653,6 +680,7 @@ class StructureServer:
             return
         h = copy_header(StepRequestHeader, active.user_header_ptr)
         t.reply(active, self.reply_header(h, STATUS_SHUTDOWN_ACK), [])
+        t.wait_taken(active, max_s)
         active.delete()
 
     # --- steps ---
@@ -753,6 +781,7 @@ class StructureServer:
             self.last_converged = self.last[0]
         if flags & SHUTDOWN:
             self.t.reply(active, self.reply_header(h, STATUS_SHUTDOWN_ACK), [])
+            self.t.wait_taken(active, 2.0)
             return True
         initial = bool(flags & INITIAL_LOADS)
         if not initial:
