@@ -70,8 +70,8 @@ an error reply (status 1) for an invalid request or a failed solve, and the sess
 a shutdown acknowledgement (status 2) ends it. Waits are sliced (``--slice-ms``, default 20)
 with a liveness check of the fluid's node after every slice. After the last reply of a session
 (the shutdown acknowledgement, or the one after refusing the fluid's version) the server port
-is kept until the fluid has taken the reply (PROTOCOL.md section 5, "The last reply"):
-iceoryx2 0.10 discards the unread responses of a server port that is gone.
+is kept until the fluid has taken the reply (PROTOCOL.md section 5, "The last reply"): a
+response the fluid has not mapped yet is lost when the server port goes first.
 """
 
 import argparse
@@ -502,10 +502,11 @@ class Transport:
         port until the fluid has taken the reply, i.e. dropped its pending response
         (``active.is_connected`` turns False), or left, or died, at most ``max_s``.
 
-        Needed because iceoryx2 0.10 discards the unread responses of a server port that is
-        gone: the client's next ``receive()`` updates its connections, drops the one to the
-        departed server with its queue, and the fluid sees the structure leave without an
-        answer. On a loaded machine the fluid may be scheduled only after we exit."""
+        Needed because a client maps a PowerOfTwo server's data segments lazily, on its first
+        receive from one: a response from a segment the fluid has not mapped yet (the first
+        reply on the step service, as after a version refusal) is lost when the server port
+        goes first ("Lost chunk ..." in iceoryx2's log), and the fluid sees the structure leave
+        without an answer. On a loaded machine the fluid may run only after we exit."""
         deadline = time.monotonic() + max_s
         next_check = time.monotonic() + self.slice_s
         while active.is_connected:
