@@ -629,7 +629,7 @@ fn python_peer_answers_invalid_requests_with_error_replies() {
 /// acknowledgement: it is the first reply on the step service, in a segment the fluid maps
 /// only when it receives from it, and it is lost if the server port goes first; a peer that
 /// exited at once made this test fail with `PeerGone` under load (7 of 30 runs beside a
-/// release build before the fix, none of 180 after).
+/// release build before the fix, none of 280 after).
 #[test]
 fn python_peer_refuses_a_fluid_of_another_protocol_version() {
     if !python_available() {
