@@ -358,3 +358,92 @@ fn python_structure_agrees_with_struct_fe_on_the_moving_sphere() {
     assert!(worst <= 1e-8);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 3, acceptance 3 through the struct-fe process: the added-mass-aware mode
+/// (`[coupling] added_mass = true`: the fluid's added-mass operator goes with the pressures
+/// and struct-fe's rigid body takes it into its solve) on the moving sphere. Implicit with
+/// the operator ends in the same state as IQN-ILS (coupling tolerance 1e-6 relative); with
+/// one exchange per window (explicit) it stays stable and close.
+#[test]
+fn added_mass_coupling_through_struct_fe_agrees_with_iqn_ils() {
+    ensure_struct_fe();
+    let dir = temp("added-mass");
+    let case = short_moving_case(&dir, 0.004);
+    let text = std::fs::read_to_string(&case).unwrap();
+    let variant = |name: &str, coupling: &str| {
+        let f = dir.join(format!("{name}.toml"));
+        std::fs::write(&f, format!("{text}\n[coupling]\n{coupling}\n")).unwrap();
+        f
+    };
+    let runs = [
+        ("iqn-ils", case.clone()),
+        (
+            "added-mass",
+            variant(
+                "added-mass",
+                "added_mass = true\nacceleration = \"constant\"\nrelaxation = 1.0",
+            ),
+        ),
+        (
+            "added-mass-explicit",
+            variant(
+                "added-mass-explicit",
+                "added_mass = true\nscheme = \"explicit\"",
+            ),
+        ),
+    ];
+    for (name, file) in &runs {
+        let out = bubblefsi_run(file, &["--structure", "process"], &dir.join(name), &dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let summary = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join(name).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    let its = |name: &str| {
+        summary(name)["run"]["coupling_iterations"]
+            .as_f64()
+            .unwrap()
+    };
+    let reference = history(&dir.join("iqn-ils"));
+    let end_difference = |name: &str| {
+        let h = history(&dir.join(name));
+        let (ra, rb) = (reference.last().unwrap(), h.last().unwrap());
+        assert_eq!(ra[0], rb[0], "{name}: both end at the case's end time");
+        // physical columns only: the last step length and the energy-drift diagnostic
+        // depend on the step sequence, not on the state
+        let header = std::fs::read_to_string(dir.join(name).join("history.csv")).unwrap();
+        let names: Vec<&str> = header.lines().next().unwrap().split(',').collect();
+        let mut worst: f64 = 0.0;
+        for c in 1..ra.len() {
+            if matches!(names[c], "dt_s" | "energy_drift") {
+                continue;
+            }
+            let scale = reference.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+            if scale > 0.0 {
+                worst = worst.max((ra[c] - rb[c]).abs() / scale);
+            }
+        }
+        worst
+    };
+    let (d_implicit, d_explicit) = (
+        end_difference("added-mass"),
+        end_difference("added-mass-explicit"),
+    );
+    println!(
+        "exchanges per window: IQN-ILS {:.3}, added-mass implicit {:.3}, added-mass explicit {:.3}; end-state difference from IQN-ILS (of each column's scale): implicit {d_implicit:.2e}, explicit {d_explicit:.2e}",
+        its("iqn-ils"),
+        its("added-mass"),
+        its("added-mass-explicit")
+    );
+    assert_eq!(its("added-mass-explicit"), 1.0);
+    assert!(d_implicit < 1e-4);
+    assert!(d_explicit < 2e-3);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -148,6 +148,9 @@ pub struct CouplingInput {
     /// How long one exchange with a structure process may take before the structure counts as
     /// hung and the run stops, s.
     pub step_timeout_s: f64,
+    /// Hand the structures the liquid's added-mass operator on their wetted surfaces, to take
+    /// into their own implicit solve (for structures that declare the capability).
+    pub added_mass: bool,
 }
 
 impl Default for CouplingInput {
@@ -161,6 +164,7 @@ impl Default for CouplingInput {
             absolute_tolerance: 1e-10,
             max_iterations: 50,
             step_timeout_s: 600.0,
+            added_mass: false,
         }
     }
 }
@@ -952,6 +956,7 @@ fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {
         relative_tolerance: positive("coupling.relative_tolerance", c.relative_tolerance)?,
         absolute_tolerance: non_negative("coupling.absolute_tolerance", c.absolute_tolerance)?,
         max_iterations: c.max_iterations,
+        added_mass: c.added_mass,
     })
 }
 

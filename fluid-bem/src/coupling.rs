@@ -45,11 +45,19 @@ impl InterfaceState {
 /// The structure side of one coupled body.
 pub trait StructureLink {
     /// Hands the structure the loads at t = 0 (P / P_o per wetted node) and returns its
-    /// state then, with its initial accelerations if it provides them.
-    fn initialize(&mut self, pressures: &[f64]) -> Result<InterfaceState, String>;
+    /// state then, with its initial accelerations if it provides them. With `added_mass`
+    /// (only for a link that [accepts it](StructureLink::accepts_added_mass)) the loads are
+    /// `pressures - S a` for the operator `S` (see [`Simulation::added_mass_operator`]).
+    fn initialize(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String>;
     /// Advances over the window [t, t + dt] from the last accepted state under the nodal
     /// pressures at the end of the window (P / P_o, one per wetted node), in coupling iteration
-    /// `iteration` of window `step`; returns the state at the end of the window.
+    /// `iteration` of window `step`; returns the state at the end of the window. With
+    /// `added_mass`, the loads are `pressures - S a`, `a` the structure's end-of-window nodal
+    /// accelerations: the structure takes the liquid's added mass into its own solve.
     fn advance(
         &mut self,
         step: u64,
@@ -57,7 +65,13 @@ pub trait StructureLink {
         dt: f64,
         iteration: u32,
         pressures: &[f64],
+        added_mass: Option<&[f64]>,
     ) -> Result<InterfaceState, String>;
+    /// Whether the structure takes the liquid's added-mass operator into its solve (and
+    /// reports accelerations).
+    fn accepts_added_mass(&self) -> bool {
+        false
+    }
     /// Window `step` is accepted: the structure commits its last result.
     fn accept(&mut self, step: u64) -> Result<(), String>;
     /// A name for messages (the structure process).
@@ -100,6 +114,10 @@ pub struct CouplingOptions {
     pub relative_tolerance: f64,
     pub absolute_tolerance: f64,
     pub max_iterations: u32,
+    /// Added-mass-aware coupling: the fluid hands each structure its added-mass operator on
+    /// the wetted surface with the pressures that exclude it, and the structure solves with
+    /// it implicitly (stable with a light structure even with one exchange per window).
+    pub added_mass: bool,
 }
 
 impl Default for CouplingOptions {
@@ -114,6 +132,7 @@ impl Default for CouplingOptions {
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-10,
             max_iterations: 50,
+            added_mass: false,
         }
     }
 }
@@ -139,7 +158,7 @@ pub enum CouplingError {
         iterations: u32,
         residual: f64,
     },
-    #[error("explicit coupling diverges at t = {t:.6} (window {step}): the interface mismatch did not decay in {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling")]
+    #[error("explicit coupling diverges at t = {t:.6} (window {step}): the interface mismatch flipped sign without decaying for {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling ([coupling] scheme = \"implicit\"), or hand the structure the added-mass operator ([coupling] added_mass = true)")]
     Diverged {
         step: u64,
         t: f64,
@@ -261,8 +280,9 @@ pub struct CoupledBody {
     acceleration: Vec<f64>,
     /// IQN-ILS columns from past windows: (residual differences, output differences).
     past_columns: Vec<Vec<(Vec<f64>, Vec<f64>)>>,
-    /// Explicit scheme: recent interface mismatches.
-    mismatches: Vec<f64>,
+    /// Explicit scheme: recent interface mismatches (output minus input) and the sizes of
+    /// the interface state.
+    mismatches: Vec<(Vec<f64>, f64)>,
 }
 
 impl CoupledBody {
@@ -389,6 +409,14 @@ pub fn coupled_step(
     sim.check_step_budget()?;
     let t = sim.time();
     let step = sim.steps as u64;
+    if opts.added_mass {
+        if let Some(b) = bodies.iter().find(|b| !b.link.accepts_added_mass()) {
+            return Err(CouplingError::Structure {
+                name: b.link.name(),
+                message: "added-mass coupling was asked for, but this structure does not take the added-mass operator (it must declare the 'added-mass' and 'accelerations' capabilities); set [coupling] added_mass = false".into(),
+            });
+        }
+    }
     let mut dt = sim.proposed_dt();
     // exchanges with the structures in this window, across retries with a smaller dt (the
     // structure sees one sequence of iterations per window, restarting from its checkpoint)
@@ -407,6 +435,9 @@ pub fn coupled_step(
         // per body, this window's history of (input, output)
         let mut history: Vec<Vec<(Vec<f64>, Vec<f64>)>> = vec![Vec::new(); bodies.len()];
         let mut omegas: Vec<f64> = vec![0.0; bodies.len()];
+        // the added-mass operators of this window (formed on its first fluid attempt; a lagged
+        // operator changes how fast the iterations converge, not what they converge to)
+        let mut operators: Vec<Vec<f64>> = Vec::new();
         for iteration in 0..opts.max_iterations.max(1) {
             for (b, input) in bodies.iter().zip(&inputs) {
                 sim.set_motion(
@@ -440,17 +471,42 @@ pub fn coupled_step(
                 continue 'window;
             }
             let pressures = sim.attempt_pressures(&attempt)?;
+            if opts.added_mass && operators.is_empty() {
+                for b in bodies.iter() {
+                    operators.push(sim.attempt_added_mass_operator(&attempt, b.body)?);
+                }
+            }
             let mut converged = true;
             let mut worst = 0.0f64;
             let mut outputs = Vec::with_capacity(bodies.len());
             for (bi, b) in bodies.iter_mut().enumerate() {
-                let out = b
-                    .link
-                    .advance(step, t, dt, exchanges, &pressures.bodies[b.body])
-                    .map_err(|message| CouplingError::Structure {
-                        name: b.link.name(),
-                        message,
+                let p = &pressures.bodies[b.body];
+                let out = if opts.added_mass {
+                    // the pressures at zero end acceleration: p + S a_in
+                    let a_in = inputs[bi].acceleration.as_ref().ok_or_else(|| {
+                        CouplingError::Structure {
+                            name: b.link.name(),
+                            message: "added-mass coupling needs the structure's accelerations"
+                                .into(),
+                        }
                     })?;
+                    let op = &operators[bi];
+                    let rest: Vec<f64> = p
+                        .iter()
+                        .enumerate()
+                        .map(|(i, pi)| {
+                            let row = &op[i * a_in.len()..(i + 1) * a_in.len()];
+                            pi + row.iter().zip(a_in).map(|(s, a)| s * a).sum::<f64>()
+                        })
+                        .collect();
+                    b.link.advance(step, t, dt, exchanges, &rest, Some(op))
+                } else {
+                    b.link.advance(step, t, dt, exchanges, p, None)
+                }
+                .map_err(|message| CouplingError::Structure {
+                    name: b.link.name(),
+                    message,
+                })?;
                 let (x_in, x_out) = (inputs[bi].flat(), out.flat());
                 let r: Vec<f64> = x_out.iter().zip(&x_in).map(|(o, i)| o - i).collect();
                 let rn = norm(&r);
@@ -477,34 +533,38 @@ pub fn coupled_step(
                             message,
                         })?;
                     if matches!(opts.scheme, Scheme::Explicit) {
-                        let mismatch = norm(
-                            &history[bi][0]
-                                .1
-                                .iter()
-                                .zip(&history[bi][0].0)
-                                .map(|(o, i)| o - i)
-                                .collect::<Vec<_>>(),
-                        );
-                        b.mismatches.push(mismatch);
+                        let mismatch: Vec<f64> = history[bi][0]
+                            .1
+                            .iter()
+                            .zip(&history[bi][0].0)
+                            .map(|(o, i)| o - i)
+                            .collect();
+                        let state_size = norm(&history[bi][0].1);
+                        b.mismatches.push((mismatch, state_size));
                         if b.mismatches.len() > 8 {
                             b.mismatches.remove(0);
                         }
                         let m = &b.mismatches;
-                        // a mismatch that does not decay and stays a sizeable part of the
-                        // interface state: the added-mass instability (growing, or neutral
-                        // with a persistent oscillation)
-                        let state_size = norm(&history[bi][0].1);
+                        let size = |k: usize| norm(&m[k].0);
+                        let dot = |k: usize| -> f64 {
+                            m[k].0.iter().zip(&m[k + 1].0).map(|(a, b)| a * b).sum()
+                        };
+                        // the added-mass instability: the mismatch flips sign from window to
+                        // window (amplification -m_added / m) without decaying (growing, or
+                        // neutral at ratio 1), and is a sizeable part of the interface
+                        // state. A predictor error while a heavy body is set in motion keeps
+                        // its sign and is not flagged.
                         let stuck = m.len() == 8
-                            && m.windows(2).all(|w| w[1] > 0.9 * w[0])
-                            && m[7] > 0.1 * state_size
-                            && m[7] > 1e-12;
+                            && (0..7).all(|k| size(k + 1) > 0.9 * size(k) && dot(k) < 0.0)
+                            && size(7) > 0.1 * m[7].1
+                            && size(7) > 1e-12;
                         if stuck {
                             return Err(CouplingError::Diverged {
                                 step,
                                 t: t + dt,
-                                growth: m[7] / m[0],
+                                growth: size(7) / size(0).max(1e-300),
                                 steps: 7,
-                                share: m[7] / state_size.max(1e-300),
+                                share: size(7) / m[7].1.max(1e-300),
                             });
                         }
                     }

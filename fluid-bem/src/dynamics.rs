@@ -424,6 +424,47 @@ impl Model {
     }
 }
 
+impl Model {
+    /// The liquid's added-mass operator on body `b`'s nodes at snapshot `s`: the sensitivity
+    /// of minus the nodal pressures to the nodal accelerations, `S[i][2 j + c] = d phi_t_i /
+    /// d a_{j,c}` (c = 0 radial, 1 axial), row-major, `n` rows by `2 n` columns for the body's
+    /// `n` nodes (nondimensional, rho R_max). The pressures are `p = p_rest - S a`, with
+    /// `p_rest` the pressure at zero body acceleration; the bubble surface is held at
+    /// phi_t = 0 (its phi_t does not depend on the body's acceleration). One solve with the
+    /// factorised operator per column.
+    fn added_mass_operator(&self, s: &Snapshot, b: usize) -> Result<Vec<f64>, SimError> {
+        let nn = self.topology.n_nodes;
+        let off = self.body_offsets[b];
+        let n = self.scene.bodies[b].geometry.len();
+        let mut out = vec![0.0; n * 2 * n];
+        for g in 0..n {
+            for c in 0..2 {
+                let mut phit = vec![0.0; nn];
+                let mut psit: Vec<Vec<f64>> =
+                    s.geom.pieces.iter().map(|p| vec![0.0; p.len()]).collect();
+                for (p, piece) in s.geom.pieces.iter().enumerate() {
+                    if piece.surface != b + 1 {
+                        continue;
+                    }
+                    for j in 0..piece.len() {
+                        if piece.node(j) - off == g {
+                            let f = piece.node_frame(j);
+                            psit[p][j] = if c == 0 { f.nr } else { f.nz };
+                        }
+                    }
+                }
+                s.system
+                    .solve(&s.ops, &s.geom, &mut phit, &mut psit)
+                    .map_err(|source| SimError::Solve { t: s.t, source })?;
+                for i in 0..n {
+                    out[i * 2 * n + 2 * g + c] = phit[off + i];
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
 impl Simulation {
     pub fn new(scene: Scene) -> Result<Self, SimError> {
         let b = &scene.bubble;
@@ -718,6 +759,24 @@ impl Simulation {
     /// operator).
     pub fn attempt_pressures(&self, attempt: &Attempt) -> Result<Pressures, SimError> {
         self.model.pressures(&attempt.snap)
+    }
+
+    /// The liquid's added-mass operator on body `b` at the end of an attempt (see
+    /// [`Simulation::added_mass_operator`]).
+    pub fn attempt_added_mass_operator(
+        &self,
+        attempt: &Attempt,
+        b: usize,
+    ) -> Result<Vec<f64>, SimError> {
+        self.model.added_mass_operator(&attempt.snap, b)
+    }
+
+    /// The liquid's added-mass operator on body `b`'s nodes at the current state: minus the
+    /// sensitivity of the nodal pressures to the nodal accelerations (`n` rows by `2 n`
+    /// columns, row-major, (r, z) per node; nondimensional, rho R_max), so that the
+    /// pressures are `p_rest - S a`.
+    pub fn added_mass_operator(&self, b: usize) -> Result<Vec<f64>, SimError> {
+        self.model.added_mass_operator(&self.snap, b)
     }
 
     /// The dt of the last accepted step.

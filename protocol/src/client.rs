@@ -5,7 +5,10 @@
 use crate::error::ProtocolError;
 use crate::transport::ClientTransport;
 use crate::wire::{self, HandshakeHeader, LoadKind, StepFlags, StepReplyHeader, StepRequestHeader};
-use crate::{codec, GeometryKind, Handshake, CAP_TRACTIONS, PROTOCOL_VERSION};
+use crate::{
+    codec, GeometryKind, Handshake, CAP_ACCELERATIONS, CAP_ADDED_MASS, CAP_TRACTIONS,
+    PROTOCOL_VERSION,
+};
 
 /// What the fluid requires of the structure's wetted surface.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -32,7 +35,9 @@ pub struct StepRequest<'a> {
     pub flags: StepFlags,
     /// Pressures or tractions.
     pub load_kind: LoadKind,
-    /// One pressure per wetted node, or one traction vector per wetted node, Pa.
+    /// One pressure per wetted node, or one traction vector per wetted node, Pa; with
+    /// [`StepFlags::ADDED_MASS`] followed by the added-mass operator (`n c` rows by `n d`
+    /// columns, row-major, Pa per m/s^2).
     pub loads: &'a [f64],
 }
 
@@ -182,6 +187,13 @@ impl<T: ClientTransport> Client<T> {
         self.handshake.surface.node_count()
     }
 
+    /// Whether the structure takes the added-mass operator ([`StepFlags::ADDED_MASS`]): it
+    /// declared [`CAP_ADDED_MASS`] and provides accelerations.
+    pub fn accepts_added_mass(&self) -> bool {
+        self.handshake.has_capability(CAP_ADDED_MASS)
+            && self.handshake.has_capability(CAP_ACCELERATIONS)
+    }
+
     /// Values per node of each kinematic field (2 axisymmetric, 3 in 3D).
     pub fn dimension(&self) -> usize {
         self.handshake.surface.geometry.dimension()
@@ -203,11 +215,25 @@ impl<T: ClientTransport> Client<T> {
             )));
         }
         let c = req.load_kind.components(self.dimension());
-        if req.loads.len() != self.nodes() * c {
+        let n = self.nodes();
+        if req.flags.contains(StepFlags::ADDED_MASS) {
+            if !self.accepts_added_mass() {
+                return Err(ProtocolError::Malformed(format!(
+                    "{} does not take an added-mass operator (it needs the '{CAP_ADDED_MASS}' and '{CAP_ACCELERATIONS}' capabilities)",
+                    self.peer
+                )));
+            }
+            let expected = n * c * (1 + n * self.dimension());
+            if req.loads.len() != expected {
+                return Err(ProtocolError::Malformed(format!(
+                    "{} values for {n} wetted nodes x {c} load components and the added-mass operator (expected {expected})",
+                    req.loads.len()
+                )));
+            }
+        } else if req.loads.len() != n * c {
             return Err(ProtocolError::Malformed(format!(
-                "{} load values for {} wetted nodes x {c} components",
-                req.loads.len(),
-                self.nodes()
+                "{} load values for {n} wetted nodes x {c} components",
+                req.loads.len()
             )));
         }
         Ok(StepRequestHeader {

@@ -56,6 +56,9 @@ pub const CAP_ACCELERATIONS: &str = "accelerations";
 pub const CAP_CHECKPOINT: &str = "checkpoint";
 /// Capability announced by a structure that accepts traction vectors as well as pressures.
 pub const CAP_TRACTIONS: &str = "tractions";
+/// Capability announced by a structure that takes the liquid's added-mass operator into its
+/// implicit solve ([`StepFlags::ADDED_MASS`]); it must provide accelerations as well.
+pub const CAP_ADDED_MASS: &str = "added-mass";
 
 /// Kind of wetted-surface geometry.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -5,7 +5,7 @@
 use crate::error::ProtocolError;
 use crate::transport::Responder;
 use crate::wire::{self, HandshakeHeader, LoadKind, StepFlags, StepReplyHeader, StepRequestHeader};
-use crate::{codec, Handshake, WettedSurface, CAP_ACCELERATIONS, PROTOCOL_VERSION};
+use crate::{codec, Handshake, WettedSurface, CAP_ACCELERATIONS, CAP_ADDED_MASS, PROTOCOL_VERSION};
 
 /// Error a solver returns; its text travels to the fluid in an error reply.
 pub type SolverError = Box<dyn std::error::Error + Send + Sync>;
@@ -30,6 +30,10 @@ pub struct StepInput<'a> {
     pub loads: &'a [f64],
     /// Values per node in `loads`.
     pub components: usize,
+    /// With [`StepFlags::ADDED_MASS`]: the added-mass operator `S` (`n components` rows by
+    /// `n dimension` columns, row-major, Pa per m/s^2): the loads at the end of the step are
+    /// `loads - S a` with `a` the end-of-step accelerations of the wetted nodes.
+    pub added_mass: Option<&'a [f64]>,
 }
 
 /// Where a solver writes its kinematics at the end of the step: `dimension` values per wetted
@@ -271,20 +275,44 @@ impl<S: StructureSolver> ServerCore<S> {
                 h.components
             ));
         }
-        if loads.len() != n * c {
+        let added_mass = flags.contains(StepFlags::ADDED_MASS);
+        if added_mass
+            && !(self.accelerations && self.capabilities.iter().any(|k| k == CAP_ADDED_MASS))
+        {
             return Err(format!(
-                "{} load values for {n} wetted nodes x {c} components (expected {})",
-                loads.len(),
-                n * c
+                "an added-mass operator was sent, but this structure did not declare the '{CAP_ADDED_MASS}' and '{CAP_ACCELERATIONS}' capabilities"
             ));
+        }
+        let d = self.surface.geometry.dimension();
+        let expected = if added_mass {
+            n * c * (1 + n * d)
+        } else {
+            n * c
+        };
+        if loads.len() != expected {
+            return Err(if added_mass {
+                format!(
+                    "{} values for {n} wetted nodes x {c} load components and the {} x {} added-mass operator (expected {expected})",
+                    loads.len(),
+                    n * c,
+                    n * d
+                )
+            } else {
+                format!(
+                    "{} load values for {n} wetted nodes x {c} components (expected {expected})",
+                    loads.len()
+                )
+            });
         }
         if !(h.dt > 0.0 && h.dt.is_finite()) {
             return Err(format!("dt = {} is not a positive finite time", h.dt));
         }
         if flags.contains(StepFlags::INITIAL_LOADS) {
-            if flags != StepFlags::INITIAL_LOADS {
+            if flags != StepFlags::INITIAL_LOADS
+                && flags != StepFlags::INITIAL_LOADS | StepFlags::ADDED_MASS
+            {
                 return Err(format!(
-                    "initial-loads cannot be combined with other flags (flags {:#x})",
+                    "initial-loads can be combined only with added-mass (flags {:#x})",
                     flags.0
                 ));
             }
@@ -384,6 +412,13 @@ impl<S: StructureSolver> ServerCore<S> {
                 0
             };
         rh.len = (nfields * block) as u64;
+        let nc = n * h.components as usize;
+        let (loads, added_mass) = if flags.contains(StepFlags::ADDED_MASS) {
+            let (l, s) = loads.split_at(nc);
+            (l, Some(s))
+        } else {
+            (loads, None)
+        };
         let input = StepInput {
             step: h.step,
             time: h.time,
@@ -393,6 +428,7 @@ impl<S: StructureSolver> ServerCore<S> {
             load_kind: kind,
             loads,
             components: h.components as usize,
+            added_mass,
         };
         let mut failure: Option<SolverError> = None;
         let solver = &mut self.solver;

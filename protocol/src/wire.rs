@@ -212,8 +212,15 @@ impl StepFlags {
     /// as the first step request (step 0, iteration 0), before the first advance; it takes no
     /// part in the step / iteration ordering (the first advance is step 0, iteration 0 again).
     pub const INITIAL_LOADS: StepFlags = StepFlags(16);
+    /// The payload carries, after the `n c` load values, the liquid's added-mass operator `S`
+    /// on the wetted surface: `n c` rows by `n d` columns, row-major (`d` = the geometry's
+    /// dimension), so that the loads at the end of the step are `loads - S a` with `a` the
+    /// structure's end-of-step accelerations of the wetted nodes (node-major, m/s^2) and `S`
+    /// in Pa per m/s^2. Only for a structure that declared [`crate::CAP_ADDED_MASS`]; may be
+    /// combined with the checkpoint flags and with [`StepFlags::INITIAL_LOADS`].
+    pub const ADDED_MASS: StepFlags = StepFlags(32);
     /// Every defined bit.
-    pub const ALL: StepFlags = StepFlags(31);
+    pub const ALL: StepFlags = StepFlags(63);
 
     /// Whether every bit of `other` is set.
     pub fn contains(self, other: StepFlags) -> bool {

@@ -447,14 +447,111 @@ impl RigidBody {
     /// those of the previous step). The loads are integrated over the attitude at the start
     /// of the step.
     pub fn advance(&mut self, dt: f64, pressures_end: &[f64]) -> Result<(), RigidError> {
-        let (f1, m1) = self.surface_load(pressures_end)?;
+        self.advance_with_added_mass(dt, pressures_end, None)
+    }
+
+    /// Translational added mass (world, kg) of the liquid's added-mass operator `s` on the
+    /// wetted surface (`n` rows by `n d` columns, row-major, Pa per m/s^2; the pressures are
+    /// `p - s a` for nodal accelerations `a`): column `d` is the force of the pressures `s e_d`,
+    /// `e_d` a unit acceleration of every wetted node along world axis `d`, in the current
+    /// attitude. An axisymmetric surface has only the axial entry.
+    pub fn added_mass_matrix(&self, s: &[f64]) -> Result<M3, RigidError> {
+        let n = self.spec.surface.node_count();
+        let dim = match self.spec.surface {
+            RigidSurface::Axisymmetric { .. } => 2,
+            RigidSurface::Mesh { .. } => 3,
+        };
+        if s.len() != n * n * dim {
+            return Err(RigidError::Invalid(format!(
+                "added-mass operator of {} values for {n} wetted nodes ({} expected)",
+                s.len(),
+                n * n * dim
+            )));
+        }
+        let mut out = [[0.0; 3]; 3];
+        for d in 0..3 {
+            // the node component that moves with a translation along world axis d
+            let c = match dim {
+                2 if d == 2 => 1,
+                2 => continue,
+                _ => d,
+            };
+            let q: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| s[i * n * dim + j * dim + c]).sum())
+                .collect();
+            let (f, _) = self.surface_load(&q)?;
+            for (row, fk) in out.iter_mut().zip(f) {
+                row[d] = fk;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Translational accelerations at the end of a step with the true force `f_hat - m_add a`:
+    /// free DOFs solve `(m I + M_ff) a_f = f_hat_f + m g_f - M_fc a_c`, constrained ones take
+    /// their own acceleration (0 fixed, the history's slope prescribed).
+    fn accelerations_with_added_mass(&self, f_hat: V3, m_add: &M3, t1: f64) -> V3 {
+        let m = self.spec.mass_kg;
+        let g = self.spec.gravity_m_s2;
+        let mut a = [0.0; 3];
+        let mut free = Vec::new();
+        for d in 0..3 {
+            match &self.spec.dofs[d] {
+                Dof::Free => free.push(d),
+                Dof::Fixed => a[d] = 0.0,
+                Dof::Prescribed(samples) => a[d] = Dof::prescribed_acceleration(samples, t1),
+            }
+        }
+        let mut mat = [[0.0; 3]; 3];
+        let mut rhs = [0.0; 3];
+        for d in 0..3 {
+            mat[d][d] = 1.0;
+        }
+        for &i in &free {
+            rhs[i] = f_hat[i] + m * g[i];
+            for j in 0..3 {
+                if free.contains(&j) {
+                    mat[i][j] = m_add[i][j] + if i == j { m } else { 0.0 };
+                } else {
+                    rhs[i] -= m_add[i][j] * a[j];
+                }
+            }
+        }
+        let af = solve3(&mat, rhs);
+        for &i in &free {
+            a[i] = af[i];
+        }
+        a
+    }
+
+    /// [`RigidBody::advance`] with the loads `pressures_end - s a` where `s` is the liquid's
+    /// added-mass operator (see [`RigidBody::added_mass_matrix`]) and `a` the end-of-step
+    /// nodal accelerations: the translational added mass is taken into the step implicitly
+    /// (the stored end-of-step force is the true one); rotation sees the operator's moment of
+    /// the translational acceleration.
+    pub fn advance_with_added_mass(
+        &mut self,
+        dt: f64,
+        pressures_end: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<(), RigidError> {
+        let (f_hat, m_hat) = self.surface_load(pressures_end)?;
         let s0 = self.state.clone();
         let m = self.spec.mass_kg;
         let g = self.spec.gravity_m_s2;
         let t1 = s0.time_s + dt;
+        let (f1, m1, a1) = match added_mass {
+            None => (f_hat, m_hat, add(scale(f_hat, 1.0 / m), g)),
+            Some(s) => {
+                let m_add = self.added_mass_matrix(s)?;
+                let a1 = self.accelerations_with_added_mass(f_hat, &m_add, t1);
+                let (_, m_a) = self.surface_load(&self.operator_pressures(s, a1))?;
+                let f1 = sub(f_hat, mat_vec(&m_add, a1));
+                (f1, sub(m_hat, m_a), add(scale(f1, 1.0 / m), g))
+            }
+        };
         // translation: trapezoidal rule
         let a0 = add(scale(s0.force_n, 1.0 / m), g);
-        let a1 = add(scale(f1, 1.0 / m), g);
         let mut v1 = add(s0.velocity_m_s, scale(add(a0, a1), 0.5 * dt));
         for d in 0..3 {
             match &self.spec.dofs[d] {
@@ -513,10 +610,48 @@ impl RigidBody {
 
     /// Sets the loads at the current time (before the first step).
     pub fn set_initial_load(&mut self, pressures: &[f64]) -> Result<(), RigidError> {
-        let (f, m) = self.surface_load(pressures)?;
+        self.set_initial_load_with_added_mass(pressures, None)
+    }
+
+    /// [`RigidBody::set_initial_load`] with the loads `pressures - s a`: the initial
+    /// translational acceleration is consistent with the added mass.
+    pub fn set_initial_load_with_added_mass(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<(), RigidError> {
+        let (mut f, mut m) = self.surface_load(pressures)?;
+        if let Some(s) = added_mass {
+            let m_add = self.added_mass_matrix(s)?;
+            let a0 = self.accelerations_with_added_mass(f, &m_add, self.state.time_s);
+            let (_, m_a) = self.surface_load(&self.operator_pressures(s, a0))?;
+            f = sub(f, mat_vec(&m_add, a0));
+            m = sub(m, m_a);
+        }
         self.state.force_n = f;
         self.state.moment_n_m = m;
         Ok(())
+    }
+
+    /// The pressures `s a` of a uniform translational acceleration `a` of every wetted node.
+    fn operator_pressures(&self, s: &[f64], a: V3) -> Vec<f64> {
+        let n = self.spec.surface.node_count();
+        let (dim, comps): (usize, Vec<(usize, f64)>) = match self.spec.surface {
+            RigidSurface::Axisymmetric { .. } => (2, vec![(1, a[2])]),
+            RigidSurface::Mesh { .. } => (3, vec![(0, a[0]), (1, a[1]), (2, a[2])]),
+        };
+        (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        comps
+                            .iter()
+                            .map(|&(c, ac)| s[i * n * dim + j * dim + c] * ac)
+                            .sum::<f64>()
+                    })
+                    .sum()
+            })
+            .collect()
     }
 
     pub fn checkpoint(&mut self) {

@@ -8,14 +8,15 @@
 //! - [`FeServer`] wraps a [`TransientSolver`]: the wetted surface is the model's wetted edge
 //!   chain; replies carry the Newmark end-of-step kinematics of the wetted nodes.
 //!
-//! Both announce `accelerations` and `checkpoint`, accept pressures only (no `tractions`),
-//! apply the initial loads ([`protocol::StepFlags::INITIAL_LOADS`]) and refuse a step whose
+//! Both announce `accelerations` and `checkpoint` ([`RigidServer`] also `added-mass`: it
+//! takes the liquid's added-mass operator into its translational solve), accept pressures
+//! only (no `tractions`), apply the initial loads ([`protocol::StepFlags::INITIAL_LOADS`]) and refuse a step whose
 //! start time is not the structure's current time (a missing restore, or a skipped step).
 //! Everything is SI; see `docs/STRUCTURE.md`.
 
 use protocol::{
     GeometryKind, Kinematics, LoadKind, SolverError, StepInput, StructureSolver as Protocol,
-    WettedSurface as ProtocolSurface, CAP_CHECKPOINT,
+    WettedSurface as ProtocolSurface, CAP_ADDED_MASS, CAP_CHECKPOINT,
 };
 
 use crate::dynamics::{StepState, TransientSolver};
@@ -120,7 +121,7 @@ impl Protocol for RigidServer {
     }
 
     fn capabilities(&self) -> Vec<String> {
-        vec![CAP_CHECKPOINT.to_string()]
+        vec![CAP_CHECKPOINT.to_string(), CAP_ADDED_MASS.to_string()]
     }
 
     fn advance(
@@ -130,7 +131,8 @@ impl Protocol for RigidServer {
     ) -> Result<(), SolverError> {
         let p = pressures(input)?;
         check_time(input, self.body.state.time_s)?;
-        self.body.advance(input.dt, p)?;
+        self.body
+            .advance_with_added_mass(input.dt, p, input.added_mass)?;
         self.write(out);
         Ok(())
     }
@@ -141,7 +143,8 @@ impl Protocol for RigidServer {
         out: &mut Kinematics<'_>,
     ) -> Result<(), SolverError> {
         let p = pressures(input)?;
-        self.body.set_initial_load(p)?;
+        self.body
+            .set_initial_load_with_added_mass(p, input.added_mass)?;
         self.body.state.time_s = input.time;
         self.write(out);
         Ok(())

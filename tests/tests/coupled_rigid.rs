@@ -1,6 +1,7 @@
 //! Issue 3 (fluid side), acceptance 2 and 3, with the rigid body of `struct_fe::rigid` linked
 //! in this process: a sphere released from rest in still liquid, a neutrally buoyant body, and
-//! the added-mass stability of explicit and implicit coupling for light spheres.
+//! the added-mass stability of explicit and implicit coupling for light spheres, and the
+//! added-mass-aware coupling (the fluid's added-mass operator in the structure's solve).
 
 use fluid_bem::bem::Wall;
 use fluid_bem::coupling::{
@@ -34,9 +35,13 @@ impl RigidLink {
 }
 
 impl StructureLink for RigidLink {
-    fn initialize(&mut self, pressures: &[f64]) -> Result<InterfaceState, String> {
+    fn initialize(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
         self.body
-            .set_initial_load(pressures)
+            .set_initial_load_with_added_mass(pressures, added_mass)
             .map_err(|e| e.to_string())?;
         Ok(self.state())
     }
@@ -47,6 +52,7 @@ impl StructureLink for RigidLink {
         dt: f64,
         iteration: u32,
         pressures: &[f64],
+        added_mass: Option<&[f64]>,
     ) -> Result<InterfaceState, String> {
         if iteration == 0 {
             self.body.checkpoint();
@@ -54,9 +60,12 @@ impl StructureLink for RigidLink {
             self.body.restore();
         }
         self.body
-            .advance(dt, pressures)
+            .advance_with_added_mass(dt, pressures, added_mass)
             .map_err(|e| e.to_string())?;
         Ok(self.state())
+    }
+    fn accepts_added_mass(&self) -> bool {
+        true
     }
     fn accept(&mut self, _step: u64) -> Result<(), String> {
         Ok(())
@@ -69,6 +78,12 @@ impl StructureLink for RigidLink {
 /// A free sphere of radius 1 at the origin with density ratio `density` to the liquid; the
 /// bubble is a small one in equilibrium 200 radii away.
 fn setup(density: f64) -> (Simulation, Vec<CoupledBody>) {
+    setup_with(density, false)
+}
+
+/// [`setup`]; with `added_mass` the initial acceleration comes from the initial loads with the
+/// liquid's added-mass operator (no coupling iteration needed to make it consistent).
+fn setup_with(density: f64, added_mass: bool) -> (Simulation, Vec<CoupledBody>) {
     let geometry = BodyGeometry::sphere(0.0, 1.0, 32);
     let rest = InterfaceState {
         displacement: vec![0.0; 2 * geometry.len()],
@@ -136,7 +151,8 @@ fn setup(density: f64) -> (Simulation, Vec<CoupledBody>) {
         surface,
     };
     let mut body = RigidBody::new(spec).unwrap();
-    body.set_initial_load(&sim.pressures().unwrap().bodies[0])
+    let operator = added_mass.then(|| sim.added_mass_operator(0).unwrap());
+    body.set_initial_load_with_added_mass(&sim.pressures().unwrap().bodies[0], operator.as_deref())
         .unwrap();
     let link = RigidLink { body };
     let a0 = link.state().acceleration;
@@ -224,5 +240,104 @@ fn explicit_coupling_diverges_and_iqn_ils_converges_for_light_spheres() {
         println!("density {density}: IQN-ILS {:.2} iterations per window (max {}), a = {a:.4e} ({expected:.4e})", stats.mean_iterations(), stats.max_iterations);
         assert!(stats.mean_iterations() < 6.0);
         assert!((a / expected - 1.0).abs() < 0.01);
+    }
+}
+
+/// The fluid's added-mass operator, integrated by the rigid body's own load rule, is the
+/// classical added mass of a sphere in unbounded liquid, rho V / 2 = (2 pi / 3) a^3 (the far
+/// bubble, 200 radii away, changes it by about (a / d)^3).
+#[test]
+fn added_mass_operator_of_a_sphere_is_half_the_displaced_mass() {
+    let (sim, bodies) = setup(1.0);
+    let _ = bodies;
+    let op = sim.added_mass_operator(0).unwrap();
+    let geometry = BodyGeometry::sphere(0.0, 1.0, 32);
+    let surface = RigidSurface::Axisymmetric {
+        nodes: geometry
+            .r
+            .iter()
+            .zip(&geometry.z)
+            .map(|(r, z)| [*r, *z])
+            .collect(),
+    };
+    let volume = surface.volume();
+    let body = RigidBody::new(RigidBodySpec {
+        mass_kg: 1.0,
+        centre_of_mass_m: [0.0; 3],
+        inertia_kg_m2: [[0.4, 0.0, 0.0], [0.0, 0.4, 0.0], [0.0, 0.0, 0.4]],
+        gravity_m_s2: [0.0; 3],
+        dofs: std::array::from_fn(|d| if d == 2 { Dof::Free } else { Dof::Fixed }),
+        surface,
+    })
+    .unwrap();
+    let m_add = body.added_mass_matrix(&op).unwrap();
+    let exact = 2.0 * std::f64::consts::PI / 3.0;
+    println!(
+        "added mass {:.6} (rho V / 2 = {exact:.6}, faceted volume / 2 = {:.6}); the fluid's own added_mass_z {:.6}",
+        m_add[2][2],
+        0.5 * volume,
+        sim.added_mass_z().unwrap()[0]
+    );
+    assert!((m_add[2][2] / exact - 1.0).abs() < 0.01);
+    // agrees with the fluid's own force integration of the same solve
+    let own = sim.added_mass_z().unwrap()[0];
+    assert!((m_add[2][2] / own - 1.0).abs() < 0.01);
+    // only the axial translation exists in axisymmetry
+    assert_eq!(m_add[0][0], 0.0);
+    assert_eq!(m_add[1][2], 0.0);
+}
+
+/// Added-mass-aware coupling at added-mass ratios 1 and 5: with one exchange per window
+/// (explicit) it is stable where plain explicit coupling diverges, and implicit iterations
+/// with the operator converge in two exchanges (the second confirms the first); the
+/// acceleration is the analytic one, and with the operator it is right from t = 0.
+#[test]
+fn added_mass_coupling_is_stable_for_light_spheres() {
+    for density in [0.5, 0.1] {
+        let expected = (1.0 - density) * GRAVITY / (density + 0.5);
+        let (mut sim, mut bodies) = setup_with(density, true);
+        let a0 = bodies[0].state.acceleration.as_ref().unwrap()[1];
+        println!("density {density}: a(0) = {a0:.5e} with the operator ({expected:.5e})");
+        assert!((a0 / expected - 1.0).abs() < 0.01);
+        for (label, scheme) in [
+            ("explicit", Scheme::Explicit),
+            (
+                "implicit",
+                Scheme::Implicit(Acceleration::Constant { omega: 1.0 }),
+            ),
+        ] {
+            let (mut s2, mut b2) = setup_with(density, true);
+            let opts = CouplingOptions {
+                scheme,
+                added_mass: true,
+                ..Default::default()
+            };
+            let mut stats = CouplingStats::default();
+            for _ in 0..60 {
+                coupled_step(&mut s2, &mut b2, &opts, &mut stats).unwrap();
+            }
+            let a = b2[0].state.acceleration.as_ref().unwrap()[1];
+            let v = b2[0].state.velocity[1];
+            println!(
+                "density {density}: added-mass {label}: {:.2} exchanges per window (max {}), a = {a:.5e} ({expected:.5e}), v = {v:.5e} ({:.5e}) at t = {:.3}",
+                stats.mean_iterations(),
+                stats.max_iterations,
+                expected * s2.time(),
+                s2.time()
+            );
+            assert!(
+                (a / expected - 1.0).abs() < 0.01,
+                "{label}: {a} vs {expected}"
+            );
+            assert!((v / (expected * s2.time()) - 1.0).abs() < 0.01);
+            if label == "implicit" {
+                assert!(
+                    stats.mean_iterations() <= 2.5,
+                    "{label}: {:.2}",
+                    stats.mean_iterations()
+                );
+            }
+        }
+        let _ = (&mut sim, &mut bodies);
     }
 }

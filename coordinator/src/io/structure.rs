@@ -121,8 +121,26 @@ impl<T: ClientTransport> ProtocolLink<T> {
         iteration: u32,
         flags: StepFlags,
         pressures: &[f64],
+        added_mass: Option<&[f64]>,
     ) -> Result<InterfaceState, String> {
         let s = self.scales;
+        let n = pressures.len();
+        let flags = match added_mass {
+            Some(op) => {
+                // the operator follows the loads: n rows by 2 n columns, Pa per m/s^2
+                // (nondimensional rho R_max: P_o T^2 / R_max = rho R_max)
+                let scale = s.pressure_pa * s.time_s * s.time_s / s.length_m;
+                self.loads.resize(n + op.len(), 0.0);
+                for (l, v) in self.loads[n..].iter_mut().zip(op) {
+                    *l = v * scale;
+                }
+                flags | StepFlags::ADDED_MASS
+            }
+            None => {
+                self.loads.truncate(n);
+                flags
+            }
+        };
         for (l, p) in self.loads.iter_mut().zip(pressures) {
             *l = p * s.pressure_pa;
         }
@@ -185,9 +203,21 @@ impl<T: ClientTransport> ProtocolLink<T> {
 }
 
 impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
-    fn initialize(&mut self, pressures: &[f64]) -> Result<InterfaceState, String> {
+    fn initialize(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
         // dt must be positive on the wire; it is ignored with INITIAL_LOADS
-        self.exchange(0, 0.0, 1.0, 0, StepFlags::INITIAL_LOADS, pressures)
+        self.exchange(
+            0,
+            0.0,
+            1.0,
+            0,
+            StepFlags::INITIAL_LOADS,
+            pressures,
+            added_mass,
+        )
     }
 
     fn advance(
@@ -197,6 +227,7 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
         dt: f64,
         iteration: u32,
         pressures: &[f64],
+        added_mass: Option<&[f64]>,
     ) -> Result<InterfaceState, String> {
         let mut flags = if iteration == 0 {
             StepFlags::WRITE_CHECKPOINT
@@ -207,7 +238,11 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
             flags = StepFlags(flags.0 | StepFlags::CONVERGED.0);
         }
         self.converged_pending = false;
-        self.exchange(step, t, dt, iteration, flags, pressures)
+        self.exchange(step, t, dt, iteration, flags, pressures, added_mass)
+    }
+
+    fn accepts_added_mass(&self) -> bool {
+        self.client.as_ref().is_some_and(|c| c.accepts_added_mass())
     }
 
     fn accept(&mut self, _step: u64) -> Result<(), String> {

@@ -92,7 +92,18 @@ pub fn run_coupled_to_dir(
                     .pressures()
                     .map(|p| p.bodies[spec.body].clone())
                     .unwrap_or_default();
-                match link.initialize(&p0) {
+                let operator = if coupling.added_mass && link.accepts_added_mass() {
+                    match sim.added_mass_operator(spec.body) {
+                        Ok(op) => Some(op),
+                        Err(e) => {
+                            failure = Some(RunError::Simulation(e));
+                            break;
+                        }
+                    }
+                } else {
+                    None
+                };
+                match link.initialize(&p0, operator.as_deref()) {
                     Ok(state0) => coupled.push(CoupledBody::new(
                         spec.body,
                         spec.nodes_m.len(),
