@@ -17,17 +17,24 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
-/// `struct-fe` is found next to `bubblefsi`; build it when this crate's tests run alone.
+/// `struct-fe` is found next to `bubblefsi`: build it (once per test process) so that a run of
+/// this crate's tests alone never uses a stale one.
 fn ensure_struct_fe() {
-    let bin = PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi"));
-    if !bin.with_file_name("struct-fe").exists() {
+    static BUILD: std::sync::Once = std::sync::Once::new();
+    BUILD.call_once(|| {
+        let bin = PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi"));
+        let release = bin.parent().is_some_and(|d| d.ends_with("release"));
+        let mut args = vec!["build", "-p", "struct-fe"];
+        if release {
+            args.push("--release");
+        }
         let status = Command::new(env!("CARGO"))
-            .args(["build", "-p", "struct-fe"])
+            .args(&args)
             .current_dir(root())
             .status()
             .unwrap();
         assert!(status.success());
-    }
+    });
 }
 
 /// `bubblefsi run CASE --quiet ARGS --out OUT`, run from `cwd`.
@@ -124,6 +131,24 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("process/summary.json")).unwrap())
             .unwrap();
     assert!(summary["run"]["coupling_iterations"].as_f64().unwrap() >= 1.0);
+    // issue 5, acceptance 5: the wall time split between fluid, structure and exchange
+    let run = &summary["run"];
+    let get = |k: &str| {
+        run[k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("run.{k} in summary.json"))
+    };
+    let (wall, fluid, structure, exchange, round_trip) = (
+        get("wall_s"),
+        get("fluid_s"),
+        get("structure_s"),
+        get("exchange_s"),
+        get("structure_round_trip_s"),
+    );
+    println!("wall {wall:.3} s: fluid {fluid:.3}, structure {structure:.4}, exchange {exchange:.4} (round trips {round_trip:.4})");
+    assert!(structure > 0.0 && exchange > 0.0 && fluid > 0.0);
+    assert!((structure + exchange - round_trip).abs() <= 1e-9 * round_trip.max(1.0));
+    assert!((fluid + round_trip - wall).abs() <= 1e-9 * wall);
     assert!(
         std::fs::read_to_string(dir.join("process/structure-sphere.toml"))
             .unwrap()

@@ -80,6 +80,11 @@ pub trait StructureLink {
     fn round_trip_seconds(&self) -> f64 {
         0.0
     }
+    /// Wall time of the structure's own solves so far, as it reports them, s (None if it
+    /// does not report them).
+    fn solve_seconds(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Interface acceleration of the implicit iterations.

@@ -84,6 +84,17 @@ pub struct RunOut {
     /// Wall time the fluid waited for its structures (their solves and the exchange), s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub structure_round_trip_s: Option<f64>,
+    /// Wall time in the fluid (the BEM, the time stepping, the outputs): the run's wall time
+    /// less the round trips, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fluid_s: Option<f64>,
+    /// Wall time of the structures' own solves, as they report it, s (absent when a structure
+    /// does not report its solve time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure_s: Option<f64>,
+    /// Wall time of the exchange itself: the round trips less the structures' solves, s.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub exchange_s: Option<f64>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -193,6 +204,9 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
             coupling_iterations: None,
             max_coupling_iterations: None,
             structure_round_trip_s: None,
+            fluid_s: None,
+            structure_s: None,
+            exchange_s: None,
         },
         charge: f.charge.map(|c| ChargeOut {
             explosive: c.explosive.clone(),

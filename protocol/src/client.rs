@@ -54,6 +54,9 @@ pub struct StepReply {
     pub velocities: Vec<f64>,
     /// Accelerations, m/s^2, if the structure provides them.
     pub accelerations: Option<Vec<f64>>,
+    /// The structure's own wall time for the request (its solve), s, if it reports it
+    /// ([`wire::FIELD_SOLVE_TIME`]).
+    pub solve_seconds: Option<f64>,
 }
 
 /// A step reply borrowed from the transport (shared memory for iceoryx2), valid inside the
@@ -70,6 +73,8 @@ pub struct ReplyView<'a> {
     pub velocities: &'a [f64],
     /// Accelerations, m/s^2, if the structure provides them.
     pub accelerations: Option<&'a [f64]>,
+    /// The structure's own wall time for the request, s, if it reports it.
+    pub solve_seconds: Option<f64>,
 }
 
 /// The fluid's end of a coupling session over any [`ClientTransport`].
@@ -266,7 +271,11 @@ impl<T: ClientTransport> Client<T> {
             .exchange(&header, req.loads, &mut |rh, payload| {
                 check_reply(rh, payload, &header, block, peer)?;
                 let has_acc = rh.fields & wire::FIELD_ACCELERATIONS != 0;
+                let nfields = if has_acc { 3 } else { 2 };
+                let solve_seconds =
+                    (rh.fields & wire::FIELD_SOLVE_TIME != 0).then(|| payload[nfields * block]);
                 let view = ReplyView {
+                    solve_seconds,
                     step: rh.step,
                     iteration: rh.iteration,
                     displacements: &payload[..block],
@@ -296,6 +305,7 @@ impl<T: ClientTransport> Client<T> {
                 Some(a) => copy_into(reply.accelerations.get_or_insert_with(Vec::new), a),
                 None => reply.accelerations = None,
             }
+            reply.solve_seconds = v.solve_seconds;
         })
     }
 
@@ -423,7 +433,8 @@ fn check_reply(
         s => return bad(format!("status {s} to a step request")),
     }
     let need = wire::FIELD_DISPLACEMENTS | wire::FIELD_VELOCITIES;
-    if rh.fields & need != need || rh.fields & !(need | wire::FIELD_ACCELERATIONS) != 0 {
+    let known = need | wire::FIELD_ACCELERATIONS | wire::FIELD_SOLVE_TIME;
+    if rh.fields & need != need || rh.fields & !known != 0 {
         return bad(format!("fields {:#x}", rh.fields));
     }
     let nfields = if rh.fields & wire::FIELD_ACCELERATIONS != 0 {
@@ -431,10 +442,16 @@ fn check_reply(
     } else {
         2
     };
-    if payload.len() != nfields * block {
+    let timing = usize::from(rh.fields & wire::FIELD_SOLVE_TIME != 0);
+    if payload.len() != nfields * block + timing {
         return bad(format!(
-            "{} values for {nfields} fields of {block} values",
-            payload.len()
+            "{} values for {nfields} fields of {block} values{}",
+            payload.len(),
+            if timing == 1 {
+                " and the solve time"
+            } else {
+                ""
+            }
         ));
     }
     Ok(())

@@ -410,8 +410,11 @@ impl<S: StructureSolver> ServerCore<S> {
                 wire::FIELD_ACCELERATIONS
             } else {
                 0
-            };
-        rh.len = (nfields * block) as u64;
+            }
+            | wire::FIELD_SOLVE_TIME;
+        // the kinematic fields, then the solve time
+        let values = nfields * block + 1;
+        rh.len = values as u64;
         let nc = n * h.components as usize;
         let (loads, added_mass) = if flags.contains(StepFlags::ADDED_MASS) {
             let (l, s) = loads.split_at(nc);
@@ -433,8 +436,10 @@ impl<S: StructureSolver> ServerCore<S> {
         let mut failure: Option<SolverError> = None;
         let solver = &mut self.solver;
         let accelerations = self.accelerations;
-        let sent = out.reply(&rh, nfields * block, &mut |buf| {
-            let (disp, rest) = buf.split_at_mut(block);
+        let sent = out.reply(&rh, values, &mut |buf| {
+            let started = std::time::Instant::now();
+            let (fields, solve_time) = buf.split_at_mut(nfields * block);
+            let (disp, rest) = fields.split_at_mut(block);
             let (vel, acc) = rest.split_at_mut(block);
             let mut k = Kinematics {
                 displacements: disp,
@@ -446,6 +451,7 @@ impl<S: StructureSolver> ServerCore<S> {
             } else {
                 solver.advance(&input, &mut k)
             };
+            solve_time[0] = started.elapsed().as_secs_f64();
             match result {
                 Ok(()) => true,
                 Err(e) => {

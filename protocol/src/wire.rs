@@ -125,7 +125,8 @@ pub struct StepReplyHeader {
     pub step: u64,
     /// The iteration of the request answered.
     pub iteration: u32,
-    /// Bits [`FIELD_DISPLACEMENTS`], [`FIELD_VELOCITIES`], [`FIELD_ACCELERATIONS`].
+    /// Bits [`FIELD_DISPLACEMENTS`], [`FIELD_VELOCITIES`], [`FIELD_ACCELERATIONS`],
+    /// [`FIELD_SOLVE_TIME`].
     pub fields: u32,
     /// Values per node of each field (the geometry's dimension).
     pub components: u32,
@@ -150,6 +151,10 @@ pub const FIELD_DISPLACEMENTS: u32 = 1;
 pub const FIELD_VELOCITIES: u32 = 2;
 /// Reply field bit: accelerations (set when the structure has them).
 pub const FIELD_ACCELERATIONS: u32 = 4;
+/// Reply field bit: one value after the kinematic fields, the structure's own wall time for
+/// this request (its solve, without the transport), s. Optional: a structure that does not
+/// set it is fine; the fluid then cannot split a round trip into solve and exchange.
+pub const FIELD_SOLVE_TIME: u32 = 8;
 
 /// What the load values of a step request are.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

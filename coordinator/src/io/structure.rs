@@ -83,6 +83,8 @@ pub struct ProtocolLink<T: ClientTransport> {
     converged_pending: bool,
     child: Option<Child>,
     round_trip_s: f64,
+    /// The structure's own solve time as it reports it (None once a reply lacks it).
+    solve_s: Option<f64>,
 }
 
 impl<T: ClientTransport> ProtocolLink<T> {
@@ -110,6 +112,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
             converged_pending: false,
             child,
             round_trip_s: 0.0,
+            solve_s: Some(0.0),
         })
     }
 
@@ -163,6 +166,10 @@ impl<T: ClientTransport> ProtocolLink<T> {
             .map_err(|e| e.to_string());
         self.round_trip_s += start.elapsed().as_secs_f64();
         result?;
+        self.solve_s = match (self.solve_s, self.reply.solve_seconds) {
+            (Some(total), Some(s)) => Some(total + s),
+            _ => None,
+        };
         let (l, v, a) = (
             s.length_m,
             s.velocity_m_s(),
@@ -256,6 +263,10 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
 
     fn round_trip_seconds(&self) -> f64 {
         self.round_trip_s
+    }
+
+    fn solve_seconds(&self) -> Option<f64> {
+        self.solve_s
     }
 }
 

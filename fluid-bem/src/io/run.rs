@@ -83,6 +83,7 @@ pub fn run_coupled_to_dir(
     };
     let mut stats = CouplingStats::default();
     let mut round_trip_s = 0.0;
+    let mut solve_s = Some(0.0);
     let (outcome, tracker, sim) = match Simulation::new(scene) {
         Ok(mut sim) => {
             let mut coupled = Vec::new();
@@ -130,6 +131,10 @@ pub fn run_coupled_to_dir(
                 }
             };
             round_trip_s = coupled.iter().map(|c| c.link.round_trip_seconds()).sum();
+            solve_s = coupled
+                .iter()
+                .map(|c| c.link.solve_seconds())
+                .sum::<Option<f64>>();
             (outcome, tracker, Some(sim))
         }
         Err(e) => (Err(RunError::Simulation(e)), Tracker::default(), None),
@@ -148,6 +153,9 @@ pub fn run_coupled_to_dir(
         summary.run.coupling_iterations = Some(stats.mean_iterations());
         summary.run.max_coupling_iterations = Some(stats.max_iterations);
         summary.run.structure_round_trip_s = Some(round_trip_s);
+        summary.run.fluid_s = Some(facts.wall_s - round_trip_s);
+        summary.run.structure_s = solve_s;
+        summary.run.exchange_s = solve_s.map(|s| (round_trip_s - s).max(0.0));
     }
     if let Err(e) = &finish {
         summary.status = "failed".into();
