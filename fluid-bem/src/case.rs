@@ -125,9 +125,40 @@ pub struct BodyInput {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct StructureInput {
-    /// "rigid": a rigid body translating along the axis (the only free DOF in axisymmetry).
+    /// "rigid": a rigid body translating along the axis (the only free DOF in axisymmetry);
+    /// "fe": a hollow elastic sphere (finite elements) whose outer surface is the body.
     pub kind: String,
-    pub mass_kg: f64,
+    /// Rigid: the body's mass. FE: the shell's total mass (or `density_kg_m3`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<f64>,
+    /// FE: wall thickness (the outer radius is the body's radius).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness_m: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub youngs_modulus_pa: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub poisson_ratio: Option<f64>,
+    /// FE: shell density (or `mass_kg`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub density_kg_m3: Option<f64>,
+    /// FE: pressure inside the sphere (default: the liquid's ambient pressure at its centre).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub internal_pressure_pa: Option<f64>,
+    /// FE: elements through the thickness (default 1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub thickness_elements: Option<usize>,
+    /// FE: "incompatible-modes" (default), "b-bar" or "plain".
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formulation: Option<String>,
+    /// FE: "average-acceleration" (default), `{ hht_alpha = A }` or
+    /// `{ generalized_alpha_rho_inf = R }`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scheme: Option<toml::Value>,
+    /// FE: Rayleigh damping `C = alpha M + beta K` (default 0, 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rayleigh_alpha_per_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rayleigh_beta_s: Option<f64>,
 }
 
 /// Coupling of the fluid with the structures.
@@ -316,7 +347,48 @@ pub struct StructureSpec {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum StructureKind {
-    Rigid { mass_kg: f64 },
+    Rigid {
+        mass_kg: f64,
+    },
+    /// A hollow elastic sphere on the axis whose outer surface is the body's sphere (outer
+    /// radius `radius_m`, centre `StructureSpec::centre_z_m`), free (no supports), meshed with
+    /// the body's `segments` elements along the meridian so that its outer nodes are the body's
+    /// nodes.
+    FeSphere(FeSphere),
+}
+
+/// `[body.structure] kind = "fe"` on a sphere, SI, defaults filled in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FeSphere {
+    pub radius_m: f64,
+    pub thickness_m: f64,
+    pub youngs_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    pub shell: ShellMass,
+    pub internal_pressure_pa: f64,
+    pub circumferential_elements: usize,
+    pub thickness_elements: usize,
+    /// "incompatible-modes", "b-bar" or "plain".
+    pub formulation: String,
+    pub scheme: FeScheme,
+    pub rayleigh_alpha_per_s: f64,
+    pub rayleigh_beta_s: f64,
+}
+
+/// How the shell's mass is given.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum ShellMass {
+    DensityKgM3(f64),
+    /// Total mass; the density follows from the volume of the structure's mesh.
+    TotalKg(f64),
+}
+
+/// The structure's time integrator (struct-fe's `[fe] scheme`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FeScheme {
+    AverageAcceleration,
+    Hht { alpha: f64 },
+    GeneralizedAlpha { rho_inf: f64 },
 }
 
 /// A case-file problem, with the key it concerns.
@@ -767,20 +839,53 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         "motion = \"structure\" needs a [body.structure] table",
                     )
                 })?;
-                let kind = match st.kind.as_str() {
-                    "rigid" => StructureKind::Rigid {
-                        mass_kg: positive(&key("structure.mass_kg"), st.mass_kg)?,
-                    },
-                    other => {
-                        return Err(invalid(
-                            &key("structure.kind"),
-                            format!("unknown structure \"{other}\" (rigid)"),
-                        ))
-                    }
-                };
                 let centre_z_m = match bi.center_m.as_deref() {
                     Some(c) => on_axis(&key("center_m"), c)?,
                     None => 0.5 * (geometry.z[0] + geometry.z[geometry.len() - 1]) * length,
+                };
+                let kind = match st.kind.as_str() {
+                    "rigid" => {
+                        if let Some(k) = fe_only_keys(st).first() {
+                            return Err(invalid(
+                                &key(&format!("structure.{k}")),
+                                "only used with kind = \"fe\"",
+                            ));
+                        }
+                        let m = st
+                            .mass_kg
+                            .ok_or_else(|| invalid(&key("structure.mass_kg"), "missing"))?;
+                        StructureKind::Rigid {
+                            mass_kg: positive(&key("structure.mass_kg"), m)?,
+                        }
+                    }
+                    "fe" => {
+                        if bi.shape != "sphere" {
+                            return Err(invalid(
+                                &key("structure.kind"),
+                                format!(
+                                    "kind = \"fe\" is available for shape = \"sphere\" bodies only (got shape = \"{}\")",
+                                    bi.shape
+                                ),
+                            ));
+                        }
+                        let (_, radius_m) = centre_and_radius(bi, &key)?;
+                        // the liquid's ambient pressure at the centre, as the fluid defines
+                        // hydrostatics (P_o at the initial bubble centre)
+                        let ambient_at_centre = p0 + rho * g * (zc_m - centre_z_m);
+                        StructureKind::FeSphere(fe_sphere(
+                            st,
+                            &|k| key(&format!("structure.{k}")),
+                            radius_m,
+                            bi.segments.unwrap_or(48),
+                            ambient_at_centre,
+                        )?)
+                    }
+                    other => {
+                        return Err(invalid(
+                            &key("structure.kind"),
+                            format!("unknown structure \"{other}\" (rigid, fe)"),
+                        ))
+                    }
                 };
                 structures.push(StructureSpec {
                     body: i,
@@ -898,6 +1003,156 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         body_names: names,
         structures,
         coupling,
+    })
+}
+
+/// The keys of `[body.structure]` that only a finite-element structure uses (those present).
+fn fe_only_keys(st: &StructureInput) -> Vec<&'static str> {
+    [
+        ("thickness_m", st.thickness_m.is_some()),
+        ("youngs_modulus_pa", st.youngs_modulus_pa.is_some()),
+        ("poisson_ratio", st.poisson_ratio.is_some()),
+        ("density_kg_m3", st.density_kg_m3.is_some()),
+        ("internal_pressure_pa", st.internal_pressure_pa.is_some()),
+        ("thickness_elements", st.thickness_elements.is_some()),
+        ("formulation", st.formulation.is_some()),
+        ("scheme", st.scheme.is_some()),
+        ("rayleigh_alpha_per_s", st.rayleigh_alpha_per_s.is_some()),
+        ("rayleigh_beta_s", st.rayleigh_beta_s.is_some()),
+    ]
+    .into_iter()
+    .filter_map(|(k, present)| present.then_some(k))
+    .collect()
+}
+
+/// Validates `[body.structure] kind = "fe"` of a sphere of radius `radius_m` with `segments`
+/// meridian segments (`key` names a key of the table).
+fn fe_sphere(
+    st: &StructureInput,
+    key: &dyn Fn(&str) -> String,
+    radius_m: f64,
+    segments: usize,
+    ambient_at_centre_pa: f64,
+) -> Result<FeSphere, CaseError> {
+    let required = |k: &str, v: Option<f64>| v.ok_or_else(|| invalid(&key(k), "missing"));
+    let thickness_m = positive(
+        &key("thickness_m"),
+        required("thickness_m", st.thickness_m)?,
+    )?;
+    if thickness_m >= 0.5 * radius_m {
+        return Err(invalid(
+            &key("thickness_m"),
+            format!("must be below half the sphere's radius {radius_m} m (got {thickness_m} m)"),
+        ));
+    }
+    let youngs_modulus_pa = positive(
+        &key("youngs_modulus_pa"),
+        required("youngs_modulus_pa", st.youngs_modulus_pa)?,
+    )?;
+    let nu = required("poisson_ratio", st.poisson_ratio)?;
+    if !(nu > -1.0 && nu < 0.5) {
+        return Err(invalid(
+            &key("poisson_ratio"),
+            format!("must lie in (-1, 0.5) (got {nu})"),
+        ));
+    }
+    let shell = match (st.density_kg_m3, st.mass_kg) {
+        (Some(d), None) => ShellMass::DensityKgM3(positive(&key("density_kg_m3"), d)?),
+        (None, Some(m)) => ShellMass::TotalKg(positive(&key("mass_kg"), m)?),
+        (Some(_), Some(_)) => {
+            return Err(invalid(
+                &key("mass_kg"),
+                "give either density_kg_m3 or mass_kg (the shell's total mass), not both",
+            ))
+        }
+        (None, None) => {
+            return Err(invalid(
+                &key("density_kg_m3"),
+                "missing (or give mass_kg, the shell's total mass)",
+            ))
+        }
+    };
+    let internal_pressure_pa = match st.internal_pressure_pa {
+        Some(p) => non_negative(&key("internal_pressure_pa"), p)?,
+        None => ambient_at_centre_pa,
+    };
+    let thickness_elements = st.thickness_elements.unwrap_or(1);
+    if !(1..=64).contains(&thickness_elements) {
+        return Err(invalid(
+            &key("thickness_elements"),
+            format!("must lie between 1 and 64 (got {thickness_elements})"),
+        ));
+    }
+    let formulation = st
+        .formulation
+        .clone()
+        .unwrap_or_else(|| "incompatible-modes".into());
+    if !["incompatible-modes", "b-bar", "plain"].contains(&formulation.as_str()) {
+        return Err(invalid(
+            &key("formulation"),
+            format!("unknown \"{formulation}\" (incompatible-modes, b-bar, plain)"),
+        ));
+    }
+    let scheme = match &st.scheme {
+        None => FeScheme::AverageAcceleration,
+        Some(toml::Value::String(s)) if s == "average-acceleration" => {
+            FeScheme::AverageAcceleration
+        }
+        Some(toml::Value::Table(t)) if t.len() == 1 => {
+            let (name, v) = t.iter().next().expect("one entry");
+            let x = match v {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as f64,
+                _ => f64::NAN,
+            };
+            match name.as_str() {
+                "hht_alpha" if (-1.0 / 3.0..=0.0).contains(&x) => FeScheme::Hht { alpha: x },
+                "hht_alpha" => {
+                    return Err(invalid(
+                        &key("scheme.hht_alpha"),
+                        format!("must lie in [-1/3, 0] (got {v})"),
+                    ))
+                }
+                "generalized_alpha_rho_inf" if (0.0..=1.0).contains(&x) => {
+                    FeScheme::GeneralizedAlpha { rho_inf: x }
+                }
+                "generalized_alpha_rho_inf" => {
+                    return Err(invalid(
+                        &key("scheme.generalized_alpha_rho_inf"),
+                        format!("must lie in [0, 1] (got {v})"),
+                    ))
+                }
+                other => {
+                    return Err(invalid(
+                        &key("scheme"),
+                        format!("unknown key \"{other}\" (hht_alpha, generalized_alpha_rho_inf)"),
+                    ))
+                }
+            }
+        }
+        Some(other) => {
+            return Err(invalid(
+                &key("scheme"),
+                format!("expected \"average-acceleration\", {{ hht_alpha = A }} or {{ generalized_alpha_rho_inf = R }} (got {other})"),
+            ))
+        }
+    };
+    Ok(FeSphere {
+        radius_m,
+        thickness_m,
+        youngs_modulus_pa,
+        poisson_ratio: nu,
+        shell,
+        internal_pressure_pa,
+        circumferential_elements: segments,
+        thickness_elements,
+        formulation,
+        scheme,
+        rayleigh_alpha_per_s: non_negative(
+            &key("rayleigh_alpha_per_s"),
+            st.rayleigh_alpha_per_s.unwrap_or(0.0),
+        )?,
+        rayleigh_beta_s: non_negative(&key("rayleigh_beta_s"), st.rayleigh_beta_s.unwrap_or(0.0))?,
     })
 }
 
@@ -1028,5 +1283,189 @@ end_s = 0.02
         let wall = format!("{MINIMAL}\n[wall]\nkind = \"rigid-plane\"\n");
         let e = resolve_str(&wall).unwrap_err().to_string();
         assert!(e.contains("overlaps the wall"), "{e}");
+    }
+
+    /// The flexible sphere of cases/sphere-1.5-flexible.toml, in a minimal scene.
+    const FE_SPHERE: &str = r#"
+name = "fe"
+geometry = "axisymmetric"
+[liquid]
+density_kg_m3 = 1000.0
+ambient_pressure_pa = 923016.0
+vapour_pressure_pa = 0.0
+gravity_m_s2 = 9.81
+surface_tension_n_m = 0.0
+[bubble]
+center_m = [0.0, 0.0, 2.439647]
+initial_radius_m = 0.177
+initial_gas_pressure_pa = 6.83e6
+polytropic_index = 1.25
+[[body]]
+name = "sphere"
+shape = "sphere"
+center_m = [0.0, 0.0, 0.0]
+radius_m = 1.774289
+segments = 64
+motion = "structure"
+[body.structure]
+kind = "fe"
+thickness_m = 0.033268
+youngs_modulus_pa = 9.5070648e9
+poisson_ratio = 0.3
+mass_kg = 82251.0
+[time]
+end_s = 0.0365
+"#;
+
+    fn fe_error(from: &str, to: &str) -> String {
+        let text = FE_SPHERE.replace(from, to);
+        assert_ne!(text, FE_SPHERE, "{from} not in the case");
+        resolve_str(&text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn fe_sphere_resolves_with_its_defaults() {
+        let r = resolve_str(FE_SPHERE).unwrap();
+        assert_eq!(r.structures.len(), 1);
+        let s = &r.structures[0];
+        assert_eq!(s.nodes_m.len(), 65);
+        let StructureKind::FeSphere(fe) = &s.kind else {
+            panic!("{:?}", s.kind)
+        };
+        assert_eq!(fe.radius_m, 1.774289);
+        assert_eq!(fe.thickness_m, 0.033268);
+        assert_eq!(fe.shell, ShellMass::TotalKg(82251.0));
+        assert_eq!(fe.circumferential_elements, 64);
+        assert_eq!(fe.thickness_elements, 1);
+        assert_eq!(fe.formulation, "incompatible-modes");
+        assert_eq!(fe.scheme, FeScheme::AverageAcceleration);
+        assert_eq!((fe.rayleigh_alpha_per_s, fe.rayleigh_beta_s), (0.0, 0.0));
+        // the ambient pressure at the sphere's centre: P_o is at the bubble centre
+        let expected = 923016.0 + 1000.0 * 9.81 * 2.439647;
+        assert!(
+            (fe.internal_pressure_pa - expected).abs() < 1e-6,
+            "{}",
+            fe.internal_pressure_pa
+        );
+        assert_eq!(s.gravity_m_s2, 9.81);
+        // every optional key
+        let text = FE_SPHERE.replace(
+            "mass_kg = 82251.0",
+            "density_kg_m3 = 7850.0\ninternal_pressure_pa = 1e5\nthickness_elements = 2\nformulation = \"b-bar\"\nscheme = { generalized_alpha_rho_inf = 0.9 }\nrayleigh_alpha_per_s = 1.0\nrayleigh_beta_s = 1e-6",
+        );
+        let r = resolve_str(&text).unwrap();
+        let StructureKind::FeSphere(fe) = &r.structures[0].kind else {
+            panic!()
+        };
+        assert_eq!(fe.shell, ShellMass::DensityKgM3(7850.0));
+        assert_eq!(fe.internal_pressure_pa, 1e5);
+        assert_eq!(fe.thickness_elements, 2);
+        assert_eq!(fe.formulation, "b-bar");
+        assert_eq!(fe.scheme, FeScheme::GeneralizedAlpha { rho_inf: 0.9 });
+        assert_eq!((fe.rayleigh_alpha_per_s, fe.rayleigh_beta_s), (1.0, 1e-6));
+        let hht = FE_SPHERE.replace(
+            "mass_kg = 82251.0",
+            "mass_kg = 82251.0\nscheme = { hht_alpha = -0.1 }",
+        );
+        let r = resolve_str(&hht).unwrap();
+        let StructureKind::FeSphere(fe) = &r.structures[0].kind else {
+            panic!()
+        };
+        assert_eq!(fe.scheme, FeScheme::Hht { alpha: -0.1 });
+    }
+
+    #[test]
+    fn fe_sphere_errors_name_the_key() {
+        let key = "body[0].structure.";
+        for (from, to, want) in [
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\ndensity_kg_m3 = 7850.0",
+                "mass_kg",
+            ),
+            ("mass_kg = 82251.0", "", "density_kg_m3"),
+            ("mass_kg = 82251.0", "mass_kg = -1.0", "mass_kg"),
+            ("thickness_m = 0.033268", "", "thickness_m"),
+            ("thickness_m = 0.033268", "thickness_m = 1.0", "thickness_m"),
+            (
+                "poisson_ratio = 0.3",
+                "poisson_ratio = 0.5",
+                "poisson_ratio",
+            ),
+            (
+                "youngs_modulus_pa = 9.5070648e9",
+                "youngs_modulus_pa = 0.0",
+                "youngs_modulus_pa",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\ninternal_pressure_pa = -1.0",
+                "internal_pressure_pa",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\nthickness_elements = 0",
+                "thickness_elements",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\nformulation = \"q4\"",
+                "formulation",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\nscheme = \"central\"",
+                "scheme",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\nscheme = { hht_alpha = 0.5 }",
+                "scheme.hht_alpha",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\nscheme = { generalized_alpha_rho_inf = 2 }",
+                "scheme.generalized_alpha_rho_inf",
+            ),
+            (
+                "mass_kg = 82251.0",
+                "mass_kg = 82251.0\nrayleigh_beta_s = -1.0",
+                "rayleigh_beta_s",
+            ),
+            ("kind = \"fe\"", "kind = \"shell\"", "kind"),
+            // keys of the other kind
+            ("kind = \"fe\"", "kind = \"rigid\"", "thickness_m"),
+        ] {
+            let e = fe_error(from, to);
+            assert!(
+                e.starts_with(&format!("{key}{want}:")),
+                "{from} -> {to}: {e}"
+            );
+        }
+        // a disk cannot be an FE sphere
+        let disk = FE_SPHERE.replace("shape = \"sphere\"", "shape = \"disk\"\nthickness_m = 0.1");
+        let e = resolve_str(&disk).unwrap_err().to_string();
+        assert!(
+            e.starts_with("body[0].structure.kind:") && e.contains("sphere"),
+            "{e}"
+        );
+        // a rigid body still needs its mass
+        let rigid = "[body.structure]\nkind = \"rigid\"\n";
+        let text = format!(
+            "{}{rigid}[time]\nend_s = 0.0365\n",
+            &FE_SPHERE[..FE_SPHERE.find("[body.structure]").unwrap()]
+        );
+        let e = resolve_str(&text).unwrap_err().to_string();
+        assert!(e.starts_with("body[0].structure.mass_kg: missing"), "{e}");
+        // unknown keys stay errors, with their line
+        match parse(&FE_SPHERE.replace(
+            "poisson_ratio = 0.3",
+            "poisson_ratio = 0.3\ncircumferential_elements = 60",
+        )) {
+            Err(CaseError::Syntax { message, .. }) => {
+                assert!(message.contains("circumferential_elements"), "{message}")
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

@@ -92,6 +92,8 @@ pub struct FeTable {
     pub rigid_regions: Option<Vec<String>>,
     pub internal_pressure_pa: Option<f64>,
     pub internal_pressure_group: Option<String>,
+    /// Gravitational acceleration `[x, y, z]`, m/s^2, along the axis (default none).
+    pub gravity_m_s2: Option<[f64; 3]>,
 }
 
 /// `[fe.plate]`: the parameters of [`PlateMesh`].
@@ -668,6 +670,15 @@ fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
         }
     }
     spec.wetted_group = Some(wetted);
+    if let Some(g) = fe.gravity_m_s2 {
+        finite("fe.gravity_m_s2", &g)?;
+        if g[0] != 0.0 || g[1] != 0.0 {
+            return err(format!(
+                "fe.gravity_m_s2 = {g:?}: gravity must be along the axis (z) for an axisymmetric model"
+            ));
+        }
+        spec.gravity_z_m_s2 = g[2];
+    }
     match (fe.internal_pressure_pa, &fe.internal_pressure_group) {
         (None, Some(_)) => {
             return err("fe.internal_pressure_group is given without fe.internal_pressure_pa")
@@ -705,4 +716,42 @@ fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
             "setting up the transient run (initial wetted pressures 0 Pa until the fluid's initial loads): {e}"
         ))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SPHERE: &str = r#"
+kind = "fe"
+[fe]
+mesh = "sphere"
+gravity_m_s2 = [0.0, 0.0, -9.81]
+[fe.material]
+youngs_modulus_pa = 6.08e9
+poisson_ratio = 0.3
+density_kg_m3 = 1000.0
+[fe.sphere]
+inner_radius_m = 0.9
+outer_radius_m = 1.0
+circumferential_elements = 8
+thickness_elements = 1
+"#;
+
+    #[test]
+    fn fe_gravity_is_read_along_the_axis_and_refused_across_it() {
+        let Structure::Fe(s) = build(parse(SPHERE).unwrap(), Path::new(".")).unwrap() else {
+            panic!("an FE model")
+        };
+        let m = s.solver().model();
+        let phi = m.rigid_mode(&m.free_parts[0]);
+        let weight = crate::sparse::dot(&phi, &m.constant_force);
+        assert!((weight + 9.81 * m.free_parts[0].mass_kg).abs() < 1e-9 * weight.abs());
+        let bad = SPHERE.replace("[0.0, 0.0, -9.81]", "[1.0, 0.0, -9.81]");
+        let e = build(parse(&bad).unwrap(), Path::new("."))
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.starts_with("fe.gravity_m_s2"), "{e}");
+    }
 }

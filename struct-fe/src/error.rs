@@ -107,6 +107,9 @@ pub enum StructError {
     /// restore() without a checkpoint.
     #[error("restore() called without a prior checkpoint()")]
     NoCheckpoint,
+    /// A body force that is not a finite acceleration.
+    #[error("gravity: {0}")]
+    InvalidGravity(String),
 }
 
 /// Result alias of the crate.

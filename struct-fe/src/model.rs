@@ -69,6 +69,10 @@ pub struct ModelSpec {
     pub wetted_group: Option<String>,
     /// Constant pressure loads (part of the preload and of every step's load).
     pub constant_pressures: Vec<EdgePressure>,
+    /// Uniform gravitational acceleration along z, m/s^2 (negative: downwards; 0: none). Its
+    /// consistent body force `M g` (element by element, so fixed DOFs lose nothing) is part of
+    /// the preload and of every step's load, like the constant pressures.
+    pub gravity_z_m_s2: f64,
 }
 
 impl ModelSpec {
@@ -83,6 +87,7 @@ impl ModelSpec {
             rigid_regions: Vec::new(),
             wetted_group: None,
             constant_pressures: Vec::new(),
+            gravity_z_m_s2: 0.0,
         }
     }
 }
@@ -153,7 +158,7 @@ pub struct Model {
     pub wetted: WettedSurface,
     /// Nodal force (equation space) per unit wetted pressure: (equation, wetted node, N/Pa).
     pressure_to_force: Vec<(usize, usize, f64)>,
-    /// Force of the constant pressures (equation space).
+    /// Force of the constant pressures and of gravity (equation space).
     pub constant_force: Vec<f64>,
     recovery: Vec<(StressRecovery, Matrix4<f64>)>,
 }
@@ -187,7 +192,13 @@ impl Model {
             rigid_regions,
             wetted_group,
             constant_pressures,
+            gravity_z_m_s2,
         } = spec;
+        if !gravity_z_m_s2.is_finite() {
+            return Err(StructError::InvalidGravity(format!(
+                "{gravity_z_m_s2} m/s^2 is not a finite acceleration"
+            )));
+        }
         mesh.validate()?;
         for m in &materials {
             m.validate()?;
@@ -270,6 +281,8 @@ impl Model {
         let mut mv = Vec::new();
         let mut cv = Vec::new();
         let mut recovery = Vec::with_capacity(mesh.elements.len());
+        // consistent body force of gravity, M g element by element (only when there is gravity)
+        let mut weight: Vec<(usize, f64)> = Vec::new();
         for e in 0..mesh.elements.len() {
             let el = &mesh.elements[e];
             let mat = &materials[el.material];
@@ -281,6 +294,14 @@ impl Model {
             let eqs: Vec<Option<usize>> = (0..8)
                 .map(|k| dof_equation[2 * el.nodes[k / 2] + k % 2])
                 .collect();
+            if gravity_z_m_s2 != 0.0 {
+                for p in 0..8 {
+                    if let Some(ep) = eqs[p] {
+                        let f: f64 = (0..4).map(|b| me[(p, 2 * b + 1)]).sum();
+                        weight.push((ep, f * gravity_z_m_s2));
+                    }
+                }
+            }
             for p in 0..8 {
                 let Some(ep) = eqs[p] else { continue };
                 for q in 0..8 {
@@ -421,6 +442,9 @@ impl Model {
                 }
             }
             model.pressure_to_force = p2f;
+        }
+        for (q, f) in weight {
+            model.constant_force[q] += f;
         }
         for cp in &constant_pressures {
             let edges = orient(&cp.group, model.mesh.group_edges(&cp.group)?)?;
@@ -637,4 +661,86 @@ fn chain(mesh: &Mesh, edges: &[[usize; 2]]) -> WettedSurface {
         }
     }
     ws
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{InitialState, TimeScheme, TransientSolver};
+    use crate::mesh::SphereMesh;
+
+    fn sphere_spec(gravity: f64) -> ModelSpec {
+        let mesh = SphereMesh {
+            inner_radius_m: 0.9,
+            outer_radius_m: 1.0,
+            circumferential_elements: 12,
+            thickness_elements: 2,
+            centre_z_m: 0.5,
+        }
+        .generate()
+        .unwrap();
+        let mat = Material::isotropic("steel", 200e9, 0.3, 7850.0);
+        let mut spec = ModelSpec::new(mesh, vec![mat]);
+        spec.wetted_group = Some("outer".into());
+        spec.gravity_z_m_s2 = gravity;
+        spec
+    }
+
+    #[test]
+    fn gravity_is_the_weight_and_a_free_body_falls_at_g_without_deforming() {
+        let g = -9.81;
+        let model = Model::new(sphere_spec(g)).unwrap();
+        // the consistent body force sums to the weight, along z only
+        let mass: f64 = (0..model.mesh.elements.len())
+            .map(|e| 7850.0 * element::volume(&model.mesh.element_coordinates(e)))
+            .sum();
+        let phi = model.rigid_mode(&model.free_parts[0]);
+        let fz = dot(&phi, &model.constant_force);
+        assert!(
+            (fz - mass * g).abs() < 1e-10 * (mass * g).abs(),
+            "{fz} {}",
+            mass * g
+        );
+        assert!((model.free_parts[0].mass_kg - mass).abs() < 1e-10 * mass);
+        let radial: f64 = model
+            .expand(&model.constant_force)
+            .iter()
+            .map(|f| f[0].abs())
+            .sum();
+        assert!(radial < 1e-9 * fz.abs(), "radial body force {radial}");
+        // no gravity costs nothing: no body force at all
+        let none = Model::new(sphere_spec(0.0)).unwrap();
+        assert!(none.constant_force.iter().all(|&f| f == 0.0));
+        // released from rest, unloaded otherwise: every node accelerates at g and the free
+        // body falls as a whole (the effective matrix is SPD although K is singular)
+        let n_wet = model.wetted.nodes_rz_m.len();
+        let mut s = TransientSolver::new(
+            model,
+            TimeScheme::AverageAcceleration,
+            &vec![0.0; n_wet],
+            InitialState::Rest,
+        )
+        .unwrap();
+        let dt = 1e-3;
+        for _ in 0..10 {
+            s.advance_with_load(dt, s.model().load(&vec![0.0; n_wet]).unwrap())
+                .unwrap();
+        }
+        let t = 10.0 * dt;
+        let k = s.kinematics();
+        let nodal = s.nodal_displacements_m();
+        for (n, u) in nodal.iter().enumerate() {
+            assert!(u[0].abs() < 1e-12, "node {n}: u_r = {}", u[0]);
+            assert!(
+                (u[1] - 0.5 * g * t * t).abs() < 1e-9 * (0.5 * g * t * t).abs(),
+                "node {n}: u_z = {} m, expected {}",
+                u[1],
+                0.5 * g * t * t
+            );
+        }
+        for (q, &a) in k.a.iter().enumerate() {
+            let expected = if phi[q] == 1.0 { g } else { 0.0 };
+            assert!((a - expected).abs() < 1e-9, "equation {q}: a = {a}");
+        }
+    }
 }

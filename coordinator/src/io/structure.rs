@@ -3,7 +3,7 @@
 //! user's own program (`--structure-cmd`), all through `protocol::Client`, so that the three
 //! run the same messages. Converts between the fluid's nondimensional variables and SI.
 
-use fluid_bem::case::{Scales, StructureKind, StructureSpec};
+use fluid_bem::case::{FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec};
 use fluid_bem::coupling::{InterfaceState, StructureLink};
 use protocol::{
     Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
@@ -14,8 +14,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
-use struct_fe::rigid::{Dof, RigidBody, RigidBodySpec, RigidSurface};
-use struct_fe::server::RigidServer;
+use struct_fe::config::Structure;
+use struct_fe::rigid::RigidBody;
+use struct_fe::SphereMesh;
 
 /// Where structures run.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -28,34 +29,43 @@ pub enum StructureMode {
     Command(String),
 }
 
-/// The rigid body a structure spec describes (SI).
+/// The rigid body a structure spec describes (SI), built from its structure file.
 pub fn rigid_body(spec: &StructureSpec) -> Result<RigidBody, String> {
-    let StructureKind::Rigid { mass_kg } = spec.kind;
-    let a = spec.nodes_m.iter().map(|n| n[0]).fold(0.0, f64::max);
-    let i = 0.4 * mass_kg * a * a;
-    RigidBody::new(RigidBodySpec {
-        mass_kg,
-        centre_of_mass_m: [0.0, 0.0, spec.centre_z_m],
-        inertia_kg_m2: [[i, 0.0, 0.0], [0.0, i, 0.0], [0.0, 0.0, i]],
-        gravity_m_s2: [0.0, 0.0, -spec.gravity_m_s2],
-        dofs: [
-            Dof::Fixed,
-            Dof::Fixed,
-            Dof::Free,
-            Dof::Fixed,
-            Dof::Fixed,
-            Dof::Fixed,
-        ],
-        surface: RigidSurface::Axisymmetric {
-            nodes: spec.nodes_m.clone(),
-        },
-    })
-    .map_err(|e| e.to_string())
+    match in_process_structure(spec)? {
+        Structure::Rigid(server) => Ok(server.into_body()),
+        Structure::Fe(_) => Err(format!("body '{}' is not a rigid body", spec.name)),
+    }
 }
 
-/// The `struct-fe serve` file for a structure spec.
-pub fn structure_file(spec: &StructureSpec) -> String {
-    let StructureKind::Rigid { mass_kg } = spec.kind;
+/// The structure a spec describes, built in this process from the very text of its structure
+/// file (`structure_file`), so that `--structure in-process` and `--structure process` run
+/// the same structure, bit for bit.
+pub fn in_process_structure(spec: &StructureSpec) -> Result<Structure, String> {
+    let text = structure_file(spec)?;
+    let file = struct_fe::config::parse(&text)
+        .map_err(|e| format!("structure file of body '{}': {e}", spec.name))?;
+    struct_fe::config::build(file, Path::new("."))
+        .map_err(|e| format!("structure of body '{}': {e}", spec.name))
+}
+
+/// A number as TOML reads it back exactly (shortest round-trip form; never `-0`).
+fn num(x: f64) -> String {
+    if x == 0.0 {
+        "0.0".into()
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// The `struct-fe serve` file for a structure spec (`docs/STRUCTURE.md`).
+pub fn structure_file(spec: &StructureSpec) -> Result<String, String> {
+    match &spec.kind {
+        StructureKind::Rigid { mass_kg } => Ok(rigid_file(spec, *mass_kg)),
+        StructureKind::FeSphere(fe) => fe_sphere_file(spec, fe),
+    }
+}
+
+fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> String {
     let a = spec.nodes_m.iter().map(|n| n[0]).fold(0.0, f64::max);
     let i = 0.4 * mass_kg * a * a;
     let nodes: Vec<String> = spec
@@ -70,6 +80,133 @@ pub fn structure_file(spec: &StructureSpec) -> String {
         -spec.gravity_m_s2,
         nodes.join(", ")
     )
+}
+
+/// The hollow sphere of a `kind = "fe"` body: free (no supports), its outer surface the body's
+/// meridian (same polar angles, top pole to bottom pole), the interior pressurised, gravity
+/// on the shell's mass. A total mass becomes the density of the mesh's own volume, so that the
+/// model weighs exactly that mass.
+fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<String, String> {
+    let mesh = SphereMesh {
+        inner_radius_m: fe.radius_m - fe.thickness_m,
+        outer_radius_m: fe.radius_m,
+        circumferential_elements: fe.circumferential_elements,
+        thickness_elements: fe.thickness_elements,
+        centre_z_m: spec.centre_z_m,
+    };
+    let (density, origin) = match fe.shell {
+        ShellMass::DensityKgM3(d) => (d, String::new()),
+        ShellMass::TotalKg(m) => {
+            let grid = mesh
+                .generate()
+                .map_err(|e| format!("structure of body '{}': {e}", spec.name))?;
+            let volume: f64 = (0..grid.elements.len())
+                .map(|e| struct_fe::element::volume(&grid.element_coordinates(e)))
+                .sum();
+            (
+                m / volume,
+                format!(
+                    "   # total mass {} kg over the mesh volume {} m^3",
+                    num(m),
+                    num(volume)
+                ),
+            )
+        }
+    };
+    let scheme = match fe.scheme {
+        FeScheme::AverageAcceleration => "\"average-acceleration\"".to_string(),
+        FeScheme::Hht { alpha } => format!("{{ hht_alpha = {} }}", num(alpha)),
+        FeScheme::GeneralizedAlpha { rho_inf } => {
+            format!("{{ generalized_alpha_rho_inf = {} }}", num(rho_inf))
+        }
+    };
+    Ok(format!(
+        "# Written by bubblefsi for body \"{name}\" (a free hollow elastic sphere whose outer surface is the body).
+kind = \"fe\"
+[fe]
+mesh = \"sphere\"
+formulation = \"{formulation}\"
+scheme = {scheme}
+internal_pressure_pa = {pi}
+gravity_m_s2 = [0.0, 0.0, {g}]
+[fe.material]
+youngs_modulus_pa = {e}
+poisson_ratio = {nu}
+density_kg_m3 = {density}{origin}
+rayleigh_alpha_per_s = {ra}
+rayleigh_beta_s = {rb}
+[fe.sphere]
+inner_radius_m = {ri}
+outer_radius_m = {ro}
+circumferential_elements = {nc}
+thickness_elements = {nt}
+centre_z_m = {zc}
+",
+        name = spec.name,
+        formulation = fe.formulation,
+        pi = num(fe.internal_pressure_pa),
+        g = num(-spec.gravity_m_s2),
+        e = num(fe.youngs_modulus_pa),
+        nu = num(fe.poisson_ratio),
+        density = num(density),
+        ra = num(fe.rayleigh_alpha_per_s),
+        rb = num(fe.rayleigh_beta_s),
+        ri = num(mesh.inner_radius_m),
+        ro = num(mesh.outer_radius_m),
+        nc = mesh.circumferential_elements,
+        nt = mesh.thickness_elements,
+        zc = num(mesh.centre_z_m),
+    ))
+}
+
+/// The link once its wetted nodes are checked against the body's (a refused link ends its
+/// session and its process when dropped).
+fn checked<T: ClientTransport + 'static>(
+    link: ProtocolLink<T>,
+    spec: &StructureSpec,
+) -> Result<Box<dyn StructureLink>, String> {
+    let client = link
+        .client
+        .as_ref()
+        .ok_or("the structure session has ended")?;
+    check_wetted_nodes(&client.handshake().surface, spec, &link.name)?;
+    Ok(Box::new(link))
+}
+
+/// Refuses a structure whose wetted nodes are not the body's nodes (same order, within 1e-9
+/// of the body's size): the fluid moves its own nodes by the structure's replies, node by node.
+fn check_wetted_nodes(
+    surface: &protocol::WettedSurface,
+    spec: &StructureSpec,
+    link: &str,
+) -> Result<(), String> {
+    let size = spec
+        .nodes_m
+        .iter()
+        .map(|n| n[0].abs().max((n[1] - spec.centre_z_m).abs()))
+        .fold(0.0, f64::max);
+    let tol = 1e-9 * size;
+    let c = &surface.node_coordinates_m;
+    if surface.geometry != GeometryKind::Axisymmetric || c.len() != 2 * spec.nodes_m.len() {
+        return Err(format!(
+            "structure {link}: serves {} wetted nodes of a {:?} surface; body '{}' has {} axisymmetric nodes",
+            surface.node_count(),
+            surface.geometry,
+            spec.name,
+            spec.nodes_m.len()
+        ));
+    }
+    for (i, n) in spec.nodes_m.iter().enumerate() {
+        let (r, z) = (c[2 * i], c[2 * i + 1]);
+        if (r - n[0]).hypot(z - n[1]) > tol {
+            let id = surface.structure_node.get(i).copied().unwrap_or(i as u64);
+            return Err(format!(
+                "structure {link}: wetted node {i} (structure node {id}) is at (r, z) = ({r:e}, {z:e}) m, but node {i} of body '{}' is at ({:e}, {:e}) m: the structure must serve the body's own nodes, in the body's order (top axis point to bottom), within {tol:.1e} m",
+                spec.name, n[0], n[1]
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A structure reached through the protocol.
@@ -315,21 +452,35 @@ pub fn open_links(
         let name = format!("'{}'", spec.name);
         match mode {
             StructureMode::InProcess => {
-                let transport = LocalTransport::new(RigidServer::new(rigid_body(spec)?))
-                    .map_err(|e| e.to_string())?;
-                links.push(Box::new(ProtocolLink::connect(
-                    transport,
-                    format!("{name} (in-process rigid body)"),
-                    spec.nodes_m.len(),
-                    scales,
-                    None,
-                )?));
+                let link = match in_process_structure(spec)? {
+                    Structure::Rigid(s) => checked(
+                        ProtocolLink::connect(
+                            LocalTransport::new(s).map_err(|e| e.to_string())?,
+                            format!("{name} (in-process rigid body)"),
+                            spec.nodes_m.len(),
+                            scales,
+                            None,
+                        )?,
+                        spec,
+                    )?,
+                    Structure::Fe(s) => checked(
+                        ProtocolLink::connect(
+                            LocalTransport::new(s).map_err(|e| e.to_string())?,
+                            format!("{name} (in-process finite elements)"),
+                            spec.nodes_m.len(),
+                            scales,
+                            None,
+                        )?,
+                        spec,
+                    )?,
+                };
+                links.push(link);
             }
             StructureMode::Process | StructureMode::Command(_) => {
                 std::fs::create_dir_all(run_dir)
                     .map_err(|e| format!("{}: {e}", run_dir.display()))?;
                 let file = run_dir.join(format!("structure-{}.toml", spec.name));
-                std::fs::write(&file, structure_file(spec))
+                std::fs::write(&file, structure_file(spec)?)
                     .map_err(|e| format!("{}: {e}", file.display()))?;
                 let prefix = unique_prefix();
                 let service = format!("bubblefsi/{}", spec.name);
@@ -384,13 +535,16 @@ pub fn open_links(
                         }
                     }
                 };
-                links.push(Box::new(ProtocolLink::connect(
-                    transport,
-                    format!("{name} (process {program}, pid {pid})"),
-                    spec.nodes_m.len(),
-                    scales,
-                    Some(child),
-                )?));
+                links.push(checked(
+                    ProtocolLink::connect(
+                        transport,
+                        format!("{name} (process {program}, pid {pid})"),
+                        spec.nodes_m.len(),
+                        scales,
+                        Some(child),
+                    )?,
+                    spec,
+                )?);
             }
         }
     }
