@@ -1011,9 +1011,20 @@ impl Simulation {
         } else {
             s.gas_pressure * v / (k - 1.0)
         };
-        let ambient = (1.0 - b.vapour_pressure) * v;
+        // the bodies displace liquid as the bubble does: the work against the far-field
+        // pressure of a change of their volume (a deforming body) and the potential of the
+        // liquid they displace (a body that sinks or rises) belong to the balance, since the
+        // body work below counts the whole pressure, its ambient and hydrostatic parts too
+        let (mut body_volume, mut body_moment) = (0.0, 0.0);
+        for piece in s.geom.pieces.iter().filter(|p| p.surface > 0) {
+            body_volume += piece.integrate(6, |src, jac, _, _| PI * src.r * src.r * src.nr * jac);
+            body_moment += piece.integrate(6, |src, jac, _, _| {
+                PI * src.r * src.r * (src.z - zc) * src.nr * jac
+            });
+        }
+        let ambient = (1.0 - b.vapour_pressure) * v + body_volume;
         let surface = b.surface_tension * s.area;
-        let gravity = -sc.gravity * moment;
+        let gravity = -sc.gravity * (moment + body_moment);
         let total = ke + ambient + gas_energy + surface + gravity - self.body_work;
         let req = (3.0 * v / (4.0 * PI)).cbrt();
         // centroid on the axis

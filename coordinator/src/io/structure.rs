@@ -253,16 +253,14 @@ impl<T: ClientTransport> ProtocolLink<T> {
         })
     }
 
-    fn exchange(
+    /// Puts the loads (and the added-mass operator after them) into the request buffer, SI;
+    /// returns the flags with [`StepFlags::ADDED_MASS`] when the operator goes along.
+    fn pack_loads(
         &mut self,
-        step: u64,
-        t: f64,
-        dt: f64,
-        iteration: u32,
         flags: StepFlags,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> StepFlags {
         let s = self.scales;
         let n = pressures.len();
         let flags = match added_mass {
@@ -284,6 +282,19 @@ impl<T: ClientTransport> ProtocolLink<T> {
         for (l, p) in self.loads.iter_mut().zip(pressures) {
             *l = p * s.pressure_pa;
         }
+        flags
+    }
+
+    /// One request with the packed loads, and its reply in the fluid's units.
+    fn exchange(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        flags: StepFlags,
+    ) -> Result<InterfaceState, String> {
+        let s = self.scales;
         let req = StepRequest {
             step,
             time: t * s.time_s,
@@ -353,15 +364,8 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
         added_mass: Option<&[f64]>,
     ) -> Result<InterfaceState, String> {
         // dt must be positive on the wire; it is ignored with INITIAL_LOADS
-        self.exchange(
-            0,
-            0.0,
-            1.0,
-            0,
-            StepFlags::INITIAL_LOADS,
-            pressures,
-            added_mass,
-        )
+        let flags = self.pack_loads(StepFlags::INITIAL_LOADS, pressures, added_mass);
+        self.exchange(0, 0.0, 1.0, 0, flags)
     }
 
     fn advance(
@@ -382,7 +386,8 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
             flags = StepFlags(flags.0 | StepFlags::CONVERGED.0);
         }
         self.converged_pending = false;
-        self.exchange(step, t, dt, iteration, flags, pressures, added_mass)
+        let flags = self.pack_loads(flags, pressures, added_mass);
+        self.exchange(step, t, dt, iteration, flags)
     }
 
     fn accepts_added_mass(&self) -> bool {
