@@ -46,6 +46,19 @@ enum Command {
         #[arg(long, default_value_t = 4)]
         levels: usize,
     },
+    /// Figures (SVG and PNG) of run directories: bubble contours with the bodies, pressures,
+    /// poles, radius, displacements; with several runs, comparison figures and tables too.
+    Plot {
+        /// Run directories (written by `bubblefsi run`).
+        #[arg(required = true)]
+        run_dirs: Vec<PathBuf>,
+        /// Where the comparison of several runs goes [default: results/compare].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Factor on the bodies' displacements in the contour figure.
+        #[arg(long, default_value_t = 1.0)]
+        exaggeration: f64,
+    },
 }
 
 fn init_logging(log_file: Option<PathBuf>) {
@@ -118,6 +131,18 @@ fn main() -> ExitCode {
             init_logging(None);
             coordinator::io::study::study(&case, out.as_deref(), levels)
                 .map(|dir| println!("{}", dir.join("study.csv").display()))
+        }
+        Command::Plot {
+            run_dirs,
+            out,
+            exaggeration,
+        } => {
+            let opts = coordinator::io::figures::PlotOptions { exaggeration };
+            coordinator::io::figures::plot(&run_dirs, out.as_deref(), &opts).map(|files| {
+                for f in files {
+                    println!("{}", f.display());
+                }
+            })
         }
     };
     match result {

@@ -1,14 +1,12 @@
-//! Figures (line plots of error against run time, pressure histories, ...) written as SVG with
-//! `plotters`.
+//! Figures written with `plotters`: line plots (error against run time, histories) and shape
+//! plots (meridians at equal scale), as SVG or PNG (chosen by the file's extension).
 //!
-//! Fonts: the SVG backend writes text as `<text font-family="sans-serif">` elements, so the
-//! viewer picks the font. Plotters still measures every label to lay the chart out, and with
-//! the `ab_glyph` feature it measures with a font registered by `plotters::style::register_font`
-//! (without one, drawing fails with `FontUnavailable`). If no `sans-serif` font is registered,
-//! [`write_svg`] registers a tiny built-in *metrics-only* font (every character 0.6 em wide,
-//! no outlines; see `metrics_font` below). That is enough for SVG layout. It cannot draw glyphs,
-//! so bitmap (PNG) output must register a real font first. A real font registered under
-//! `sans-serif` (before or after) replaces it.
+//! Fonts: plotters measures every label to lay a chart out and, in PNG, draws the glyphs; with
+//! the `ab_glyph` feature it takes the font from `plotters::style::register_font`. The binary
+//! carries DejaVu Sans (`coordinator/assets/DejaVuSans.ttf`, Bitstream Vera license, see
+//! `assets/DejaVuSans-LICENSE.txt`) and registers it as `sans-serif` before drawing, so no
+//! installed font is needed. The SVG backend writes text as `<text font-family="sans-serif">`
+//! elements, so an SVG viewer picks its own font (with DejaVu's metrics for the layout).
 
 use std::ops::Range;
 use std::path::Path;
@@ -16,6 +14,7 @@ use std::sync::OnceLock;
 
 use anyhow::{anyhow, Context};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 /// One named curve of a [`Figure`].
@@ -40,13 +39,75 @@ pub struct Figure<'a> {
     pub series: &'a [Series],
 }
 
-/// Figure size in pixels.
+/// Line plot size in pixels.
 const SIZE: (u32, u32) = (800, 600);
 
-/// Writes an SVG line plot (800x600) of all series with a legend. Non-finite points and (on log
-/// axes) non-positive values are skipped; empty input still gives a valid SVG with the axes.
-/// Axis ranges: data min/max with 5 % padding (on log axes, padding in log space).
+/// The bundled font (see the module documentation).
+static DEJAVU_SANS: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Output format of a figure, from its file extension.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Format {
+    Svg,
+    Png,
+}
+
+fn format_of(path: &Path) -> anyhow::Result<Format> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case("svg") => Ok(Format::Svg),
+        Some(e) if e.eq_ignore_ascii_case("png") => Ok(Format::Png),
+        _ => Err(anyhow!(
+            "{}: figures are .svg or .png files",
+            path.display()
+        )),
+    }
+}
+
+/// Registers the bundled DejaVu Sans as `sans-serif` (once per process).
+fn ensure_font() -> anyhow::Result<()> {
+    static REGISTERED: OnceLock<bool> = OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, DEJAVU_SANS).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the bundled font DejaVu Sans was rejected"))
+    }
+}
+
+/// Writes an SVG line plot (800x600); see [`write_plot`].
 pub fn write_svg(path: &Path, fig: &Figure) -> anyhow::Result<()> {
+    write_plot(path, fig)
+}
+
+/// Writes a line plot (800x600) of all series with a legend, as SVG or PNG by the extension of
+/// `path`. Non-finite points and (on log axes) non-positive values are skipped; empty input
+/// still gives a valid figure with the axes. Axis ranges: data min/max with 5 % padding (on
+/// log axes, padding in log space).
+pub fn write_plot(path: &Path, fig: &Figure) -> anyhow::Result<()> {
+    let format = format_of(path)?;
+    ensure_font()?;
+    match format {
+        Format::Svg => {
+            let root = SVGBackend::new(path, SIZE).into_drawing_area();
+            line_plot(&root, fig)?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+        }
+        Format::Png => {
+            let root = BitMapBackend::new(path, SIZE).into_drawing_area();
+            line_plot(&root, fig)?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+        }
+    }
+}
+
+fn line_plot<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+) -> anyhow::Result<()> {
     // Points that can be drawn on these axes, per series.
     let kept: Vec<Vec<(f64, f64)>> = fig
         .series
@@ -61,25 +122,23 @@ pub fn write_svg(path: &Path, fig: &Figure) -> anyhow::Result<()> {
         .collect();
     let x_range = axis_range(kept.iter().flatten().map(|p| p.0), fig.log_x);
     let y_range = axis_range(kept.iter().flatten().map(|p| p.1), fig.log_y);
-
-    ensure_layout_font()?;
-    let root = SVGBackend::new(path, SIZE).into_drawing_area();
     match (fig.log_x, fig.log_y) {
-        (false, false) => draw(&root, fig, &kept, x_range, y_range),
-        (true, false) => draw(&root, fig, &kept, x_range.log_scale(), y_range),
-        (false, true) => draw(&root, fig, &kept, x_range, y_range.log_scale()),
-        (true, true) => draw(&root, fig, &kept, x_range.log_scale(), y_range.log_scale()),
+        (false, false) => draw(root, fig, &kept, x_range, y_range),
+        (true, false) => draw(root, fig, &kept, x_range.log_scale(), y_range),
+        (false, true) => draw(root, fig, &kept, x_range, y_range.log_scale()),
+        (true, true) => draw(root, fig, &kept, x_range.log_scale(), y_range.log_scale()),
     }
-    .with_context(|| format!("drawing figure {:?}", fig.title))?;
-    root.present()
-        .map_err(|e| anyhow!("writing {}: {e}", path.display()))?;
-    Ok(())
+    .with_context(|| format!("drawing figure {:?}", fig.title))
 }
 
-/// Draws axes, series and legend; generic over linear (`Range<f64>`) and log
-/// (`LogRangeExt<f64>`) axis specifications.
-fn draw<X, Y>(
-    root: &DrawingArea<SVGBackend, plotters::coord::Shift>,
+fn area_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
+    anyhow!("{e}")
+}
+
+/// Draws axes, series and legend; generic over the backend and over linear (`Range<f64>`) and
+/// log (`LogRangeExt<f64>`) axis specifications.
+fn draw<DB: DrawingBackend, X, Y>(
+    root: &DrawingArea<DB, Shift>,
     fig: &Figure,
     kept: &[Vec<(f64, f64)>],
     x_spec: X,
@@ -91,15 +150,14 @@ where
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    let err = |e: DrawingAreaErrorKind<std::io::Error>| anyhow!("{e}");
-    root.fill(&WHITE).map_err(err)?;
+    root.fill(&WHITE).map_err(area_err)?;
     let mut chart = ChartBuilder::on(root)
         .caption(fig.title, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(50)
         .y_label_area_size(80)
         .build_cartesian_2d(x_spec, y_spec)
-        .map_err(err)?;
+        .map_err(area_err)?;
     chart
         .configure_mesh()
         .x_desc(fig.x_label)
@@ -109,20 +167,20 @@ where
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()
-        .map_err(err)?;
+        .map_err(area_err)?;
 
     for (i, (series, points)) in fig.series.iter().zip(kept).enumerate() {
         let color = Palette99::pick(i).to_rgba();
         let line_style = color.stroke_width(2);
         chart
             .draw_series(LineSeries::new(points.iter().copied(), line_style))
-            .map_err(err)?
+            .map_err(area_err)?
             .label(series.name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line_style));
         if series.markers {
             chart
                 .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                .map_err(err)?;
+                .map_err(area_err)?;
         }
     }
     if !fig.series.is_empty() {
@@ -133,100 +191,263 @@ where
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
             .draw()
-            .map_err(err)?;
+            .map_err(area_err)?;
     }
     Ok(())
 }
 
-/// Registers [`metrics_font`] as `sans-serif` unless a `sans-serif` font is already registered.
-fn ensure_layout_font() -> anyhow::Result<()> {
-    static FONT: OnceLock<&'static [u8]> = OnceLock::new();
-    let registered = FontDesc::new(FontFamily::SansSerif, 12.0, FontStyle::Normal)
-        .box_size("M")
-        .is_ok();
-    if !registered {
-        let bytes = FONT.get_or_init(|| Box::leak(metrics_font().into_boxed_slice()));
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| anyhow!("the built-in layout font was rejected"))?;
+/// The colour of a [`Shape`] or legend entry.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shade {
+    /// A position in a sequence (0 = first, 1 = last), drawn from blue through green to red.
+    Sequence(f64),
+    /// Dark grey, for what does not change along the sequence.
+    Neutral,
+}
+
+impl Shade {
+    fn color(self) -> RGBAColor {
+        match self {
+            Shade::Sequence(f) => {
+                let f = if f.is_finite() {
+                    f.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                HSLColor(2.0 / 3.0 * (1.0 - f), 0.85, 0.42).to_rgba()
+            }
+            Shade::Neutral => RGBColor(60, 60, 60).to_rgba(),
+        }
+    }
+}
+
+/// A polyline of a [`ShapeFigure`] in data coordinates.
+pub struct Shape {
+    pub points: Vec<(f64, f64)>,
+    pub shade: Shade,
+    /// Line width in pixels.
+    pub width: u32,
+}
+
+/// Shapes drawn at equal scale on both axes (meridians), with a legend beside the chart.
+pub struct ShapeFigure<'a> {
+    pub title: &'a str,
+    pub x_label: &'a str,
+    pub y_label: &'a str,
+    pub shapes: &'a [Shape],
+    /// Legend entries (text and colour), in a column to the right of the chart.
+    pub legend: &'a [(String, Shade)],
+    /// The region that must be visible, (x range, y range); it is widened in one direction
+    /// to give both axes the same scale, and everything outside it is clipped.
+    pub view: (Range<f64>, Range<f64>),
+}
+
+/// Shape plot size in pixels: the chart, then the legend column.
+const SHAPE_SIZE: (u32, u32) = (1000, 800);
+const LEGEND_WIDTH: u32 = 190;
+const MARGIN: u32 = 15;
+const X_LABEL_AREA: u32 = 50;
+const Y_LABEL_AREA: u32 = 80;
+
+/// Writes a [`ShapeFigure`] as SVG or PNG by the extension of `path`.
+pub fn write_shapes(path: &Path, fig: &ShapeFigure) -> anyhow::Result<()> {
+    let format = format_of(path)?;
+    ensure_font()?;
+    match format {
+        Format::Svg => {
+            let root = SVGBackend::new(path, SHAPE_SIZE).into_drawing_area();
+            shape_plot(&root, fig)?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+        }
+        Format::Png => {
+            let root = BitMapBackend::new(path, SHAPE_SIZE).into_drawing_area();
+            shape_plot(&root, fig)?;
+            root.present()
+                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+        }
+    }
+}
+
+fn shape_plot<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &ShapeFigure,
+) -> anyhow::Result<()> {
+    root.fill(&WHITE).map_err(area_err)?;
+    let body = root
+        .titled(fig.title, ("sans-serif", 24))
+        .map_err(area_err)?;
+    let (w, _) = body.dim_in_pixel();
+    let (chart_area, legend_area) = body.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+    let (cw, ch) = chart_area.dim_in_pixel();
+    let plot_px = (
+        cw.saturating_sub(2 * MARGIN + Y_LABEL_AREA).max(1) as f64,
+        ch.saturating_sub(2 * MARGIN + X_LABEL_AREA).max(1) as f64,
+    );
+    let (xr, yr) = equal_aspect(fig.view.clone(), plot_px);
+    let mut chart = ChartBuilder::on(&chart_area)
+        .margin(MARGIN)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
+        .build_cartesian_2d(xr.clone(), yr.clone())
+        .map_err(area_err)?;
+    chart
+        .configure_mesh()
+        .light_line_style(TRANSPARENT)
+        .x_desc(fig.x_label)
+        .y_desc(fig.y_label)
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .draw()
+        .map_err(area_err)?;
+    for shape in fig.shapes {
+        let style = shape.shade.color().stroke_width(shape.width.max(1));
+        for piece in clip_polyline(&shape.points, &xr, &yr) {
+            chart
+                .draw_series(LineSeries::new(piece, style))
+                .map_err(area_err)?;
+        }
+    }
+    // legend: a short line and the text per entry, from the top of the legend column
+    let row = 22;
+    for (k, (text, shade)) in fig.legend.iter().enumerate() {
+        let y = MARGIN as i32 + 10 + row * k as i32;
+        let style = shade.color().stroke_width(3);
+        legend_area
+            .draw(&PathElement::new(vec![(5, y), (30, y)], style))
+            .map_err(area_err)?;
+        legend_area
+            .draw(&Text::new(
+                text.as_str(),
+                (38, y - 8),
+                ("sans-serif", 15).into_font().color(&BLACK),
+            ))
+            .map_err(area_err)?;
     }
     Ok(())
 }
 
-/// A minimal TrueType font with only the tables a parser requires (`head`, `hhea`, `maxp`,
-/// `hmtx`; see the OpenType spec) and one glyph, `.notdef`, 600 units wide in a 1000-unit em
-/// (ascender 800, descender -200). With no `cmap` every character maps to that glyph, so text
-/// of n characters measures 0.6 n em: a fair average width for sans-serif labels.
-fn metrics_font() -> Vec<u8> {
-    let be16 = |v: &mut Vec<u8>, x: u16| v.extend_from_slice(&x.to_be_bytes());
-    let be32 = |v: &mut Vec<u8>, x: u32| v.extend_from_slice(&x.to_be_bytes());
+/// Widens one of the ranges about its centre so that both have the same data units per pixel
+/// on a plot of `px` = (width, height) pixels. Empty or non-finite ranges become 0..1.
+pub fn equal_aspect(view: (Range<f64>, Range<f64>), px: (f64, f64)) -> (Range<f64>, Range<f64>) {
+    let fix = |r: Range<f64>| {
+        if r.start.is_finite() && r.end.is_finite() && r.end > r.start {
+            r
+        } else if r.start.is_finite() && r.start == r.end {
+            let half = if r.start == 0.0 {
+                0.5
+            } else {
+                0.05 * r.start.abs()
+            };
+            r.start - half..r.end + half
+        } else {
+            0.0..1.0
+        }
+    };
+    let (x, y) = (fix(view.0), fix(view.1));
+    let scale = ((x.end - x.start) / px.0).max((y.end - y.start) / px.1);
+    let widen = |r: Range<f64>, n: f64| {
+        let (c, half) = (0.5 * (r.start + r.end), 0.5 * scale * n);
+        c - half..c + half
+    };
+    (widen(x, px.0), widen(y, px.1))
+}
 
-    let mut head = Vec::new();
-    be32(&mut head, 0x0001_0000); // version 1.0
-    be32(&mut head, 0x0001_0000); // fontRevision
-    be32(&mut head, 0); // checksumAdjustment (not checked by parsers)
-    be32(&mut head, 0x5F0F_3CF5); // magicNumber
-    be16(&mut head, 0); // flags
-    be16(&mut head, 1000); // unitsPerEm
-    head.extend_from_slice(&[0; 16]); // created, modified
-    for b in [0u16, (-200i16) as u16, 600, 800] {
-        be16(&mut head, b); // xMin, yMin, xMax, yMax
+/// The parts of a polyline inside the rectangle `x` by `y` (Liang-Barsky clipping of every
+/// segment); segments that leave and re-enter start a new part. Non-finite points break the
+/// line.
+pub fn clip_polyline(
+    points: &[(f64, f64)],
+    x: &Range<f64>,
+    y: &Range<f64>,
+) -> Vec<Vec<(f64, f64)>> {
+    let mut parts: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut current: Vec<(f64, f64)> = Vec::new();
+    let finite = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let inside = |p: (f64, f64)| p.0 >= x.start && p.0 <= x.end && p.1 >= y.start && p.1 <= y.end;
+    if points.len() == 1 && finite(&points[0]) && inside(points[0]) {
+        return vec![points.to_vec()];
     }
-    be16(&mut head, 0); // macStyle
-    be16(&mut head, 8); // lowestRecPPEM
-    be16(&mut head, 2); // fontDirectionHint
-    be16(&mut head, 0); // indexToLocFormat: short
-    be16(&mut head, 0); // glyphDataFormat
-
-    let mut hhea = Vec::new();
-    be32(&mut hhea, 0x0001_0000); // version 1.0
-    be16(&mut hhea, 800); // ascender
-    be16(&mut hhea, (-200i16) as u16); // descender
-    be16(&mut hhea, 0); // lineGap
-    be16(&mut hhea, 600); // advanceWidthMax
-    hhea.extend_from_slice(&[0; 6]); // minLeftSideBearing, minRightSideBearing, xMaxExtent
-    be16(&mut hhea, 1); // caretSlopeRise
-    hhea.extend_from_slice(&[0; 4 + 8 + 2]); // caretSlopeRun, caretOffset, reserved, format
-    be16(&mut hhea, 1); // numberOfHMetrics
-
-    let mut maxp = Vec::new();
-    be32(&mut maxp, 0x0000_5000); // version 0.5
-    be16(&mut maxp, 1); // numGlyphs
-
-    let mut hmtx = Vec::new();
-    be16(&mut hmtx, 600); // advanceWidth of glyph 0
-    be16(&mut hmtx, 0); // leftSideBearing
-
-    // Offset table and table records (sorted by tag), then the 4-byte aligned tables.
-    let tables: [(&[u8; 4], Vec<u8>); 4] = [
-        (b"head", head),
-        (b"hhea", hhea),
-        (b"hmtx", hmtx),
-        (b"maxp", maxp),
-    ];
-    let mut font = Vec::new();
-    be32(&mut font, 0x0001_0000); // sfntVersion: TrueType
-    be16(&mut font, tables.len() as u16); // numTables
-    be16(&mut font, 64); // searchRange = 16 * 2^floor(log2 4)
-    be16(&mut font, 2); // entrySelector = log2 4
-    be16(&mut font, 0); // rangeShift = 16 * 4 - searchRange
-    let mut offset = 12 + 16 * tables.len();
-    let mut body = Vec::new();
-    for (tag, data) in &tables {
-        let mut padded = data.clone();
-        padded.resize(data.len().div_ceil(4) * 4, 0);
-        let checksum = padded
-            .chunks(4)
-            .map(|w| u32::from_be_bytes([w[0], w[1], w[2], w[3]]))
-            .fold(0u32, u32::wrapping_add);
-        font.extend_from_slice(*tag);
-        be32(&mut font, checksum);
-        be32(&mut font, offset as u32);
-        be32(&mut font, data.len() as u32);
-        offset += padded.len();
-        body.extend_from_slice(&padded);
+    for w in points.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if !finite(&a) || !finite(&b) {
+            if current.len() > 1 {
+                parts.push(std::mem::take(&mut current));
+            }
+            current.clear();
+            continue;
+        }
+        match clip_segment(a, b, x, y) {
+            Some((p, q)) => {
+                if current.last() != Some(&p) {
+                    if current.len() > 1 {
+                        parts.push(std::mem::take(&mut current));
+                    }
+                    current.clear();
+                    current.push(p);
+                }
+                current.push(q);
+                if q != b {
+                    parts.push(std::mem::take(&mut current));
+                }
+            }
+            None => {
+                if current.len() > 1 {
+                    parts.push(std::mem::take(&mut current));
+                }
+                current.clear();
+            }
+        }
     }
-    font.extend_from_slice(&body);
-    font
+    if current.len() > 1 {
+        parts.push(current);
+    }
+    parts
+}
+
+/// Liang-Barsky: the part of segment a-b inside the closed rectangle, if any.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: &Range<f64>,
+    y: &Range<f64>,
+) -> Option<((f64, f64), (f64, f64))> {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x.start),
+        (dx, x.end - a.0),
+        (-dy, a.1 - y.start),
+        (dy, y.end - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let t = q / p;
+            if p < 0.0 {
+                t0 = t0.max(t);
+            } else {
+                t1 = t1.min(t);
+            }
+        }
+    }
+    if t0 > t1 {
+        return None;
+    }
+    let at = |t: f64| {
+        if t == 0.0 {
+            a
+        } else if t == 1.0 {
+            b
+        } else {
+            (a.0 + t * dx, a.1 + t * dy)
+        }
+    };
+    Some((at(t0), at(t1)))
 }
 
 /// Whether a coordinate can be drawn: finite, and positive on a log axis.
@@ -410,14 +631,115 @@ mod tests {
     }
 
     #[test]
-    fn layout_font_measures_text() {
-        ensure_layout_font().unwrap();
+    fn bundled_font_measures_text() {
+        ensure_font().unwrap();
         let (w, h) = FontDesc::new(FontFamily::SansSerif, 20.0, FontStyle::Normal)
             .box_size("MMMMMMMMMM")
             .unwrap();
-        // 10 characters of 0.6 em at 20 px.
-        assert!((100..=140).contains(&w), "width {w}");
+        assert!((100..=200).contains(&w), "width {w}");
         assert!(h > 0);
+        // a proportional font with real outlines' metrics: i is much narrower than M
+        let (wi, _) = FontDesc::new(FontFamily::SansSerif, 20.0, FontStyle::Normal)
+            .box_size("iiiiiiiiii")
+            .unwrap();
+        assert!(2 * wi < w, "{wi} vs {w}");
+    }
+
+    #[test]
+    fn writes_png_with_the_bundled_font() {
+        let dir = TempDir::new();
+        let series = two_series();
+        let path = dir.0.join("linear.png");
+        let fig = Figure {
+            title: "Pressure history",
+            x_label: "t (ms)",
+            y_label: "pressure (Pa)",
+            log_x: false,
+            log_y: true,
+            series: &series,
+        };
+        write_plot(&path, &fig).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"));
+        assert!(write_plot(&dir.0.join("x.pdf"), &fig).is_err());
+    }
+
+    #[test]
+    fn shape_figure_in_both_formats() {
+        let dir = TempDir::new();
+        let circle: Vec<(f64, f64)> = (0..=40)
+            .map(|k| {
+                let a = std::f64::consts::PI * k as f64 / 40.0;
+                (a.sin(), 2.0 + a.cos())
+            })
+            .collect();
+        let shapes = [
+            Shape {
+                points: circle.clone(),
+                shade: Shade::Sequence(0.0),
+                width: 2,
+            },
+            Shape {
+                points: circle.iter().map(|p| (p.0, p.1 - 5.0)).collect(),
+                shade: Shade::Neutral,
+                width: 1,
+            },
+        ];
+        let legend = [("t = 0 ms".to_string(), Shade::Sequence(0.0))];
+        let fig = ShapeFigure {
+            title: "Bubble contours",
+            x_label: "r (m)",
+            y_label: "z (m)",
+            shapes: &shapes,
+            legend: &legend,
+            view: (-1.0..1.0, -0.5..3.0),
+        };
+        write_shapes(&dir.0.join("s.svg"), &fig).unwrap();
+        check_svg(&dir.0.join("s.svg"), &["Bubble contours", "t = 0 ms"]);
+        write_shapes(&dir.0.join("s.png"), &fig).unwrap();
+        assert!(std::fs::read(dir.0.join("s.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG"));
+    }
+
+    #[test]
+    fn equal_aspect_widens_one_range() {
+        let (x, y) = equal_aspect((0.0..1.0, 0.0..4.0), (400.0, 400.0));
+        assert!((x.start + 1.5).abs() < 1e-12 && (x.end - 2.5).abs() < 1e-12);
+        assert_eq!(y, 0.0..4.0);
+        let (x, y) = equal_aspect((0.0..2.0, 0.0..1.0), (100.0, 100.0));
+        assert_eq!(x, 0.0..2.0);
+        assert!((y.start + 0.5).abs() < 1e-12 && (y.end - 1.5).abs() < 1e-12);
+        let (x, _) = equal_aspect((f64::NAN..1.0, 0.0..1.0), (1.0, 1.0));
+        assert_eq!(x, 0.0..1.0);
+    }
+
+    #[test]
+    fn clipping_splits_polylines() {
+        let (x, y) = (0.0..1.0, 0.0..1.0);
+        // inside, out through the right edge, back in
+        let pts = [(0.5, 0.5), (1.5, 0.5), (1.5, 0.8), (0.5, 0.8), (0.5, 0.9)];
+        let parts = clip_polyline(&pts, &x, &y);
+        assert_eq!(parts.len(), 2, "{parts:?}");
+        assert_eq!(parts[0], vec![(0.5, 0.5), (1.0, 0.5)]);
+        assert_eq!(parts[1], vec![(1.0, 0.8), (0.5, 0.8), (0.5, 0.9)]);
+        // entirely outside, and a NaN that breaks the line
+        assert!(clip_polyline(&[(2.0, 2.0), (3.0, 3.0)], &x, &y).is_empty());
+        let parts = clip_polyline(
+            &[
+                (0.1, 0.1),
+                (0.2, 0.2),
+                (f64::NAN, 0.0),
+                (0.3, 0.3),
+                (0.4, 0.4),
+            ],
+            &x,
+            &y,
+        );
+        assert_eq!(parts.len(), 2, "{parts:?}");
+        // a segment crossing the whole box
+        let parts = clip_polyline(&[(-1.0, 0.5), (2.0, 0.5)], &x, &y);
+        assert_eq!(parts, vec![vec![(0.0, 0.5), (1.0, 0.5)]]);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The run directory: `history.csv` (one row per step, flushed as it goes), `bubble.pvd` with
-//! `.vtp` surfaces, `case.resolved.toml` and `summary.json` (written atomically, also on
-//! failure). Whatever was written before a failure stays readable.
+//! `.vtp` surfaces and `contours.csv` (the same meridians as plain rows, for plots),
+//! `case.resolved.toml` and `summary.json` (written atomically, also on failure). Whatever was
+//! written before a failure stays readable.
 
 use super::vtk::{write_vtp, MeridianSurface, PvdWriter};
 use crate::case::{Resolved, Scales};
@@ -22,6 +23,15 @@ pub struct RunWriter {
     steps_seen: usize,
     last_vtk_step: Option<usize>,
     body_names: Vec<String>,
+    /// `contours.csv`: step, time, surface, node, r, z of every meridian node at the `.vtp`
+    /// steps (none when `vtk_interval` is 0).
+    contours: Option<BufWriter<File>>,
+    /// Structure-driven bodies (indices into the scene's bodies) whose displacements go into
+    /// `history.csv` (`uz_<body>_m`, `ur_max_<body>_m`).
+    displaced: Vec<usize>,
+    /// Node positions (r, z, nondimensional) of every body at step 0: the reference of the
+    /// displacements.
+    body_reference: Option<Vec<(Vec<f64>, Vec<f64>)>>,
 }
 
 fn io_err(path: &Path, e: std::io::Error) -> String {
@@ -60,12 +70,23 @@ impl RunWriter {
         for b in &resolved.body_names {
             header += &format!(",force_z_{}_n", b);
         }
+        let displaced: Vec<usize> = resolved.structures.iter().map(|s| s.body).collect();
+        for &b in &displaced {
+            let name = &resolved.body_names[b];
+            header += &format!(",uz_{name}_m,ur_max_{name}_m");
+        }
         writeln!(history, "{header}").map_err(|e| io_err(&hp, e))?;
         let vtk_interval = resolved.case.output.vtk_interval;
-        let pvd = if vtk_interval > 0 {
-            Some(PvdWriter::new(&dir.join("bubble.pvd")).map_err(|e| io_err(dir, e))?)
+        let (pvd, contours) = if vtk_interval > 0 {
+            let cp = dir.join("contours.csv");
+            let mut contours = BufWriter::new(File::create(&cp).map_err(|e| io_err(&cp, e))?);
+            writeln!(contours, "step,t_s,surface,node,r_m,z_m").map_err(|e| io_err(&cp, e))?;
+            (
+                Some(PvdWriter::new(&dir.join("bubble.pvd")).map_err(|e| io_err(dir, e))?),
+                Some(contours),
+            )
         } else {
-            None
+            (None, None)
         };
         Ok(RunWriter {
             dir: dir.to_path_buf(),
@@ -77,6 +98,9 @@ impl RunWriter {
             steps_seen: 0,
             last_vtk_step: None,
             body_names: resolved.body_names.clone(),
+            contours,
+            displaced,
+            body_reference: None,
         })
     }
 
@@ -128,6 +152,10 @@ impl RunWriter {
                 z: &d.1,
                 point_data: vec![("potential_m2_s", &d.2[..]), ("pressure_pa", &d.3[..])],
             });
+        }
+        if let Some(out) = self.contours.as_mut() {
+            let path = self.dir.join("contours.csv");
+            append_contours(out, &path, step, snap.t * s.time_s, &surfaces)?;
         }
         let file = format!("bubble_{step:06}.vtp");
         let path = self.dir.join(&file);
@@ -187,6 +215,24 @@ impl Observer for RunWriter {
                 line += &format!(",{}", f * s.force_n());
             }
         }
+        if !self.displaced.is_empty() {
+            let bodies = &sim.snapshot().bodies;
+            let reference = self
+                .body_reference
+                .get_or_insert_with(|| bodies.iter().map(|k| (k.r.clone(), k.z.clone())).collect());
+            for &b in &self.displaced {
+                let (r0, z0) = &reference[b];
+                let k = &bodies[b];
+                let uz = k.z.first().zip(z0.first()).map_or(0.0, |(z, z0)| z - z0);
+                // the radial displacement of largest magnitude, with its sign
+                let ur =
+                    k.r.iter()
+                        .zip(r0)
+                        .map(|(r, r0)| r - r0)
+                        .fold(0.0f64, |m, u| if u.abs() > m.abs() { u } else { m });
+                line += &format!(",{},{}", uz * s.length_m, ur * s.length_m);
+            }
+        }
         writeln!(self.history, "{line}").map_err(|e| io_err(&self.dir, e))?;
         if self.steps_seen.is_multiple_of(20) {
             self.history.flush().map_err(|e| io_err(&self.dir, e))?;
@@ -196,6 +242,26 @@ impl Observer for RunWriter {
         }
         Ok(())
     }
+}
+
+/// Appends the meridians of one `.vtp` step to `contours.csv` (flushed, so that a run that
+/// stops later keeps them).
+fn append_contours(
+    out: &mut BufWriter<File>,
+    path: &Path,
+    step: usize,
+    t_s: f64,
+    surfaces: &[MeridianSurface],
+) -> Result<(), String> {
+    let mut text = String::new();
+    for s in surfaces {
+        for (j, (r, z)) in s.r.iter().zip(s.z).enumerate() {
+            text += &format!("{step},{t_s},{},{j},{r},{z}\n", s.name);
+        }
+    }
+    out.write_all(text.as_bytes())
+        .and_then(|_| out.flush())
+        .map_err(|e| io_err(path, e))
 }
 
 /// Writes `summary.json` atomically (temporary file, then rename).

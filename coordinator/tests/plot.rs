@@ -1,0 +1,250 @@
+//! `bubblefsi plot`: figures (PNG and SVG) of real run directories, the comparison of two runs
+//! (`comparison.csv`, `comparison.md`) and the input errors.
+//!
+//! The runs are short, coarse copies of `cases/sphere-1.5-fixed.toml` (a fixed body: no
+//! structure process), through the first collapse so that every table column has a value.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const CASE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../cases/sphere-1.5-fixed.toml"
+);
+
+/// A unique temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(test: &str) -> Self {
+        let dir =
+            std::env::temp_dir().join(format!("bubblefsi-plot-{}-{test}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("create the temporary directory");
+        TempDir(dir)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn bubblefsi(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("bubblefsi runs")
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The fixed-sphere case, coarse (16 bubble segments, 32 on the sphere), with the bubble
+/// `centre_z` above the sphere's centre, named `name`, to `end_s`.
+fn coarse_case(name: &str, centre_z: f64, end_s: f64) -> String {
+    let text = std::fs::read_to_string(CASE).expect("the case is readable");
+    let mut out = String::new();
+    for line in text.lines() {
+        let key = line.split('=').next().unwrap_or("").trim();
+        out += &match key {
+            "name" if line.contains("sphere-1.5-fixed") => format!("name = \"{name}\""),
+            "center_m" if line.contains("2.439647") => format!("center_m = [0.0, 0.0, {centre_z}]"),
+            "segments" => "segments = 32".to_string(),
+            "end_s" => format!("end_s = {end_s}"),
+            _ => line.to_string(),
+        };
+        out.push('\n');
+    }
+    out + "\n[numerics]\nbubble_segments = 16\ntolerance = 1e-5\n\n[output]\nvtk_interval = 5\nrevolve_segments = 0\n"
+}
+
+fn assert_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert!(
+        bytes.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{} is not a PNG",
+        path.display()
+    );
+    assert!(
+        bytes.len() > 1000,
+        "{}: {} bytes",
+        path.display(),
+        bytes.len()
+    );
+}
+
+fn assert_svg(path: &Path) {
+    let svg = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let start = svg.trim_start();
+    assert!(
+        start.starts_with("<svg") || start.starts_with("<?xml"),
+        "{}: {}",
+        path.display(),
+        &svg[..svg.len().min(100)]
+    );
+    assert!(svg.trim_end().ends_with("</svg>"), "{}", path.display());
+}
+
+#[test]
+fn run_plot_and_compare_two_runs() {
+    let tmp = TempDir::new("runs");
+    let mut dirs = Vec::new();
+    for (name, z, end) in [("near", 2.439647, 0.0365), ("far", 2.6, 0.038)] {
+        let case = tmp.0.join(format!("{name}.toml"));
+        std::fs::write(&case, coarse_case(name, z, end)).unwrap();
+        let dir = tmp.0.join(name);
+        let out = bubblefsi(
+            &[
+                "run",
+                case.to_str().unwrap(),
+                "--quiet",
+                "--out",
+                dir.to_str().unwrap(),
+            ],
+            &tmp.0,
+        );
+        assert!(out.status.success(), "{}", text(&out.stderr));
+        // the end of the run wrote the figures (today's SVG names and their PNGs)
+        for stem in ["radius", "poles", "energy", "pressure", "contours"] {
+            assert_svg(&dir.join(format!("{stem}.svg")));
+            assert_png(&dir.join(format!("{stem}.png")));
+        }
+        let contours = std::fs::read_to_string(dir.join("contours.csv")).unwrap();
+        assert!(contours.starts_with("step,t_s,surface,node,r_m,z_m\n"));
+        assert!(contours.contains(",bubble,0,") && contours.contains(",sphere,0,"));
+        dirs.push(dir);
+    }
+
+    // one run: its figures again, nothing else
+    std::fs::remove_file(dirs[0].join("contours.png")).unwrap();
+    let out = bubblefsi(
+        &["plot", dirs[0].to_str().unwrap(), "--exaggeration", "25"],
+        &tmp.0,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_png(&dirs[0].join("contours.png"));
+    assert!(text(&out.stdout).contains("contours.png"));
+    assert!(!tmp.0.join("results").exists(), "one run: no comparison");
+
+    // two runs: comparison in the default directory results/compare (relative to the cwd)
+    let out = bubblefsi(
+        &["plot", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap()],
+        &tmp.0,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let cmp = tmp.0.join("results/compare");
+    for stem in ["compare_pressure", "compare_radius", "compare_poles"] {
+        assert_svg(&cmp.join(format!("{stem}.svg")));
+        assert_png(&cmp.join(format!("{stem}.png")));
+    }
+    let csv = std::fs::read_to_string(cmp.join("comparison.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 3, "a header and one line per run:\n{csv}");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    for col in [
+        "run",
+        "case",
+        "run_dir",
+        "peak_sphere-top_pa",
+        "time_of_peak_sphere-top_s",
+        "period_s",
+        "r_max_m",
+        "rel_peak_sphere-top",
+        "rel_period",
+        "rel_r_max",
+    ] {
+        assert!(header.contains(&col), "{col} not in {header:?}");
+    }
+    for (line, case) in lines[1..].iter().zip(["near", "far"]) {
+        let row: Vec<&str> = line.split(',').collect();
+        assert_eq!(row.len(), header.len(), "{line}");
+        assert_eq!(row[1], case);
+        for (h, v) in header.iter().zip(&row).skip(3) {
+            let x: f64 = v
+                .parse()
+                .unwrap_or_else(|_| panic!("{h} = {v:?} in {line}"));
+            assert!(x.is_finite(), "{h} = {v}");
+        }
+    }
+    let get = |row: usize, col: &str| -> f64 {
+        let i = header.iter().position(|h| *h == col).unwrap();
+        lines[row].split(',').nth(i).unwrap().parse().unwrap()
+    };
+    assert_eq!(get(1, "rel_period"), 0.0, "the first run is the reference");
+    assert!(get(1, "peak_sphere-top_pa") > 1e6);
+    assert!((get(1, "r_max_m") - 0.4436).abs() < 0.01);
+    assert!(
+        get(2, "rel_peak_sphere-top") < 0.0,
+        "farther away, a lower peak"
+    );
+    let md = std::fs::read_to_string(cmp.join("comparison.md")).unwrap();
+    assert!(
+        md.contains("| near | near |") && md.contains("| far | far |"),
+        "{md}"
+    );
+
+    // --out
+    let other = tmp.0.join("elsewhere");
+    let out = bubblefsi(
+        &[
+            "plot",
+            dirs[0].to_str().unwrap(),
+            dirs[1].to_str().unwrap(),
+            "--out",
+            other.to_str().unwrap(),
+        ],
+        &tmp.0,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(other.join("comparison.csv").is_file());
+
+    // a run that stopped mid-way: a partial last line, no summary: still plotted
+    let partial = tmp.0.join("partial");
+    std::fs::create_dir_all(&partial).unwrap();
+    let history = std::fs::read_to_string(dirs[0].join("history.csv")).unwrap();
+    let half: String = history.lines().take(40).collect::<Vec<_>>().join("\n");
+    std::fs::write(partial.join("history.csv"), format!("{half}\n12,0.01")).unwrap();
+    let contours = std::fs::read_to_string(dirs[0].join("contours.csv")).unwrap();
+    let part: String = contours.lines().take(300).collect::<Vec<_>>().join("\n");
+    std::fs::write(partial.join("contours.csv"), part).unwrap();
+    let out = bubblefsi(
+        &["plot", partial.to_str().unwrap(), dirs[0].to_str().unwrap()],
+        &tmp.0,
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_png(&partial.join("contours.png"));
+    assert_png(&partial.join("pressure.png"));
+}
+
+#[test]
+fn missing_run_directory_is_exit_2_naming_it() {
+    let tmp = TempDir::new("missing");
+    let out = bubblefsi(&["plot", "no-such-run"], &tmp.0);
+    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert!(err.contains("no-such-run"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+
+    // a directory without history.csv
+    let empty = tmp.0.join("empty-run");
+    std::fs::create_dir_all(&empty).unwrap();
+    let out = bubblefsi(&["plot", empty.to_str().unwrap()], &tmp.0);
+    assert_eq!(out.status.code(), Some(2));
+    let err = text(&out.stderr);
+    assert!(
+        err.contains("empty-run") && err.contains("history.csv"),
+        "{err}"
+    );
+    assert_eq!(err.lines().count(), 1, "{err}");
+
+    let out = bubblefsi(&["plot"], &tmp.0);
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "clap: a run directory is required"
+    );
+}
