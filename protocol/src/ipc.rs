@@ -7,12 +7,15 @@
 //!
 //! Waits are sliced ([`IpcConfig::slice`]): after every slice the waiter re-checks
 //! `has_response()` / `has_requests()` (a wake-up can be missed) and the peer's node state, so
-//! a killed peer is reported within about one slice, naming it. A peer that is alive but does
-//! not answer hits [`IpcConfig::step_timeout`]. Dropping a transport removes what it created;
+//! a killed peer is reported within about one slice, naming it; nothing of that (no node
+//! listing, no file system access) happens per message. A peer that is alive but does not
+//! answer hits [`IpcConfig::step_timeout`], and the session then stays failed: later
+//! exchanges (the shutdown too) fail at once with the same error. Dropping a transport removes what it created;
 //! after a peer crash the survivor removes the dead node's resources; the last node of the
 //! domain also removes the domain's global management segment (see `docs/PROTOCOL.md`,
 //! "Clean-up").
 
+use std::cell::Cell;
 use std::path::{Path as StdPath, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -37,6 +40,9 @@ type StepServer = IoxServer<ipc::Service, [f64], StepRequestHeader, [f64], StepR
 type HandshakeClient = IoxClient<ipc::Service, [u8], HandshakeHeader, [u8], HandshakeHeader>;
 type HandshakeServer = IoxServer<ipc::Service, [u8], HandshakeHeader, [u8], HandshakeHeader>;
 
+/// Default [`IpcConfig::spin`], in microseconds (off).
+pub const DEFAULT_SPIN_US: u64 = 0;
+
 /// The settings of one run's iceoryx2 transport; both processes must use the same `prefix`,
 /// `root_path` and `service_base`.
 #[derive(Clone, Debug)]
@@ -54,6 +60,13 @@ pub struct IpcConfig {
     /// Length of one wait slice (20-100 ms): wake-ups, replies and the peer's liveness are
     /// re-checked after every slice.
     pub slice: Duration,
+    /// How long a wait polls for the message before it blocks on the wake-up event (zero,
+    /// the default: block at once). Adaptive (a spin that found nothing makes the next waits
+    /// skip it, with exponential back-off) and bounded (at most 1 ms), so it never starves the
+    /// peer or the solver for long. Off by default because it did not measurably help on the
+    /// project's 2-core VM: at 10^4 values the round trip was the same with a 50 us spin on
+    /// both sides, with a worse p99 (`BENCHMARKS.md`, "Coupling protocol").
+    pub spin: Duration,
     /// Fluid side: how long a step may take before an alive structure counts as hung.
     pub step_timeout: Duration,
     /// Both sides: how long to wait for the peer to appear and the handshake to complete.
@@ -82,6 +95,7 @@ impl IpcConfig {
             service_base: service_base.into(),
             node_name: None,
             slice: Duration::from_millis(50),
+            spin: Duration::from_micros(DEFAULT_SPIN_US),
             step_timeout: Duration::from_secs(600),
             connect_timeout: Duration::from_secs(60),
             idle_timeout: None,
@@ -128,6 +142,12 @@ impl IpcConfig {
                 self.slice
             )));
         }
+        if self.spin > Duration::from_millis(1) {
+            return Err(ProtocolError::Malformed(format!(
+                "spin {:?} before blocking beyond 1 ms",
+                self.spin
+            )));
+        }
         Ok(())
     }
 }
@@ -154,6 +174,7 @@ pub fn clean_domain(config: &IpcConfig) -> Result<usize, ProtocolError> {
         iox: config.iceoryx_config()?,
         peer: None,
         role_of_peer: "none",
+        spin_state: Cell::default(),
     };
     let mut dead = 0usize;
     Node::<ipc::Service>::list(&base.iox, |state| {
@@ -316,6 +337,19 @@ struct Base {
     iox: Config,
     peer: Option<Peer>,
     role_of_peer: &'static str,
+    spin_state: Cell<SpinState>,
+}
+
+/// Most waits skipped without a spin after spins that found nothing.
+const SPIN_BACKOFF_MAX: u32 = 64;
+
+/// The adaptive spin's memory (see [`Base::spin`]).
+#[derive(Clone, Copy, Debug, Default)]
+struct SpinState {
+    /// Spins in a row that found nothing (capped).
+    failures: u32,
+    /// Waits left to block at once.
+    skip: u32,
 }
 
 impl Base {
@@ -375,6 +409,18 @@ impl Base {
         peer_ports: &dyn Fn() -> usize,
         poll: &mut dyn FnMut() -> Result<Option<R>, ProtocolError>,
     ) -> Result<Waited<R>, ProtocolError> {
+        if let Some(r) = poll()? {
+            return Ok(Waited::Got(r));
+        }
+        if let Some(r) = self.spin(poll)? {
+            return Ok(Waited::Got(r));
+        }
+        // Drop wake-ups of messages already taken while polling, so that the first blocking
+        // wait does not return at once for nothing; then poll again (the drained wake-up may
+        // have been this message's).
+        listener
+            .try_wait(|_| {})
+            .map_err(|e| ProtocolError::ipc("drain the wake-up events", e))?;
         let mut last_check = Instant::now();
         loop {
             if let Some(r) = poll()? {
@@ -405,6 +451,48 @@ impl Base {
                 return Ok(Waited::TimedOut);
             }
         }
+    }
+
+    /// Polls for up to [`IpcConfig::spin`] before a wait blocks (see there). Adaptive: after
+    /// a spin that found nothing the next ones are skipped (1, 2, 4, ... up to
+    /// [`SPIN_BACKOFF_MAX`] waits), so a peer that answers slowly (a real structure solve, a
+    /// fluid step between requests) or that shares this core costs one spin now and then,
+    /// not one per message.
+    fn spin<R>(
+        &self,
+        poll: &mut dyn FnMut() -> Result<Option<R>, ProtocolError>,
+    ) -> Result<Option<R>, ProtocolError> {
+        if self.cfg.spin.is_zero() {
+            return Ok(None);
+        }
+        let mut st = self.spin_state.get();
+        if st.skip > 0 {
+            st.skip -= 1;
+            self.spin_state.set(st);
+            return Ok(None);
+        }
+        let start = Instant::now();
+        let found = loop {
+            // A pause between polls: the queue's cache lines stay with the writer meanwhile.
+            // (Yielding instead was measured worse: tails of milliseconds under load.)
+            for _ in 0..32 {
+                std::hint::spin_loop();
+            }
+            if let Some(r) = poll()? {
+                break Some(r);
+            }
+            if start.elapsed() >= self.cfg.spin {
+                break None;
+            }
+        };
+        if found.is_some() {
+            st.failures = 0;
+        } else {
+            st.failures = (st.failures + 1).min(16);
+            st.skip = (1u32 << (st.failures - 1)).min(SPIN_BACKOFF_MAX);
+        }
+        self.spin_state.set(st);
+        Ok(found)
     }
 
     /// Polls `ready` every few milliseconds until it holds or `timeout` passes.
@@ -488,6 +576,10 @@ struct ClientPorts {
 pub struct IpcClientTransport {
     base: Base,
     ports: Option<ClientPorts>,
+    /// The step and iteration a structure did not answer within the step timeout: the
+    /// session is stuck there, so every later exchange (the shutdown too) fails at once with
+    /// the same error instead of waiting another step timeout.
+    hung: Cell<Option<(u64, u32)>>,
 }
 
 impl IpcClientTransport {
@@ -535,6 +627,7 @@ impl IpcClientTransport {
                 iox,
                 peer: None,
                 role_of_peer: "structure",
+                spin_state: Cell::default(),
             },
             ports: Some(ClientPorts {
                 step,
@@ -547,6 +640,7 @@ impl IpcClientTransport {
                 _wake_fluid: wake_fluid,
                 node,
             }),
+            hung: Cell::new(None),
         };
         {
             let p = me.ports.as_ref().expect("just set");
@@ -629,6 +723,14 @@ impl ClientTransport for IpcClientTransport {
         loads: &[f64],
         on_reply: &mut ReplyHandler<'_>,
     ) -> Result<(), ProtocolError> {
+        if let Some((step, iteration)) = self.hung.get() {
+            return Err(ProtocolError::StepTimeout {
+                peer: self.base.peer_name(),
+                step,
+                iteration,
+                timeout: self.base.cfg.step_timeout,
+            });
+        }
         let p = self.ports()?;
         let req = p.step.loan_slice_uninit(loads.len()).map_err(|e| {
             ProtocolError::ipc(format!("loan a request of {} values", loads.len()), e)
@@ -661,12 +763,15 @@ impl ClientTransport for IpcClientTransport {
         )?;
         match got {
             Waited::Got(r) => on_reply(r.user_header(), r.payload()),
-            Waited::TimedOut => Err(ProtocolError::StepTimeout {
-                peer: self.base.peer_name(),
-                step: header.step,
-                iteration: header.iteration,
-                timeout: self.base.cfg.step_timeout,
-            }),
+            Waited::TimedOut => {
+                self.hung.set(Some((header.step, header.iteration)));
+                Err(ProtocolError::StepTimeout {
+                    peer: self.base.peer_name(),
+                    step: header.step,
+                    iteration: header.iteration,
+                    timeout: self.base.cfg.step_timeout,
+                })
+            }
         }
     }
 
@@ -678,7 +783,14 @@ impl ClientTransport for IpcClientTransport {
 impl Drop for IpcClientTransport {
     fn drop(&mut self) {
         if self.ports.take().is_some() {
-            self.base.remove_domain(Duration::from_millis(500));
+            // A hung structure will not leave by itself: no grace (its driver kills it and
+            // cleans the domain up, see `clean_domain`).
+            let grace = if self.hung.get().is_some() {
+                Duration::ZERO
+            } else {
+                Duration::from_millis(500)
+            };
+            self.base.remove_domain(grace);
         }
     }
 }
@@ -748,6 +860,7 @@ impl IpcServerTransport {
                 iox,
                 peer: None,
                 role_of_peer: "fluid",
+                spin_state: Cell::default(),
             },
             ports: Some(ServerPorts {
                 step,

@@ -3,25 +3,135 @@
 //!
 //! ```text
 //! protocol-test-structure --prefix P --service BASE [--nodes N | --sphere LEVELS]
-//!     [--mode echo|hang:STEP|fail:STEP] [--accelerations] [--slice-ms MS]
-//!     [--idle-timeout-s S] [--initial-values N] [--root PATH]
+//!     [--mode echo|hang:STEP|fail:STEP] [--fixed] [--accelerations] [--slice-ms MS]
+//!     [--spin-us US] [--idle-timeout-s S] [--initial-values N] [--root PATH] [STRUCTURE_FILE]
 //! ```
+//! `--fixed` answers every step with zero displacements, velocities and accelerations (a
+//! body held in place, which a coupled fluid run can use) instead of the echo of the loads;
+//! `--mode` applies to it as well. A trailing file argument (the `{structure_file}` of
+//! `bubblefsi run --structure-cmd`) gives the axisymmetric wetted nodes (its `nodes_m`
+//! list) unless `--nodes` or `--sphere` is given.
+//!
 //! Exit status 0 after a shutdown, 1 with the error on stderr otherwise, 2 for bad arguments.
 
 use std::process::ExitCode;
 use std::time::Duration;
 
 use protocol::testing::{axisymmetric_arc, icosphere, EchoMode, EchoSolver};
-use protocol::IpcConfig;
+use protocol::{IpcConfig, Kinematics, SolverError, StepInput, StructureSolver, WettedSurface};
 
-fn parse() -> Result<(IpcConfig, EchoSolver), String> {
+/// A body held in place: zero kinematics at every step (`--fixed`), hanging or failing as
+/// `--mode` says.
+struct FixedSolver {
+    surface: WettedSurface,
+    accelerations: bool,
+    mode: EchoMode,
+}
+
+impl FixedSolver {
+    fn write(out: &mut Kinematics<'_>) {
+        out.displacements.fill(0.0);
+        out.velocities.fill(0.0);
+        if let Some(a) = out.accelerations.as_deref_mut() {
+            a.fill(0.0);
+        }
+    }
+}
+
+impl StructureSolver for FixedSolver {
+    fn wetted_surface(&self) -> WettedSurface {
+        self.surface.clone()
+    }
+
+    fn provides_accelerations(&self) -> bool {
+        self.accelerations
+    }
+
+    fn capabilities(&self) -> Vec<String> {
+        vec![protocol::CAP_CHECKPOINT.into()]
+    }
+
+    fn advance(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        match self.mode {
+            EchoMode::HangAt(s) if s == input.step => {
+                eprintln!("protocol-test-structure: hanging in step {s}");
+                loop {
+                    std::thread::sleep(Duration::from_secs(3600));
+                }
+            }
+            EchoMode::FailAt(s) if s == input.step => {
+                return Err(format!("scripted failure at step {s}").into());
+            }
+            _ => {}
+        }
+        Self::write(out);
+        Ok(())
+    }
+
+    fn initial_loads(
+        &mut self,
+        _input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        Self::write(out);
+        Ok(())
+    }
+
+    fn checkpoint(&mut self) -> Result<(), SolverError> {
+        Ok(())
+    }
+
+    fn restore(&mut self) -> Result<(), SolverError> {
+        Ok(())
+    }
+}
+
+/// The axisymmetric surface through the `nodes_m = [[r, z], ...]` list of a structure file
+/// (`docs/STRUCTURE.md`), consecutive nodes joined by segments.
+fn surface_of_structure_file(path: &str) -> Result<WettedSurface, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+    let list = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("nodes_m"))
+        .and_then(|l| l.trim_start().strip_prefix('='))
+        .ok_or(format!("{path}: no nodes_m list"))?;
+    let coords = list
+        .split(['[', ']', ','])
+        .map(str::trim)
+        .filter(|v| !v.is_empty())
+        .map(|v| {
+            v.parse::<f64>()
+                .map_err(|e| format!("{path}: nodes_m: {e}"))
+        })
+        .collect::<Result<Vec<f64>, String>>()?;
+    if coords.is_empty() || coords.len() % 2 != 0 {
+        return Err(format!("{path}: nodes_m is not a list of [r, z] pairs"));
+    }
+    let mut surface = axisymmetric_arc(coords.len() / 2);
+    surface.node_coordinates_m = coords;
+    Ok(surface)
+}
+
+enum Peer {
+    Echo(EchoSolver),
+    Fixed(FixedSolver),
+}
+
+fn parse() -> Result<(IpcConfig, Peer), String> {
     let mut prefix = None;
     let mut service = None;
-    let mut nodes = 100usize;
+    let mut nodes = None;
+    let mut file = None;
     let mut sphere = None;
     let mut mode = EchoMode::Echo;
     let mut acc = false;
+    let mut fixed = false;
     let mut slice_ms = 50u64;
+    let mut spin_us = protocol::ipc::DEFAULT_SPIN_US;
     let mut idle = None;
     let mut initial = None;
     let mut root = None;
@@ -31,7 +141,7 @@ fn parse() -> Result<(IpcConfig, EchoSolver), String> {
         match a.as_str() {
             "--prefix" => prefix = Some(val()?),
             "--service" => service = Some(val()?),
-            "--nodes" => nodes = val()?.parse().map_err(|e| format!("--nodes: {e}"))?,
+            "--nodes" => nodes = Some(val()?.parse().map_err(|e| format!("--nodes: {e}"))?),
             "--sphere" => sphere = Some(val()?.parse().map_err(|e| format!("--sphere: {e}"))?),
             "--mode" => {
                 let v = val()?;
@@ -47,7 +157,9 @@ fn parse() -> Result<(IpcConfig, EchoSolver), String> {
                 }
             }
             "--accelerations" => acc = true,
+            "--fixed" => fixed = true,
             "--slice-ms" => slice_ms = val()?.parse().map_err(|e| format!("--slice-ms: {e}"))?,
+            "--spin-us" => spin_us = val()?.parse().map_err(|e| format!("--spin-us: {e}"))?,
             "--idle-timeout-s" => {
                 idle = Some(Duration::from_secs_f64(
                     val()?
@@ -63,6 +175,7 @@ fn parse() -> Result<(IpcConfig, EchoSolver), String> {
                 )
             }
             "--root" => root = Some(val()?.into()),
+            _ if !a.starts_with('-') => file = Some(a.clone()),
             _ => return Err(format!("unknown argument '{a}'")),
         }
     }
@@ -71,29 +184,46 @@ fn parse() -> Result<(IpcConfig, EchoSolver), String> {
         service.ok_or("--service is required")?,
     );
     cfg.slice = Duration::from_millis(slice_ms);
+    cfg.spin = Duration::from_micros(spin_us);
     cfg.idle_timeout = idle;
     cfg.root_path = root;
-    let surface = match sphere {
-        Some(levels) => icosphere(1.0, levels),
-        None => axisymmetric_arc(nodes),
+    let surface = match (sphere, nodes, file) {
+        (Some(levels), _, _) => icosphere(1.0, levels),
+        (None, Some(n), _) => axisymmetric_arc(n),
+        (None, None, Some(f)) => surface_of_structure_file(&f)?,
+        (None, None, None) => axisymmetric_arc(100),
     };
     cfg.initial_max_values =
         initial.unwrap_or(3 * surface.node_count() * surface.geometry.dimension());
+    if fixed {
+        return Ok((
+            cfg,
+            Peer::Fixed(FixedSolver {
+                surface,
+                accelerations: acc,
+                mode,
+            }),
+        ));
+    }
     let mut solver = EchoSolver::new(surface);
     solver.accelerations = acc;
     solver.mode = mode;
-    Ok((cfg, solver))
+    Ok((cfg, Peer::Echo(solver)))
 }
 
 fn main() -> ExitCode {
-    let (cfg, solver) = match parse() {
+    let (cfg, peer) = match parse() {
         Ok(v) => v,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    match protocol::serve(&cfg, solver) {
+    let served = match peer {
+        Peer::Echo(solver) => protocol::serve(&cfg, solver),
+        Peer::Fixed(solver) => protocol::serve(&cfg, solver),
+    };
+    match served {
         Ok(summary) => {
             eprintln!("served {} steps", summary.steps);
             ExitCode::SUCCESS
