@@ -122,11 +122,21 @@ fn line_plot<DB: DrawingBackend>(
         .collect();
     let x_range = axis_range(kept.iter().flatten().map(|p| p.0), fig.log_x);
     let y_range = axis_range(kept.iter().flatten().map(|p| p.1), fig.log_y);
+    // ticks this close to zero are zero (rounding leaves 1e-17 and the like)
+    let snap = |r: &Range<f64>, log: bool| if log { 0.0 } else { 1e-9 * (r.end - r.start) };
+    let zero = (snap(&x_range, fig.log_x), snap(&y_range, fig.log_y));
     match (fig.log_x, fig.log_y) {
-        (false, false) => draw(root, fig, &kept, x_range, y_range),
-        (true, false) => draw(root, fig, &kept, x_range.log_scale(), y_range),
-        (false, true) => draw(root, fig, &kept, x_range, y_range.log_scale()),
-        (true, true) => draw(root, fig, &kept, x_range.log_scale(), y_range.log_scale()),
+        (false, false) => draw(root, fig, &kept, x_range, y_range, zero),
+        (true, false) => draw(root, fig, &kept, x_range.log_scale(), y_range, zero),
+        (false, true) => draw(root, fig, &kept, x_range, y_range.log_scale(), zero),
+        (true, true) => draw(
+            root,
+            fig,
+            &kept,
+            x_range.log_scale(),
+            y_range.log_scale(),
+            zero,
+        ),
     }
     .with_context(|| format!("drawing figure {:?}", fig.title))
 }
@@ -143,6 +153,7 @@ fn draw<DB: DrawingBackend, X, Y>(
     kept: &[Vec<(f64, f64)>],
     x_spec: X,
     y_spec: Y,
+    zero: (f64, f64),
 ) -> anyhow::Result<()>
 where
     X: AsRangedCoord<Value = f64>,
@@ -162,8 +173,8 @@ where
         .configure_mesh()
         .x_desc(fig.x_label)
         .y_desc(fig.y_label)
-        .x_label_formatter(&|v| tick_label(*v))
-        .y_label_formatter(&|v| tick_label(*v))
+        .x_label_formatter(&|v| tick_label(snap_zero(*v, zero.0)))
+        .y_label_formatter(&|v| tick_label(snap_zero(*v, zero.1)))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()
@@ -296,8 +307,8 @@ fn shape_plot<DB: DrawingBackend>(
         .light_line_style(TRANSPARENT)
         .x_desc(fig.x_label)
         .y_desc(fig.y_label)
-        .x_label_formatter(&|v| tick_label(*v))
-        .y_label_formatter(&|v| tick_label(*v))
+        .x_label_formatter(&|v| tick_label(snap_zero(*v, 1e-9 * (xr.end - xr.start))))
+        .y_label_formatter(&|v| tick_label(snap_zero(*v, 1e-9 * (yr.end - yr.start))))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()
@@ -482,6 +493,15 @@ fn axis_range(values: impl Iterator<Item = f64>, log: bool) -> Range<f64> {
         10f64.powf(lo)..10f64.powf(hi)
     } else {
         lo..hi
+    }
+}
+
+/// `v`, or 0 if it is within `eps` of 0.
+fn snap_zero(v: f64, eps: f64) -> f64 {
+    if v.abs() <= eps {
+        0.0
+    } else {
+        v
     }
 }
 
@@ -755,5 +775,7 @@ mod tests {
         assert_eq!(tick_label(1500.0), "1500");
         assert_eq!(tick_label(1e-6), "1e-6");
         assert_eq!(tick_label(-2.5e7), "-2.5e7");
+        assert_eq!(tick_label(snap_zero(-1.11e-16, 1e-9)), "0");
+        assert_eq!(snap_zero(0.5, 1e-9), 0.5);
     }
 }

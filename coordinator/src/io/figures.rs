@@ -423,10 +423,7 @@ fn write_contour_figure(path: &Path, frames: &[Frame], opts: &PlotOptions) -> Re
     } else if x == 1.0 {
         "Bubble contours and body surfaces".to_string()
     } else {
-        format!(
-            "Bubble contours and body surfaces (body displacements x {})",
-            sig(x, 3)
-        )
+        format!("Bubble contours and body surfaces (body displacements x {x})")
     };
     let fig = ShapeFigure {
         title: &title,

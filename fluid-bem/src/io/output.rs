@@ -26,8 +26,10 @@ pub struct RunWriter {
     /// `contours.csv`: step, time, surface, node, r, z of every meridian node at the `.vtp`
     /// steps (none when `vtk_interval` is 0).
     contours: Option<BufWriter<File>>,
-    /// Structure-driven bodies (indices into the scene's bodies) whose displacements go into
-    /// `history.csv` (`uz_<body>_m`, `ur_max_<body>_m`).
+    /// Structure-driven bodies (indices into the scene's bodies) whose displacements from
+    /// step 0 go into `history.csv`: `uz_<body>_m` of the body's first (top axis) node and
+    /// `ur_max_<body>_m`, the largest radial displacement (outward positive) of its off-axis
+    /// nodes.
     displaced: Vec<usize>,
     /// Node positions (r, z, nondimensional) of every body at step 0: the reference of the
     /// displacements.
@@ -224,12 +226,14 @@ impl Observer for RunWriter {
                 let (r0, z0) = &reference[b];
                 let k = &bodies[b];
                 let uz = k.z.first().zip(z0.first()).map_or(0.0, |(z, z0)| z - z0);
-                // the radial displacement of largest magnitude, with its sign
+                // the largest radial displacement (outward positive) of the off-axis nodes
                 let ur =
                     k.r.iter()
                         .zip(r0)
+                        .filter(|(_, r0)| **r0 > 0.0)
                         .map(|(r, r0)| r - r0)
-                        .fold(0.0f64, |m, u| if u.abs() > m.abs() { u } else { m });
+                        .fold(None, |m: Option<f64>, u| Some(m.map_or(u, |m| m.max(u))))
+                        .unwrap_or(0.0);
                 line += &format!(",{},{}", uz * s.length_m, ur * s.length_m);
             }
         }
