@@ -100,10 +100,15 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
         .unwrap()
         .replace("end_s = 0.0365", "end_s = 0.015");
     std::fs::write(&case, text).unwrap();
+    let mut prefixes = Vec::new();
     for mode in ["in-process", "process"] {
-        let out = bubblefsi_run(&case, &["--structure", mode], &dir.join(mode), &dir)
-            .output()
+        let child = bubblefsi_run(&case, &["--structure", mode], &dir.join(mode), &dir)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
             .unwrap();
+        prefixes.push(format!("bfsi{}x", child.id()));
+        let out = child.wait_with_output().unwrap();
         assert!(
             out.status.success(),
             "{mode}: {}",
@@ -154,9 +159,11 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
             .unwrap()
             .contains("kind = \"rigid\"")
     );
-    assert!(shm_entries()
-        .iter()
-        .all(|n| !n.contains(&format!("bfsi{}", std::process::id()))));
+    let left: Vec<String> = shm_entries()
+        .into_iter()
+        .filter(|n| prefixes.iter().any(|p| n.starts_with(p)))
+        .collect();
+    assert!(left.is_empty(), "left in /dev/shm: {left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -260,12 +267,14 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     ensure_struct_fe();
     let dir = temp("sigint");
     let case = short_moving_case(&dir, 0.0365);
-    let before = shm_entries();
     let mut child = bubblefsi_run(&case, &["--structure", "process"], &dir.join("run"), &dir)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // the run's iceoryx2 prefixes start with "bfsi<coordinator pid>x" (other tests running at
+    // the same time have their own)
+    let run_prefix = format!("bfsi{}x", child.id());
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
     std::thread::sleep(Duration::from_millis(300));
     Command::new("kill")
@@ -307,7 +316,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     assert!(!history(&dir.join("run")).is_empty());
     let after: Vec<String> = shm_entries()
         .into_iter()
-        .filter(|e| !before.contains(e))
+        .filter(|e| e.starts_with(&run_prefix))
         .collect();
     assert!(after.is_empty(), "left in /dev/shm: {after:?}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -364,9 +373,16 @@ fn python_structure_agrees_with_struct_fe_on_the_moving_sphere() {
         history(&dir.join("python")),
     );
     assert_eq!(a.len(), b.len());
+    let header = std::fs::read_to_string(dir.join("struct-fe/history.csv")).unwrap();
+    let names: Vec<&str> = header.lines().next().unwrap().split(',').collect();
     let mut worst: f64 = 0.0;
     for c in 0..a[0].len() {
-        let scale = a.iter().map(|r| r[c].abs()).fold(0.0, f64::max);
+        // the energy drift is already relative to the initial energy (and a few 1e-6 here)
+        let scale = if names[c] == "energy_drift" {
+            1.0
+        } else {
+            a.iter().map(|r| r[c].abs()).fold(0.0, f64::max)
+        };
         if scale > 0.0 {
             let d = a
                 .iter()

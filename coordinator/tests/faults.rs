@@ -178,7 +178,7 @@ fn a_hung_structure_stops_the_run_at_the_step_timeout_with_a_clear_error() {
     assert!(!r.success);
     assert!(
         r.after_hang >= Duration::from_secs_f64(TIMEOUT_S)
-            && r.after_hang < Duration::from_secs_f64(TIMEOUT_S) + Duration::from_secs(4),
+            && r.after_hang < Duration::from_secs_f64(TIMEOUT_S) + Duration::from_secs(2),
         "{:?}",
         r.after_hang
     );
@@ -221,7 +221,6 @@ fn a_hung_structure_stops_the_run_at_the_step_timeout_with_a_clear_error() {
 /// Issue 3, acceptance 4 (clean-up): after a hung structure, nothing of the run's iceoryx2
 /// domain stays in /dev/shm or under the iceoryx2 root folder.
 #[test]
-#[ignore = "the coordinator leaves a hung structure's domain behind: ProtocolLink::finish (coordinator/src/io/structure.rs) drops the transport before it kills the structure process, and nothing cleans the killed node's resources up (protocol::ipc::clean_domain after the kill would)"]
 fn a_hung_structure_leaves_nothing_of_its_run_behind() {
     let r = run_with_hung_structure("hung-clean");
     assert!(!r.success);

@@ -182,6 +182,8 @@ pub struct CouplingInput {
     /// Hand the structures the liquid's added-mass operator on their wetted surfaces, to take
     /// into their own implicit solve (for structures that declare the capability).
     pub added_mass: bool,
+    /// Local error allowed in the structure's wetted-node displacements per window, m.
+    pub structure_tolerance_m: Option<f64>,
 }
 
 impl Default for CouplingInput {
@@ -196,6 +198,7 @@ impl Default for CouplingInput {
             max_iterations: 50,
             step_timeout_s: 600.0,
             added_mass: false,
+            structure_tolerance_m: None,
         }
     }
 }
@@ -994,7 +997,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         numerics,
         end_time: end,
     };
-    let coupling = coupling_options(&case.coupling)?;
+    let coupling = coupling_options(&case.coupling, length)?;
     Ok(Resolved {
         case,
         scene,
@@ -1172,7 +1175,7 @@ fn centre_and_radius(
     Ok((zc, positive(&key("radius_m"), radius)?))
 }
 
-fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {
+fn coupling_options(c: &CouplingInput, length_m: f64) -> Result<CouplingOptions, CaseError> {
     let omega = positive("coupling.relaxation", c.relaxation)?;
     if omega > 1.0 {
         return Err(invalid("coupling.relaxation", "must lie in (0, 1]"));
@@ -1212,6 +1215,10 @@ fn coupling_options(c: &CouplingInput) -> Result<CouplingOptions, CaseError> {
         absolute_tolerance: non_negative("coupling.absolute_tolerance", c.absolute_tolerance)?,
         max_iterations: c.max_iterations,
         added_mass: c.added_mass,
+        structure_tolerance: match c.structure_tolerance_m {
+            Some(v) => positive("coupling.structure_tolerance_m", v)? / length_m,
+            None => CouplingOptions::default().structure_tolerance,
+        },
     })
 }
 

@@ -123,6 +123,12 @@ pub struct CouplingOptions {
     /// the wetted surface with the pressures that exclude it, and the structure solves with
     /// it implicitly (stable with a light structure even with one exchange per window).
     pub added_mass: bool,
+    /// Local error allowed in the structure's motion per window (nondimensional length,
+    /// R_max): the gap between the structure's end-of-window displacements and their
+    /// second-order extrapolation from the window's start (a third-order local error
+    /// estimate) bounds the next window, so that a ringing structure is resolved in time
+    /// (the fluid's own step control sees only the bubble).
+    pub structure_tolerance: f64,
 }
 
 impl Default for CouplingOptions {
@@ -138,6 +144,7 @@ impl Default for CouplingOptions {
             absolute_tolerance: 1e-10,
             max_iterations: 50,
             added_mass: false,
+            structure_tolerance: 1e-5,
         }
     }
 }
@@ -306,9 +313,9 @@ impl CoupledBody {
             state: InterfaceState {
                 displacement: vec![0.0; 2 * nodes],
                 velocity: vec![0.0; 2 * nodes],
-                acceleration: initial_acceleration,
+                acceleration: initial_acceleration.clone(),
             },
-            acceleration: vec![0.0; 2 * nodes],
+            acceleration: initial_acceleration.unwrap_or_else(|| vec![0.0; 2 * nodes]),
             past_columns: Vec::new(),
             mismatches: Vec::new(),
         }
@@ -530,6 +537,20 @@ pub fn coupled_step(
                 stats.iterations += u64::from(iteration + 1);
                 stats.max_iterations = stats.max_iterations.max(iteration + 1);
                 let event = sim.commit_with_pressures(attempt, Some(pressures))?;
+                // the structure's local error bounds the next window
+                let mut factor: f64 = 5.0;
+                for (b, out) in bodies.iter().zip(&outputs) {
+                    let predicted = b.predict(dt);
+                    let gap = out
+                        .displacement
+                        .iter()
+                        .zip(&predicted.displacement)
+                        .map(|(o, p)| (o - p).abs())
+                        .fold(0.0, f64::max);
+                    let ratio = gap / opts.structure_tolerance;
+                    factor = factor.min((0.9 * ratio.max(1e-10).powf(-1.0 / 3.0)).clamp(0.2, 5.0));
+                }
+                sim.limit_next_dt(dt * factor);
                 for (bi, (b, out)) in bodies.iter_mut().zip(outputs).enumerate() {
                     b.link
                         .accept(step)

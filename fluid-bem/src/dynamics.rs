@@ -779,6 +779,11 @@ impl Simulation {
         self.model.added_mass_operator(&self.snap, b)
     }
 
+    /// Bounds the next step (the coupling's structure error control).
+    pub fn limit_next_dt(&mut self, dt: f64) {
+        self.dt = self.dt.min(dt);
+    }
+
     /// The dt of the last accepted step.
     pub fn last_dt(&self) -> f64 {
         self.last_dt

@@ -183,7 +183,11 @@ fn in_process_and_iceoryx2_agree_bitwise() {
         "{}",
         errors[0]
     );
-    assert!(errors[1].contains("cannot be combined"), "{}", errors[1]);
+    assert!(
+        errors[1].contains("can be combined only with added-mass"),
+        "{}",
+        errors[1]
+    );
     assert!(
         errors[2].contains("initial-loads after the first advance"),
         "{}",

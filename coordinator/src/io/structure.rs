@@ -218,7 +218,8 @@ pub struct ProtocolLink<T: ClientTransport> {
     loads: Vec<f64>,
     /// The last window was accepted: say so with the next request.
     converged_pending: bool,
-    child: Option<Child>,
+    /// The structure process and its iceoryx2 domain (cleaned after the process is gone).
+    child: Option<(Child, IpcConfig)>,
     round_trip_s: f64,
     /// The structure's own solve time as it reports it (None once a reply lacks it).
     solve_s: Option<f64>,
@@ -230,16 +231,23 @@ impl<T: ClientTransport> ProtocolLink<T> {
         name: String,
         nodes: usize,
         scales: Scales,
-        child: Option<Child>,
+        child: Option<(Child, IpcConfig)>,
     ) -> Result<Self, String> {
-        let client = Client::connect(
+        let client = match Client::connect(
             transport,
             &ClientExpectations {
                 nodes: Some(nodes),
                 geometry: Some(GeometryKind::Axisymmetric),
             },
-        )
-        .map_err(|e| format!("structure {name}: {e}"))?;
+        ) {
+            Ok(c) => c,
+            Err(e) => {
+                if let Some((child, cfg)) = child {
+                    stop_structure(child, &cfg, Duration::from_secs(2));
+                }
+                return Err(format!("structure {name}: {e}"));
+            }
+        };
         Ok(ProtocolLink {
             client: Some(client),
             name,
@@ -334,7 +342,9 @@ impl<T: ClientTransport> ProtocolLink<T> {
         })
     }
 
-    /// Ends the session (the structure accepts the last result) and waits for its process.
+    /// Ends the session (the structure accepts the last result) and waits for its process;
+    /// a structure that did not acknowledge the shutdown (hung, or dead) is killed at once,
+    /// and what it left of the run's iceoryx2 domain is removed.
     pub fn finish(&mut self) -> Result<(), String> {
         let result = match self.client.take() {
             Some(c) => c
@@ -343,15 +353,13 @@ impl<T: ClientTransport> ProtocolLink<T> {
                 .map_err(|e| format!("structure {}: {e}", self.name)),
             None => Ok(()),
         };
-        if let Some(mut child) = self.child.take() {
-            for _ in 0..100 {
-                if let Ok(Some(_)) = child.try_wait() {
-                    return result;
-                }
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            let _ = child.kill();
-            let _ = child.wait();
+        if let Some((child, cfg)) = self.child.take() {
+            let grace = if result.is_ok() {
+                Duration::from_secs(2)
+            } else {
+                Duration::ZERO
+            };
+            stop_structure(child, &cfg, grace);
         }
         result
     }
@@ -415,6 +423,28 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
 impl<T: ClientTransport> Drop for ProtocolLink<T> {
     fn drop(&mut self) {
         let _ = self.finish();
+    }
+}
+
+/// Waits up to `grace` for a structure process to exit, kills it after that, and removes what
+/// it left of the run's iceoryx2 domain (a killed process cannot clean up after itself).
+fn stop_structure(mut child: Child, cfg: &IpcConfig, grace: Duration) {
+    let started = std::time::Instant::now();
+    let exited = loop {
+        if let Ok(Some(_)) = child.try_wait() {
+            break true;
+        }
+        if started.elapsed() >= grace {
+            break false;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    if !exited {
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    if let Err(e) = protocol::ipc::clean_domain(cfg) {
+        tracing::warn!("could not clean the structure's iceoryx2 domain: {e}");
     }
 }
 
@@ -526,13 +556,13 @@ pub fn open_links(
                         Ok(t) => break t,
                         Err(e) => {
                             if let Ok(Some(status)) = child.try_wait() {
+                                stop_structure(child, &cfg, Duration::ZERO);
                                 return Err(format!(
                                     "structure process {program} (pid {pid}) for body {name} exited ({status}) before serving; see its message above"
                                 ));
                             }
                             if started.elapsed() >= total {
-                                let _ = child.kill();
-                                let _ = child.wait();
+                                stop_structure(child, &cfg, Duration::ZERO);
                                 return Err(format!(
                                     "structure process {program} (pid {pid}) for body {name}: {e}"
                                 ));
@@ -546,7 +576,7 @@ pub fn open_links(
                         format!("{name} (process {program}, pid {pid})"),
                         spec.nodes_m.len(),
                         scales,
-                        Some(child),
+                        Some((child, cfg)),
                     )?,
                     spec,
                 )?);
