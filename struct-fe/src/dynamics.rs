@@ -8,9 +8,34 @@
 //! The unknown is the correction to the predictor, solved with the effective matrix
 //! `(1 - alpha_m)/(beta dt^2) M + (1 - alpha_f) gamma/(beta dt) C + (1 - alpha_f) K`, which is
 //! refactorised (numerically only; the symbolic analysis is shared) only when dt changes.
+//!
+//! **The liquid's added mass.** A coupled step may carry the fluid's added-mass operator `S`
+//! (`docs/PROTOCOL.md`, "The added-mass operator"): the wetted pressures at the end of the step
+//! are `loads - S a1`, so the end-of-step force is `f1 = L loads - M_a a1` with
+//! `M_a = L S P` ([`crate::model::AddedMass`]). It is a part of the *force* at `t_{n+1}`, so it
+//! enters the balance at `n+1-alpha_f` with the force weight: `(1 - alpha_f) M_a a1`, and the
+//! start-of-step force `f0` is the true force of the previous end (`L loads0 - M_a0 a0`, kept
+//! in the state). With `a1 = delta / (beta dt^2)` the effective matrix gains
+//! `(1 - alpha_f) / (beta dt^2) M_a` and the right-hand side nothing. The step is then exactly
+//! the step without operator under the pressures `loads - S a1` (the fixed point a
+//! partitioned coupling iteration converges to), for every member of the family: for
+//! average acceleration this is the mass `M + M_a`; for HHT / generalised-alpha the liquid's
+//! inertia is weighted like the forces (`alpha_f`), not like the structure's (`alpha_m`),
+//! because the protocol defines it as a load at the end of the step.
+//!
+//! `M_a` is dense on the wetted equations and not symmetric, the effective matrix `A` is
+//! sparse SPD: the step solves `(A + c_a E W E')` with `E` the wetted equations' unit columns
+//! and `W` the dense block, by Woodbury's identity
+//! `x = A^-1 b - Y (I + c_a W E' Y)^-1 c_a W E' A^-1 b`, `Y = A^-1 E`: exact (to round-off,
+//! a dense LU of the small capacitance matrix), no change of the sparsity pattern, no
+//! symmetry needed. `Y` (one sparse solve per wetted equation) is kept with the factorisation
+//! of `A` (it changes with dt only); the capacitance LU is redone when dt or the operator
+//! changes (the operator is compared value by value, so an operator resent with every
+//! iteration of a window is factorised once). One step of iterative refinement with the
+//! complete matrix follows, as without operator.
 
 use crate::error::{Result, StructError};
-use crate::model::{Model, WettedSurface};
+use crate::model::{AddedMass, Model, WettedSurface};
 use crate::sparse::{dot, Factorisation};
 use crate::StructureSolver;
 
@@ -93,6 +118,17 @@ pub trait SecondOrderSystem {
     fn mul_stiffness(&self, x: &[f64], y: &mut [f64]);
     /// Solves `(c_m M + c_c C + c_k K) x = rhs` in place; `dt` identifies the coefficients.
     fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> Result<()>;
+    /// Solves `(c_m M + c_c C + c_k K + c_a M_a) x = rhs` in place, `M_a` the liquid's added
+    /// mass of the current step if the system has one (the default: it has none, `c_a` is
+    /// ignored).
+    fn solve_effective_with_added_mass(
+        &mut self,
+        dt: f64,
+        c: [f64; 4],
+        rhs: &mut [f64],
+    ) -> Result<()> {
+        self.solve_effective(dt, [c[0], c[1], c[2]], rhs)
+    }
 }
 
 /// One step of the family: state at t_n, loads at t_n and t_{n+1}.
@@ -134,12 +170,15 @@ pub fn step<S: SecondOrderSystem>(
         .collect();
     sys.mul_stiffness(&ux, &mut tmp);
     rhs.iter_mut().zip(&tmp).for_each(|(r, t)| *r -= t);
+    // c_a: the added mass is part of the force at t_{n+1} (weight 1 - alpha_f), a1 = delta /
+    // (beta dt^2); see the module documentation.
     let c = [
         (1.0 - am) / (beta * dt * dt),
         (1.0 - af) * gamma / (beta * dt),
         1.0 - af,
+        (1.0 - af) / (beta * dt * dt),
     ];
-    sys.solve_effective(dt, c, &mut rhs)?;
+    sys.solve_effective_with_added_mass(dt, c, &mut rhs)?;
     let delta = rhs;
     let mut s1 = Kinematics {
         u: u_pred,
@@ -163,6 +202,68 @@ struct EffectiveFactor {
     /// LU of I + c_c S U' A^{-1} U.
     small: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>>,
     c_c: f64,
+    /// `B^-1 e_q` for every wetted equation `q` (`B` the effective matrix with the damping
+    /// correction), computed when an added mass first meets this dt.
+    wet: Option<Vec<Vec<f64>>>,
+}
+
+/// The dense update `c E W E'` of an SPD base `B` by Woodbury: the LU of the capacitance
+/// matrix `I + c W E' B^-1 E` and `c W`, for the columns `Y = B^-1 E` kept elsewhere.
+struct DenseCorrection {
+    equations: Vec<usize>,
+    cw: nalgebra::DMatrix<f64>,
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+}
+
+impl DenseCorrection {
+    fn new(added: &AddedMass, c: f64, y: &[Vec<f64>]) -> Self {
+        let m = added.equations.len();
+        let cw = &added.block * c;
+        let g = nalgebra::DMatrix::from_fn(m, m, |i, j| y[j][added.equations[i]]);
+        let cap = nalgebra::DMatrix::identity(m, m) + &cw * g;
+        DenseCorrection {
+            equations: added.equations.clone(),
+            cw,
+            lu: cap.lu(),
+        }
+    }
+
+    /// x = B^-1 b (given) becomes (B + c E W E')^-1 b.
+    fn apply(&self, y: &[Vec<f64>], x: &mut [f64]) -> Result<()> {
+        let xq = nalgebra::DVector::from_iterator(
+            self.equations.len(),
+            self.equations.iter().map(|&q| x[q]),
+        );
+        let t = self
+            .lu
+            .solve(&(&self.cw * xq))
+            .ok_or(StructError::Factorisation {
+                matrix: "added-mass correction (Woodbury)",
+                detail: "singular capacitance matrix".into(),
+            })?;
+        for (yk, tk) in y.iter().zip(t.iter()) {
+            for (xi, yi) in x.iter_mut().zip(yk) {
+                *xi -= tk * yi;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The added mass of the current step and the operator it was formed from.
+struct AddedMassTerm {
+    operator: Vec<f64>,
+    mass: AddedMass,
+    /// Changes whenever the operator does (keys the capacitance cache).
+    version: u64,
+}
+
+/// The capacitance factorisation for one (dt, c_a, operator).
+struct CorrectionCache {
+    dt: f64,
+    c_a: f64,
+    version: u64,
+    correction: DenseCorrection,
 }
 
 /// The assembled model seen as a second-order system, with the factorisation cache.
@@ -171,6 +272,15 @@ pub struct SparseSystem {
     cache: Option<EffectiveFactor>,
     /// Number of numeric factorisations of the effective matrix so far.
     pub refactorisations: usize,
+    /// The liquid's added mass of the current step, if any (see the module documentation).
+    added: Option<AddedMassTerm>,
+    added_active: bool,
+    correction: Option<CorrectionCache>,
+    /// Number of added-mass matrices formed from an operator (a new operator).
+    pub added_mass_updates: usize,
+    /// Number of capacitance factorisations of the added-mass correction (a new operator or
+    /// a new dt).
+    pub added_mass_factorisations: usize,
 }
 
 impl SparseSystem {
@@ -179,24 +289,45 @@ impl SparseSystem {
             model,
             cache: None,
             refactorisations: 0,
+            added: None,
+            added_active: false,
+            correction: None,
+            added_mass_updates: 0,
+            added_mass_factorisations: 0,
         }
     }
-}
 
-impl SecondOrderSystem for SparseSystem {
-    fn size(&self) -> usize {
-        self.model.equations()
+    /// Sets the liquid's added-mass operator of the next solves (`None`: none). The added
+    /// mass is formed again only when the operator differs from the last one.
+    pub fn set_added_mass(&mut self, operator: Option<&[f64]>) -> Result<()> {
+        let Some(s) = operator else {
+            self.added_active = false;
+            return Ok(());
+        };
+        if self.added.as_ref().is_none_or(|t| t.operator != s) {
+            let mass = self.model.added_mass(s)?;
+            let version = self.added.as_ref().map_or(0, |t| t.version + 1);
+            self.added = Some(AddedMassTerm {
+                operator: s.to_vec(),
+                mass,
+                version,
+            });
+            self.added_mass_updates += 1;
+        }
+        self.added_active = true;
+        Ok(())
     }
-    fn mul_mass(&self, x: &[f64], y: &mut [f64]) {
-        self.model.pattern.mul(&self.model.mass, x, y)
+
+    /// The added mass in use, if any.
+    pub fn added_mass(&self) -> Option<&AddedMass> {
+        self.added
+            .as_ref()
+            .filter(|_| self.added_active)
+            .map(|t| &t.mass)
     }
-    fn mul_damping(&self, x: &[f64], y: &mut [f64]) {
-        self.model.damping_mul(x, y)
-    }
-    fn mul_stiffness(&self, x: &[f64], y: &mut [f64]) {
-        self.model.pattern.mul(&self.model.stiffness, x, y)
-    }
-    fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> Result<()> {
+
+    /// Solves `(c_m M + c_c C' + c_k K + c_a M_a) x = rhs`, `M_a` only if one is set.
+    fn solve_full(&mut self, dt: f64, c: [f64; 3], c_a: f64, rhs: &mut [f64]) -> Result<()> {
         if self.cache.as_ref().is_none_or(|f| f.dt != dt) {
             let m = &self.model;
             let vals: Vec<f64> = (0..m.mass.len())
@@ -226,11 +357,17 @@ impl SecondOrderSystem for SparseSystem {
                 y,
                 small,
                 c_c: c[1],
+                wet: None,
             });
+            self.correction = None;
             self.refactorisations += 1;
         }
+        let with_added = self.added_active && c_a != 0.0 && self.added.is_some();
+        if with_added {
+            self.prepare_added_mass(dt, c_a)?;
+        }
         let b = rhs.to_vec();
-        self.apply_effective_inverse(rhs)?;
+        self.apply_inverse(rhs, with_added)?;
         // one step of iterative refinement: the energy identities of the scheme hold to
         // round-off only if the step equations are solved to round-off.
         let m = &self.model;
@@ -243,9 +380,92 @@ impl SecondOrderSystem for SparseSystem {
         r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= c[1] * ti);
         m.pattern.mul(&m.stiffness, rhs, &mut t);
         r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= c[2] * ti);
-        self.apply_effective_inverse(&mut r)?;
+        if with_added {
+            if let Some(a) = &self.added {
+                a.mass.mul_add(-c_a, rhs, &mut r);
+            }
+        }
+        self.apply_inverse(&mut r, with_added)?;
         rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
         Ok(())
+    }
+
+    /// The columns `B^-1 E` for this dt and the capacitance LU for this (dt, c_a, operator).
+    fn prepare_added_mass(&mut self, dt: f64, c_a: f64) -> Result<()> {
+        let Some(term) = &self.added else {
+            return Ok(());
+        };
+        if self.cache.as_ref().is_some_and(|f| f.wet.is_none()) {
+            let n = self.model.equations();
+            let mut cols = Vec::with_capacity(term.mass.equations.len());
+            for &q in &term.mass.equations {
+                let mut x = vec![0.0; n];
+                x[q] = 1.0;
+                self.apply_effective_inverse(&mut x)?;
+                cols.push(x);
+            }
+            if let Some(f) = self.cache.as_mut() {
+                f.wet = Some(cols);
+            }
+        }
+        let fresh = self
+            .correction
+            .as_ref()
+            .is_some_and(|k| k.dt == dt && k.c_a == c_a && k.version == term.version);
+        if !fresh {
+            let y = self
+                .cache
+                .as_ref()
+                .and_then(|f| f.wet.as_deref())
+                .expect("columns computed above");
+            self.correction = Some(CorrectionCache {
+                dt,
+                c_a,
+                version: term.version,
+                correction: DenseCorrection::new(&term.mass, c_a, y),
+            });
+            self.added_mass_factorisations += 1;
+        }
+        Ok(())
+    }
+
+    /// x = B^-1 x, or (B + c_a M_a)^-1 x with the prepared added-mass correction.
+    fn apply_inverse(&self, x: &mut [f64], with_added: bool) -> Result<()> {
+        self.apply_effective_inverse(x)?;
+        if with_added {
+            let f = self.cache.as_ref().expect("factorised before use");
+            let y = f.wet.as_deref().expect("prepared before use");
+            let k = self.correction.as_ref().expect("prepared before use");
+            k.correction.apply(y, x)?;
+        }
+        Ok(())
+    }
+}
+
+impl SecondOrderSystem for SparseSystem {
+    fn size(&self) -> usize {
+        self.model.equations()
+    }
+    fn mul_mass(&self, x: &[f64], y: &mut [f64]) {
+        self.model.pattern.mul(&self.model.mass, x, y)
+    }
+    fn mul_damping(&self, x: &[f64], y: &mut [f64]) {
+        self.model.damping_mul(x, y)
+    }
+    fn mul_stiffness(&self, x: &[f64], y: &mut [f64]) {
+        self.model.pattern.mul(&self.model.stiffness, x, y)
+    }
+    /// Without the added mass, even if one is set.
+    fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> Result<()> {
+        self.solve_full(dt, c, 0.0, rhs)
+    }
+    fn solve_effective_with_added_mass(
+        &mut self,
+        dt: f64,
+        c: [f64; 4],
+        rhs: &mut [f64],
+    ) -> Result<()> {
+        self.solve_full(dt, [c[0], c[1], c[2]], c[3], rhs)
     }
 }
 
@@ -348,7 +568,7 @@ impl TransientSolver {
     ) -> Result<Self> {
         let params = scheme.parameters()?;
         let mut sys = SparseSystem::new(model);
-        let state = initial_state(&mut sys, &initial, 0.0, initial_pressures_pa)?;
+        let state = initial_state(&mut sys, &initial, 0.0, initial_pressures_pa, None)?;
         Ok(TransientSolver {
             sys,
             params,
@@ -364,12 +584,31 @@ impl TransientSolver {
     /// new load; the consistent initial acceleration is recomputed in every case). This is how
     /// a coupling server applies the fluid's initial pressures. Fails after the first step.
     pub fn set_initial_loads(&mut self, time_s: f64, initial_pressures_pa: &[f64]) -> Result<()> {
+        self.set_initial_loads_with_added_mass(time_s, initial_pressures_pa, None)
+    }
+
+    /// [`TransientSolver::set_initial_loads`] with the liquid's added-mass operator (see
+    /// [`Model::added_mass`]): the initial acceleration solves
+    /// `(M + M_a) a0 = f(t0) - C' v0 - K u0` and the initial force is the true one,
+    /// `f(t0) - M_a a0` (the pressures `loads - S a0`).
+    pub fn set_initial_loads_with_added_mass(
+        &mut self,
+        time_s: f64,
+        initial_pressures_pa: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<()> {
         if self.state.steps > 0 {
             return Err(StructError::InitialLoadsAfterStart {
                 steps: self.state.steps,
             });
         }
-        self.state = initial_state(&mut self.sys, &self.initial, time_s, initial_pressures_pa)?;
+        self.state = initial_state(
+            &mut self.sys,
+            &self.initial,
+            time_s,
+            initial_pressures_pa,
+            added_mass,
+        )?;
         self.saved = None;
         Ok(())
     }
@@ -389,6 +628,15 @@ impl TransientSolver {
     /// Numeric factorisations of the effective matrix so far (one per distinct dt sequence).
     pub fn refactorisations(&self) -> usize {
         self.sys.refactorisations
+    }
+    /// Added-mass matrices formed so far (one per distinct operator received).
+    pub fn added_mass_updates(&self) -> usize {
+        self.sys.added_mass_updates
+    }
+    /// Capacitance factorisations of the added-mass correction so far (one per new operator
+    /// or new dt while an operator is in use).
+    pub fn added_mass_factorisations(&self) -> usize {
+        self.sys.added_mass_factorisations
     }
     pub fn kinematics(&self) -> &Kinematics {
         &self.state.kin
@@ -412,11 +660,43 @@ impl TransientSolver {
 
     /// Advances by `dt` with the load `f1` (equation space) at the end of the step.
     pub fn advance_with_load(&mut self, dt: f64, f1: Vec<f64>) -> Result<()> {
+        self.advance_with_load_and_added_mass(dt, f1, None)
+    }
+
+    /// Advances by `dt` with the wetted pressures `loads - S a1` at the end of the step, `S`
+    /// the liquid's added-mass operator (`n` by `2 n`, row-major, Pa per m/s^2; see
+    /// [`Model::added_mass`]) and `a1` the end-of-step accelerations of the wetted nodes,
+    /// taken implicitly (module documentation). Without an operator, [`StructureSolver::advance`].
+    pub fn advance_with_added_mass(
+        &mut self,
+        dt: f64,
+        nodal_pressures_pa: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<StepState> {
+        let f1 = self.sys.model.load(nodal_pressures_pa)?;
+        self.advance_with_load_and_added_mass(dt, f1, added_mass)?;
+        Ok(self.wetted_state())
+    }
+
+    /// [`TransientSolver::advance_with_load`] with the liquid's added-mass operator: the
+    /// end-of-step force is `f1 - M_a a1` (kept as the next step's start force).
+    pub fn advance_with_load_and_added_mass(
+        &mut self,
+        dt: f64,
+        mut f1: Vec<f64>,
+        added_mass: Option<&[f64]>,
+    ) -> Result<()> {
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(StructError::InvalidTimeStep(dt));
         }
+        self.sys.set_added_mass(added_mass)?;
         let s0 = &self.state;
-        let k1 = step(&mut self.sys, &self.params, dt, &s0.kin, &s0.force, &f1)?;
+        let k1 = step(&mut self.sys, &self.params, dt, &s0.kin, &s0.force, &f1);
+        if let (Ok(k1), Some(a)) = (&k1, self.sys.added_mass()) {
+            a.mul_add(-1.0, &k1.a, &mut f1);
+        }
+        self.sys.set_added_mass(None)?;
+        let k1 = k1?;
         let n = k1.u.len();
         let du: Vec<f64> = (0..n).map(|i| k1.u[i] - s0.kin.u[i]).collect();
         let fbar: Vec<f64> = (0..n).map(|i| 0.5 * (s0.force[i] + f1[i])).collect();
@@ -452,15 +732,19 @@ impl TransientSolver {
     }
 }
 
-/// The state at `time_s` for the initial description and the initial wetted pressures.
+/// The state at `time_s` for the initial description and the initial wetted pressures (with
+/// the liquid's added-mass operator, if any: the acceleration is consistent with it and the
+/// force is the true one, `f0 - M_a a0`).
 fn initial_state(
     sys: &mut SparseSystem,
     initial: &InitialState,
     time_s: f64,
     initial_pressures_pa: &[f64],
+    added_mass: Option<&[f64]>,
 ) -> Result<State> {
+    let added = added_mass.map(|s| sys.model.added_mass(s)).transpose()?;
     let model = &sys.model;
-    let f0 = model.load(initial_pressures_pa)?;
+    let mut f0 = model.load(initial_pressures_pa)?;
     let n = model.equations();
     let (u, v) = match initial {
         InitialState::Rest => (vec![0.0; n], vec![0.0; n]),
@@ -470,7 +754,10 @@ fn initial_state(
             velocity_m_s,
         } => (model.restrict(displacement_m), model.restrict(velocity_m_s)),
     };
-    let a = consistent_acceleration(sys, &u, &v, &f0)?;
+    let a = consistent_acceleration(sys, &u, &v, &f0, added.as_ref())?;
+    if let Some(m) = &added {
+        m.mul_add(-1.0, &a, &mut f0);
+    }
     let kin = Kinematics { u, v, a };
     let mut energy = EnergyBalance::default();
     let (ke, se) = energies(sys, &kin);
@@ -494,12 +781,14 @@ fn energies(sys: &SparseSystem, k: &Kinematics) -> (f64, f64) {
     )
 }
 
-/// a0 = M^-1 (f0 - C' v0 - K u0).
+/// a0 = M^-1 (f0 - C' v0 - K u0), or `(M + M_a)^-1 (...)` with the liquid's added mass
+/// (Woodbury on the mass factorisation, then one step of iterative refinement).
 fn consistent_acceleration(
     sys: &mut SparseSystem,
     u: &[f64],
     v: &[f64],
     f0: &[f64],
+    added: Option<&AddedMass>,
 ) -> Result<Vec<f64>> {
     let n = u.len();
     let mut r = f0.to_vec();
@@ -509,8 +798,34 @@ fn consistent_acceleration(
     sys.mul_damping(v, &mut t);
     r.iter_mut().zip(&t).for_each(|(a, b)| *a -= b);
     let mf = sys.model.factorise_mass()?;
-    mf.solve_in_place(&mut r);
-    Ok(r)
+    let Some(added) = added else {
+        mf.solve_in_place(&mut r);
+        return Ok(r);
+    };
+    let y: Vec<Vec<f64>> = added
+        .equations
+        .iter()
+        .map(|&q| {
+            let mut x = vec![0.0; n];
+            x[q] = 1.0;
+            mf.solve_in_place(&mut x);
+            x
+        })
+        .collect();
+    let corr = DenseCorrection::new(added, 1.0, &y);
+    let solve = |x: &mut [f64]| -> Result<()> {
+        mf.solve_in_place(x);
+        corr.apply(&y, x)
+    };
+    let mut a = r.clone();
+    solve(&mut a)?;
+    let mut res = r;
+    sys.mul_mass(&a, &mut t);
+    res.iter_mut().zip(&t).for_each(|(x, y)| *x -= y);
+    added.mul_add(-1.0, &a, &mut res);
+    solve(&mut res)?;
+    a.iter_mut().zip(&res).for_each(|(x, d)| *x += d);
+    Ok(a)
 }
 
 impl StructureSolver for TransientSolver {

@@ -110,6 +110,10 @@ pub enum StructError {
     /// A body force that is not a finite acceleration.
     #[error("gravity: {0}")]
     InvalidGravity(String),
+    /// A malformed added-mass operator (size, non-finite entries, a model without a wetted
+    /// surface, an augmented mass that is not symmetric).
+    #[error("added-mass operator: {0}")]
+    AddedMass(String),
 }
 
 /// Result alias of the crate.

@@ -140,6 +140,35 @@ impl LowRank {
     }
 }
 
+/// The liquid's added mass `M_a = L S P` in equation space (`docs/PROTOCOL.md`, "The
+/// added-mass operator"): `S` the fluid's operator (wetted pressures per unit wetted-node
+/// acceleration), `L` the model's consistent pressure load (the same integration as
+/// [`Model::load`]), `P` the wetted nodes' `(r, z)` accelerations taken from the equation
+/// vector (a fixed DOF contributes nothing, DOFs tied by a rigid region share their equation).
+/// It is dense on the wetted equations and zero elsewhere, and in general not symmetric.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AddedMass {
+    /// The equations of the wetted nodes' free DOFs, increasing.
+    pub equations: Vec<usize>,
+    /// `M_a` on those equations (row `i`, column `j`: equations `equations[i]`,
+    /// `equations[j]`), kg.
+    pub block: nalgebra::DMatrix<f64>,
+}
+
+impl AddedMass {
+    /// y += c M_a x (equation space).
+    pub fn mul_add(&self, c: f64, x: &[f64], y: &mut [f64]) {
+        let xq = nalgebra::DVector::from_iterator(
+            self.equations.len(),
+            self.equations.iter().map(|&q| x[q]),
+        );
+        let t = &self.block * xq;
+        for (&q, ti) in self.equations.iter().zip(t.iter()) {
+            y[q] += c * ti;
+        }
+    }
+}
+
 /// The assembled model.
 pub struct Model {
     pub mesh: Mesh,
@@ -577,6 +606,126 @@ impl Model {
             }
         }
         Ok(u)
+    }
+
+    /// The equations of the wetted nodes' free DOFs, increasing (where the added mass acts).
+    pub fn wetted_equations(&self) -> Vec<usize> {
+        let mut eqs: Vec<usize> = self
+            .wetted
+            .structure_nodes
+            .iter()
+            .flat_map(|&n| [2 * n, 2 * n + 1])
+            .filter_map(|dof| self.dof_equation[dof])
+            .collect();
+        eqs.sort_unstable();
+        eqs.dedup();
+        eqs
+    }
+
+    /// The added mass `M_a = L S P` of the liquid's operator `s` (`n` rows by `2 n` columns,
+    /// row-major, Pa per m/s^2, `n` wetted nodes in wetted order: the pressure at node `i` is
+    /// `loads_i - sum_j (s[i 2n + 2j] a_r,j + s[i 2n + 2j + 1] a_z,j)`), so that the wetted
+    /// pressure load of `loads - S a` is `L loads - M_a a`.
+    pub fn added_mass(&self, s: &[f64]) -> Result<AddedMass> {
+        let n = self.wetted.nodes_rz_m.len();
+        if n == 0 {
+            return Err(StructError::AddedMass(
+                "the model has no wetted surface".into(),
+            ));
+        }
+        if s.len() != 2 * n * n {
+            return Err(StructError::AddedMass(format!(
+                "{} values for {n} wetted nodes (expected {n} x {} = {})",
+                s.len(),
+                2 * n,
+                2 * n * n
+            )));
+        }
+        if let Some(k) = s.iter().position(|v| !v.is_finite()) {
+            return Err(StructError::AddedMass(format!(
+                "entry {k} (row {}, column {}) is {}",
+                k / (2 * n),
+                k % (2 * n),
+                s[k]
+            )));
+        }
+        let equations = self.wetted_equations();
+        let m = equations.len();
+        let mut local = HashMap::with_capacity(m);
+        for (i, &q) in equations.iter().enumerate() {
+            local.insert(q, i);
+        }
+        // S P: pressure at wetted node i per unit acceleration of equation equations[c]
+        let mut sp = nalgebra::DMatrix::<f64>::zeros(n, m);
+        for (j, &node) in self.wetted.structure_nodes.iter().enumerate() {
+            for k in 0..2 {
+                if let Some(q) = self.dof_equation[2 * node + k] {
+                    let c = local[&q];
+                    for i in 0..n {
+                        sp[(i, c)] += s[i * 2 * n + 2 * j + k];
+                    }
+                }
+            }
+        }
+        // L (S P): the load integration of those pressures, row by row
+        let mut block = nalgebra::DMatrix::<f64>::zeros(m, m);
+        for &(q, w, c) in &self.pressure_to_force {
+            let r = local[&q];
+            for col in 0..m {
+                block[(r, col)] += c * sp[(w, col)];
+            }
+        }
+        Ok(AddedMass { equations, block })
+    }
+
+    /// Adds a **symmetric** added mass to the mass matrix (`M + M_a`, e.g. a reference model
+    /// or a liquid mass that does not change): the sparsity pattern is extended by the dense
+    /// wetted block and analysed again (symbolic Cholesky), the stiffness and damping keep
+    /// their values. The free parts' masses and damping correction stay those of the
+    /// structure alone. Refused if the block is not symmetric to round-off.
+    pub fn augment_mass(&mut self, added: &AddedMass) -> Result<()> {
+        let b = &added.block;
+        let scale = b.amax();
+        let m = added.equations.len();
+        for i in 0..m {
+            for j in 0..i {
+                if (b[(i, j)] - b[(j, i)]).abs() > 1e-12 * scale {
+                    return Err(StructError::AddedMass(format!(
+                        "a mass matrix must be symmetric: entries ({i}, {j}) = {:e} and ({j}, {i}) = {:e}",
+                        b[(i, j)],
+                        b[(j, i)]
+                    )));
+                }
+            }
+        }
+        let mut pairs = self.pattern.entries();
+        let old = pairs.len();
+        let mut extra = Vec::new();
+        for i in 0..m {
+            for j in 0..m {
+                let (qi, qj) = (added.equations[i], added.equations[j]);
+                if qi >= qj {
+                    pairs.push((qi, qj));
+                    extra.push(if i == j {
+                        b[(i, i)]
+                    } else {
+                        0.5 * (b[(i, j)] + b[(j, i)])
+                    });
+                }
+            }
+        }
+        let pattern = SymmetricPattern::new(self.equations(), &pairs)?;
+        let with = |vals: &[f64], tail: &[f64]| -> Result<Vec<f64>> {
+            let mut c = vals.to_vec();
+            c.extend_from_slice(tail);
+            pattern.assemble(&c)
+        };
+        let zeros = vec![0.0; pairs.len() - old];
+        self.stiffness = with(&self.stiffness, &zeros)?;
+        self.damping = with(&self.damping, &zeros)?;
+        self.mass = with(&self.mass, &extra)?;
+        self.pattern = pattern;
+        Ok(())
     }
 
     /// Factorisation of the mass matrix (consistent initial acceleration).

@@ -8,8 +8,9 @@
 //! - [`FeServer`] wraps a [`TransientSolver`]: the wetted surface is the model's wetted edge
 //!   chain; replies carry the Newmark end-of-step kinematics of the wetted nodes.
 //!
-//! Both announce `accelerations` and `checkpoint` ([`RigidServer`] also `added-mass`: it
-//! takes the liquid's added-mass operator into its translational solve), accept pressures
+//! Both announce `accelerations`, `checkpoint` and `added-mass` ([`RigidServer`] takes the
+//! liquid's added-mass operator into its translational solve, [`FeServer`] into its implicit
+//! step as the added mass `L S P` on the wetted equations), accept pressures
 //! only (no `tractions`), apply the initial loads ([`protocol::StepFlags::INITIAL_LOADS`]) and refuse a step whose
 //! start time is not the structure's current time (a missing restore, or a skipped step).
 //! Everything is SI; see `docs/STRUCTURE.md`.
@@ -192,7 +193,10 @@ pub fn rigid_wetted_surface(surface: &RigidSurface) -> ProtocolSurface {
 
 /// A [`TransientSolver`] (axisymmetric finite elements) as a protocol structure: two
 /// components per wetted node, `(u_r, u_z)`; the accelerations are the scheme's end-of-step
-/// accelerations. The structure node id of a wetted node is its mesh tag (Gmsh node tag, or
+/// accelerations. With [`protocol::StepFlags::ADDED_MASS`] the step (and the initial loads)
+/// take the operator implicitly ([`TransientSolver::advance_with_added_mass`]): the reply is
+/// the step under the pressures `loads - S a`, `a` the accelerations it replies, for every
+/// time scheme. The structure node id of a wetted node is its mesh tag (Gmsh node tag, or
 /// index + 1 for generated meshes).
 pub struct FeServer {
     solver: TransientSolver,
@@ -253,7 +257,7 @@ impl Protocol for FeServer {
     }
 
     fn capabilities(&self) -> Vec<String> {
-        vec![CAP_CHECKPOINT.to_string()]
+        vec![CAP_CHECKPOINT.to_string(), CAP_ADDED_MASS.to_string()]
     }
 
     fn advance(
@@ -263,7 +267,9 @@ impl Protocol for FeServer {
     ) -> Result<(), SolverError> {
         let p = pressures(input)?;
         check_time(input, self.solver.time_s())?;
-        let s = self.solver.advance(input.dt, p)?;
+        let s = self
+            .solver
+            .advance_with_added_mass(input.dt, p, input.added_mass)?;
         write_state(&s, out);
         Ok(())
     }
@@ -274,7 +280,8 @@ impl Protocol for FeServer {
         out: &mut Kinematics<'_>,
     ) -> Result<(), SolverError> {
         let p = pressures(input)?;
-        self.solver.set_initial_loads(input.time, p)?;
+        self.solver
+            .set_initial_loads_with_added_mass(input.time, p, input.added_mass)?;
         write_state(&self.solver.wetted_state(), out);
         Ok(())
     }

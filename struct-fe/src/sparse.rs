@@ -81,6 +81,15 @@ impl SymmetricPattern {
         Ok(m.val().to_vec())
     }
 
+    /// The (row, column) of every stored value, in value-array order (row >= column).
+    pub fn entries(&self) -> Vec<(usize, usize)> {
+        let cp = self.symbolic.col_ptr();
+        let ri = self.symbolic.row_idx();
+        (0..self.n)
+            .flat_map(|j| (cp[j]..cp[j + 1]).map(move |p| (ri[p], j)))
+            .collect()
+    }
+
     /// Index of the diagonal entry of column `j` in the value array.
     pub fn diagonal_position(&self, j: usize) -> usize {
         self.diagonal[j]
