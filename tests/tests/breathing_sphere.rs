@@ -1,0 +1,272 @@
+//! Issue 5, acceptance 1 (first point): a submerged hollow elastic sphere, no bubble, breathes
+//! at omega0^2 = 2 E h / ((1 - nu) a^2 (rho_s h + rho_f a)) within 1 % (references/structures.md,
+//! section 2), through the whole coupled system: `cases/breathing-sphere.toml` run as
+//! `bubblefsi run --structure in-process` runs it (the BEM liquid, struct-fe's FE shell built
+//! from the case's structure file, the implicit coupling), its period measured from the
+//! sphere's volume history.
+
+use bubblefsi_tests::case_text;
+use coordinator::io::structure::{open_links, StructureMode};
+use fluid_bem::case::{resolve_str, Resolved, ShellMass, StructureKind};
+use fluid_bem::driver::{Observer, Stop};
+use fluid_bem::dynamics::{Diagnostics, Simulation};
+use fluid_bem::io::run::run_coupled_to_dir;
+use std::f64::consts::PI;
+
+const CASE: &str = "breathing-sphere.toml";
+
+/// Volume inside a body meridian (top axis point to bottom one), revolved polygon.
+fn enclosed_volume(r: &[f64], z: &[f64]) -> f64 {
+    (1..r.len())
+        .map(|i| {
+            let (r0, r1) = (r[i - 1], r[i]);
+            PI / 3.0 * (r0 * r0 + r0 * r1 + r1 * r1) * (z[i - 1] - z[i])
+        })
+        .sum()
+}
+
+/// Records the sphere's mean radial displacement, its volume change over its area (m): only
+/// the breathing mode changes the volume (translation and the n >= 1 shape modes do not), so
+/// this is the n = 0 content of the motion without the faceting's small n = 2, 4 parts.
+struct Breathing {
+    body: usize,
+    time_s: f64,
+    length_m: f64,
+    radius: f64,
+    v0: Option<f64>,
+    t: Vec<f64>,
+    w: Vec<f64>,
+}
+
+impl Observer for Breathing {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+        let k = &sim.snapshot().bodies[self.body];
+        let v = enclosed_volume(&k.r, &k.z);
+        let v0 = *self.v0.get_or_insert(v);
+        self.t.push(d.t * self.time_s);
+        self.w
+            .push((v - v0) / (4.0 * PI * self.radius * self.radius) * self.length_m);
+        Ok(())
+    }
+}
+
+/// The shell of the case: outer radius, thickness, E, nu, density (SI).
+fn shell(resolved: &Resolved) -> (f64, f64, f64, f64, f64) {
+    let spec = &resolved.structures[0];
+    let StructureKind::FeSphere(fe) = &spec.kind else {
+        panic!("{CASE}: the sphere must be an FE shell");
+    };
+    let ShellMass::DensityKgM3(rho_s) = fe.shell else {
+        panic!("{CASE}: give the shell's density");
+    };
+    (
+        fe.radius_m,
+        fe.thickness_m,
+        fe.youngs_modulus_pa,
+        fe.poisson_ratio,
+        rho_s,
+    )
+}
+
+/// Quasi-static exact-elasticity estimate: the Lamé stiffness of the wall between the outer
+/// pressure and the outer displacement (interior pressure held), the liquid's mass
+/// rho_f 4 pi b^3 on the outer surface, the wall's kinetic energy with the Lamé shape.
+fn lame_omega(b: f64, h: f64, e: f64, nu: f64, rho_s: f64, rho_f: f64) -> f64 {
+    let a = b - h;
+    // displacement under a unit outer pressure, up to the common factor -b^3 / (E (b^3 - a^3))
+    let shape = |r: f64| (1.0 - 2.0 * nu) * r + (1.0 + nu) * a.powi(3) / (2.0 * r * r);
+    let u_b = b.powi(3) / (e * (b.powi(3) - a.powi(3))) * shape(b);
+    let stiffness = 4.0 * PI * b * b / u_b;
+    let n = 400;
+    let shell_mass: f64 = (0..n)
+        .map(|i| {
+            let r = a + (i as f64 + 0.5) * h / n as f64;
+            rho_s * 4.0 * PI * r * r * (shape(r) / shape(b)).powi(2) * h / n as f64
+        })
+        .sum();
+    (stiffness / (rho_f * 4.0 * PI * b.powi(3) + shell_mass)).sqrt()
+}
+
+/// Period from the zero crossings of `w` about its mean over whole periods (linear
+/// interpolation between steps); also the number of half periods used.
+fn period_from_crossings(t: &[f64], w: &[f64]) -> (f64, usize) {
+    let (lo, hi) = w
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    let mean = 0.5 * (lo + hi);
+    let mut crossings = Vec::new();
+    for i in 1..w.len() {
+        let (x0, x1) = (w[i - 1] - mean, w[i] - mean);
+        if (x0 < 0.0) != (x1 < 0.0) {
+            crossings.push(t[i - 1] - x0 * (t[i] - t[i - 1]) / (x1 - x0));
+        }
+    }
+    // an even number of half periods, so that an error in the mean cancels
+    let mut halves = crossings.len().saturating_sub(1);
+    halves -= halves % 2;
+    assert!(halves >= 4, "too few crossings: {crossings:?}");
+    (
+        2.0 * (crossings[halves] - crossings[0]) / halves as f64,
+        halves,
+    )
+}
+
+/// Least-squares fit of m + A cos(omega t) + B sin(omega t): the residual for one omega.
+fn fit_residual(t: &[f64], w: &[f64], omega: f64) -> f64 {
+    let rows: Vec<[f64; 3]> = t
+        .iter()
+        .map(|&t| [1.0, (omega * t).cos(), (omega * t).sin()])
+        .collect();
+    let mut m = [[0.0; 3]; 3];
+    let mut rhs = [0.0; 3];
+    for (row, &y) in rows.iter().zip(w) {
+        for i in 0..3 {
+            rhs[i] += row[i] * y;
+            for j in 0..3 {
+                m[i][j] += row[i] * row[j];
+            }
+        }
+    }
+    // Cramer's rule (3 x 3, well conditioned over several periods)
+    let det = |m: &[[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det(&m);
+    let x: [f64; 3] = std::array::from_fn(|c| {
+        let mut mc = m;
+        for (row, v) in mc.iter_mut().zip(rhs) {
+            row[c] = v;
+        }
+        det(&mc) / d
+    });
+    rows.iter()
+        .zip(w)
+        .map(|(row, &y)| (row[0] * x[0] + row[1] * x[1] + row[2] * x[2] - y).powi(2))
+        .sum()
+}
+
+/// The omega of the best fit near `guess` (golden section over +-5 %).
+fn fitted_omega(t: &[f64], w: &[f64], guess: f64) -> f64 {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut lo, mut hi) = (0.95 * guess, 1.05 * guess);
+    for _ in 0..80 {
+        let x1 = hi - g * (hi - lo);
+        let x2 = lo + g * (hi - lo);
+        if fit_residual(t, w, x1) < fit_residual(t, w, x2) {
+            hi = x2;
+        } else {
+            lo = x1;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn submerged_hollow_sphere_breathes_at_the_thin_shell_frequency() {
+    let resolved = resolve_str(&case_text(CASE)).unwrap();
+    let scales = resolved.scales;
+    let rho_f = scales.density_kg_m3;
+    let (b, h, e, nu, rho_s) = shell(&resolved);
+    let body = resolved.structures[0].body;
+    let formula = |a: f64| (2.0 * e * h / ((1.0 - nu) * a * a * (rho_s * h + rho_f * a))).sqrt();
+    let omega_outer = formula(b);
+    let omega_mid = formula(b - 0.5 * h);
+    let omega_lame = lame_omega(b, h, e, nu, rho_s, rho_f);
+    let period = |omega: f64| 2.0 * PI / omega;
+
+    // the BEM's added mass of the breathing mode: a uniform outward normal acceleration raises
+    // the pressure on the sphere by rho_f a (nondimensional: rho = 1, a in R_max)
+    let sim = Simulation::new(resolve_str(&case_text(CASE)).unwrap().scene).unwrap();
+    let op = sim.added_mass_operator(body).unwrap();
+    let k = &sim.snapshot().bodies[body];
+    let n = k.r.len();
+    let a_nd = b / scales.length_m;
+    let dp: Vec<f64> = (0..n)
+        .map(|i| {
+            -(0..n)
+                .map(|j| {
+                    let len = k.r[j].hypot(k.z[j]);
+                    op[i * 2 * n + 2 * j] * k.r[j] / len + op[i * 2 * n + 2 * j + 1] * k.z[j] / len
+                })
+                .sum::<f64>()
+        })
+        .collect();
+    let (dp_min, dp_max) = dp
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    println!(
+        "BEM breathing added mass: dp/da_n = {dp_min:.5} to {dp_max:.5} over the nodes (rho_f a = {a_nd:.5})"
+    );
+    assert!(
+        (dp_min / a_nd - 1.0).abs() < 5e-3 && (dp_max / a_nd - 1.0).abs() < 5e-3,
+        "added mass of the breathing mode {dp_min}..{dp_max}, expected {a_nd}"
+    );
+
+    // the coupled run, as `bubblefsi run --structure in-process` does it
+    let dir = std::env::temp_dir().join(format!("bubblefsi-breathing-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let links = open_links(
+        &resolved.structures,
+        scales,
+        &StructureMode::InProcess,
+        &dir,
+        resolved.case.coupling.step_timeout_s,
+    )
+    .unwrap();
+    let mut rec = Breathing {
+        body,
+        time_s: scales.time_s,
+        length_m: scales.length_m,
+        radius: a_nd,
+        v0: None,
+        t: Vec::new(),
+        w: Vec::new(),
+    };
+    let started = std::time::Instant::now();
+    let report = run_coupled_to_dir(resolved, &dir, &mut rec, links).unwrap();
+    let wall = started.elapsed().as_secs_f64();
+    assert!(
+        matches!(report.outcome, Ok(Stop::EndTime)),
+        "{:?}",
+        report.outcome
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+
+    let (measured, halves) = period_from_crossings(&rec.t, &rec.w);
+    let fitted = period(fitted_omega(&rec.t, &rec.w, 2.0 * PI / measured));
+    let (lo, hi) = rec
+        .w
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+    println!(
+        "{} steps in {wall:.1} s, {:.2} coupling iterations per window; mean radial displacement {lo:.3e} to {hi:.3e} m",
+        report.summary.run.steps,
+        report.summary.run.coupling_iterations.unwrap_or(0.0),
+    );
+    println!(
+        "breathing period: measured {:.6e} s ({halves} half periods; fit {:.6e} s); formula {:.6e} s with a the outer radius ({:+.3} %), {:.6e} s with a the mid-surface radius ({:+.3} %); quasi-static Lame wall {:.6e} s ({:+.3} %)",
+        measured,
+        fitted,
+        period(omega_outer),
+        100.0 * (measured / period(omega_outer) - 1.0),
+        period(omega_mid),
+        100.0 * (measured / period(omega_mid) - 1.0),
+        period(omega_lame),
+        100.0 * (measured / period(omega_lame) - 1.0),
+    );
+    // the acceptance: the thin-shell formula within 1 %, with either radius
+    for omega in [omega_outer, omega_mid] {
+        assert!((measured / period(omega) - 1.0).abs() < 0.01);
+        assert!((fitted / period(omega) - 1.0).abs() < 0.01);
+    }
+    // and the sharper reference: the liquid loads the outer surface, which moves less than the
+    // mid-surface (the wall thins as it expands), so the thin shell is 0.4 % slow here; the
+    // coupled system agrees with the exact-elasticity wall to its discretisation error
+    assert!(
+        (measured / period(omega_lame) - 1.0).abs() < 2.5e-3,
+        "{measured} vs {}",
+        period(omega_lame)
+    );
+}
