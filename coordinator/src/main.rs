@@ -46,6 +46,28 @@ enum Command {
         #[arg(long, default_value_t = 4)]
         levels: usize,
     },
+    /// Stability table of the coupling schemes: the case and four hard variants (stiff, light,
+    /// strong-bubble, small-standoff), each with every scheme, on a shortened run; writes
+    /// stability.csv and stability.md into --out [default: results/stability/<name>].
+    Stability {
+        case: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Fraction of the case's end time each run covers, in (0, 1].
+        #[arg(long, default_value_t = 0.3)]
+        end_fraction: f64,
+        /// Where structures run: "in-process" (the default here) or "process" (struct-fe).
+        #[arg(long, default_value = "in-process")]
+        structure: String,
+        /// Only these variants (comma-separated: base, stiff, light, strong-bubble,
+        /// small-standoff).
+        #[arg(long)]
+        variants: Option<String>,
+        /// Only these schemes (comma-separated: explicit, explicit-am, constant, aitken,
+        /// iqn-ils, iqn-ils-am).
+        #[arg(long)]
+        schemes: Option<String>,
+    },
     /// Figures (SVG and PNG) of run directories: bubble contours with the bodies, pressures,
     /// poles, radius, displacements; with several runs, comparison figures and tables too.
     Plot {
@@ -131,6 +153,49 @@ fn main() -> ExitCode {
             init_logging(None);
             coordinator::io::study::study(&case, out.as_deref(), levels)
                 .map(|dir| println!("{}", dir.join("study.csv").display()))
+        }
+        Command::Stability {
+            case,
+            out,
+            end_fraction,
+            structure,
+            variants,
+            schemes,
+        } => {
+            use coordinator::io::stability::{parse_keys, StabilityOptions, SCHEMES, VARIANTS};
+            use coordinator::io::structure::StructureMode;
+            init_logging(None);
+            let _ = ctrlc::set_handler(|| {
+                coordinator::io::run::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed);
+            });
+            let opts = (|| {
+                let mode = match structure.as_str() {
+                    "process" => StructureMode::Process,
+                    "in-process" => StructureMode::InProcess,
+                    other => {
+                        return Err(CommandError::Input(format!(
+                            "--structure {other}: use \"process\" or \"in-process\""
+                        )))
+                    }
+                };
+                let mut o = StabilityOptions {
+                    end_fraction,
+                    mode,
+                    ..Default::default()
+                };
+                if let Some(v) = &variants {
+                    o.variants = parse_keys(v, &VARIANTS, "variants")?;
+                }
+                if let Some(s) = &schemes {
+                    o.schemes = parse_keys(s, &SCHEMES, "schemes")?;
+                }
+                Ok(o)
+            })();
+            opts.and_then(|o| coordinator::io::stability::stability(&case, out.as_deref(), &o))
+                .map(|(dir, md)| {
+                    print!("{md}");
+                    println!("\n{}", dir.join("stability.csv").display());
+                })
         }
         Command::Plot {
             run_dirs,

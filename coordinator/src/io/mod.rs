@@ -3,6 +3,7 @@
 pub mod check;
 pub mod figures;
 pub mod run;
+pub mod stability;
 pub mod structure;
 pub mod study;
 
