@@ -9,8 +9,8 @@
 //!    `S` under loads `q`, the same step without operator under `q - S a` (restored
 //!    checkpoint, `a` the accelerations the first step replied) gives the same end state, for
 //!    average acceleration, HHT and generalised-alpha, on a clamped plate (constrained wetted
-//!    DOFs) and a free damped sphere (the damping correction's Woodbury under the added
-//!    mass's);
+//!    DOFs), a free plate with a rigid rim (wetted DOFs tied to one equation) and a free damped
+//!    sphere (the damping correction's Woodbury under the added mass's);
 //! 3. `FeServer` announces `added-mass` and answers requests with the flag through
 //!    `protocol::LocalTransport` exactly as the direct solver calls;
 //! 4. the cost at the size of the coupled flexible sphere (64 segments).
@@ -60,6 +60,21 @@ fn plate_model() -> Model {
     let mat = Material::isotropic("steel", 200e9, 0.3, 7850.0).with_rayleigh(0.0, 1e-6);
     let mut spec = ModelSpec::new(mesh, vec![mat]);
     spec.supports = vec![Support::clamp("edge")];
+    spec.wetted_group = Some("top".into());
+    Model::new(spec).unwrap()
+}
+
+/// A plate with a rigid rim (one shared axial DOF for the rim's nodes, radial fixed), free
+/// to translate: wetted nodes whose DOFs are tied.
+fn rim_plate_model() -> Model {
+    let mut pm = PlateMesh::simple(0.5, 0.01, 10, 2);
+    pm.rigid_outer_radius_m = Some(0.6);
+    pm.rigid_radial_elements = 2;
+    let mesh = pm.generate().unwrap();
+    let mat = Material::isotropic("steel", 200e9, 0.3, 7850.0).with_rayleigh(5.0, 1e-6);
+    let rim = Material::isotropic("rim", 200e9, 0.3, 7850.0);
+    let mut spec = ModelSpec::new(mesh, vec![mat, rim]);
+    spec.rigid_regions = vec!["rigid".into()];
     spec.wetted_group = Some("top".into());
     Model::new(spec).unwrap()
 }
@@ -315,12 +330,15 @@ fn operator_step_equals_the_mass_augmented_model() {
 /// q - S a, a its own end accelerations (the coupling's fixed point), every scheme.
 #[test]
 fn operator_step_is_the_step_under_loads_minus_s_a() {
+    type Builder = (&'static str, fn() -> Model, f64);
+    let builders: [Builder; 3] = [
+        ("free damped sphere", || sphere_model(16, true), 1e3),
+        ("clamped plate", plate_model, 3e3),
+        ("free plate with a rigid rim", rim_plate_model, 3e3),
+    ];
     for scheme in SCHEMES {
-        for (name, model) in [
-            ("free damped sphere", sphere_model(16, true)),
-            ("clamped plate", plate_model()),
-        ] {
-            let mu = if name == "clamped plate" { 3e3 } else { 1e3 };
+        for (name, build, mu) in builders {
+            let model = build();
             let s_a = general_operator(&model, mu, 0.4);
             let s_b = general_operator(&model, 1.3 * mu, 0.7);
             let m0 = plate_or_sphere_loads(&model);
@@ -330,13 +348,7 @@ fn operator_step_is_the_step_under_loads_minus_s_a() {
                 .unwrap();
             // the initial acceleration is the one of the loads q0 - S a0
             let a0 = flat(&st.wetted_state().acceleration_m_s2);
-            let mut plain = solver(
-                match name {
-                    "clamped plate" => plate_model(),
-                    _ => sphere_model(16, true),
-                },
-                scheme,
-            );
+            let mut plain = solver(build(), scheme);
             plain
                 .set_initial_loads(0.0, &true_loads(&q0, &s_a, &a0))
                 .unwrap();
