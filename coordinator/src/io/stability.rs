@@ -387,7 +387,7 @@ pub fn markdown(
         };
         let reached = match r.time_reached_s {
             Some(t) if r.end_time_s > 0.0 => {
-                format!("{:.4e} s ({:.0} %)", t, 100.0 * t / r.end_time_s)
+                format!("{:.4e} s ({:.1} %)", t, 100.0 * t / r.end_time_s)
             }
             _ => String::new(),
         };
