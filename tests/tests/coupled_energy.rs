@@ -1,0 +1,58 @@
+//! Issue 5, acceptance 1 (third point): undamped coupled runs keep the total energy of liquid,
+//! gas and structure over the first bubble cycle. The fluid's balance (kinetic energy, ambient
+//! work and hydrostatic potential of the bubble and of the liquid the bodies displace, gas and
+//! surface energy, minus the work the liquid does on the bodies) is conserved when the work
+//! received by the structure is what the fluid delivered, which the converged coupling makes
+//! so. Runs `cases/sphere-1.5-moving.toml` (rigid) and `cases/sphere-1.5-flexible.toml`
+//! (hollow elastic FE sphere, no damping) with the structure in process, as `bubblefsi run
+//! --structure in-process` does, and asserts a drift under 0.5 % of the initial energy.
+
+use bubblefsi_tests::case_text;
+use coordinator::io::structure::{open_links, StructureMode};
+use fluid_bem::case::resolve_str;
+use fluid_bem::driver::{NoObserver, Stop};
+use fluid_bem::io::run::run_coupled_to_dir;
+
+fn energy_drift(case: &str) -> (f64, f64, u64) {
+    let resolved = resolve_str(&case_text(&format!("{case}.toml"))).unwrap();
+    let dir = std::env::temp_dir().join(format!("bubblefsi-energy-{case}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let links = open_links(
+        &resolved.structures,
+        resolved.scales,
+        &StructureMode::InProcess,
+        &dir,
+        resolved.case.coupling.step_timeout_s,
+    )
+    .unwrap();
+    let end_s = resolved.case.time.end_s;
+    let report = run_coupled_to_dir(resolved, &dir, &mut NoObserver, links).unwrap();
+    assert!(
+        matches!(report.outcome, Ok(Stop::EndTime)),
+        "{case}: {:?}",
+        report.outcome
+    );
+    let s = &report.summary;
+    let drift = s.energy.max_relative_drift;
+    let steps = s.run.steps as u64;
+    // the first cycle: the bubble's first minimum lies inside the run
+    let t_min = s.bubble.time_of_min_volume_s.expect("a volume minimum");
+    assert!(
+        t_min < end_s,
+        "{case}: first minimum at {t_min} s, run to {end_s} s"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    (drift, t_min, steps)
+}
+
+#[test]
+fn undamped_coupled_runs_keep_the_total_energy_over_the_first_cycle() {
+    for case in ["sphere-1.5-moving", "sphere-1.5-flexible"] {
+        let (drift, t_min, steps) = energy_drift(case);
+        println!(
+            "{case}: largest energy drift {drift:.3e} of the initial energy over {steps} steps (first minimum at {:.3} ms)",
+            t_min * 1e3
+        );
+        assert!(drift < 5e-3, "{case}: drift {drift}");
+    }
+}
