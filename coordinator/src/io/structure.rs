@@ -161,6 +161,25 @@ centre_z_m = {zc}
 
 /// The link once its wetted nodes are checked against the body's (a refused link ends its
 /// session and its process when dropped).
+/// A structure solver in the fluid's process, behind the in-process transport.
+fn in_process_link<S: protocol::StructureSolver + 'static>(
+    solver: S,
+    name: &str,
+    what: &str,
+    spec: &StructureSpec,
+    scales: Scales,
+) -> Result<Box<dyn StructureLink>, String> {
+    let transport = LocalTransport::new(solver).map_err(|e| e.to_string())?;
+    let link = ProtocolLink::connect(
+        transport,
+        format!("{name} (in-process {what})"),
+        spec.nodes_m.len(),
+        scales,
+        None,
+    )?;
+    checked(link, spec)
+}
+
 fn checked<T: ClientTransport + 'static>(
     link: ProtocolLink<T>,
     spec: &StructureSpec,
@@ -488,26 +507,8 @@ pub fn open_links(
         match mode {
             StructureMode::InProcess => {
                 let link = match in_process_structure(spec)? {
-                    Structure::Rigid(s) => checked(
-                        ProtocolLink::connect(
-                            LocalTransport::new(s).map_err(|e| e.to_string())?,
-                            format!("{name} (in-process rigid body)"),
-                            spec.nodes_m.len(),
-                            scales,
-                            None,
-                        )?,
-                        spec,
-                    )?,
-                    Structure::Fe(s) => checked(
-                        ProtocolLink::connect(
-                            LocalTransport::new(s).map_err(|e| e.to_string())?,
-                            format!("{name} (in-process finite elements)"),
-                            spec.nodes_m.len(),
-                            scales,
-                            None,
-                        )?,
-                        spec,
-                    )?,
+                    Structure::Rigid(s) => in_process_link(s, &name, "rigid body", spec, scales)?,
+                    Structure::Fe(s) => in_process_link(s, &name, "finite elements", spec, scales)?,
                 };
                 links.push(link);
             }
