@@ -1,6 +1,15 @@
 //! `bubblefsi study`: error against run time over a ladder of resolutions (bubble segments and
 //! time-step tolerance refined together). The reference is the Rayleigh-Plesset solution for
 //! a free-field scene (computed here by its own ODE integration) and the finest run otherwise.
+//!
+//! A coupled case (a body with `motion = "structure"`) runs its own ladder, the structures in
+//! process: level `i` multiplies the bubble segments and every sphere's or disk's `segments`
+//! (for an FE sphere also its circumferential elements) by `sqrt(2)^(i-1)` and divides the DP
+//! tolerance and the coupling tolerances (`relative_tolerance`, `structure_tolerance_m`) by
+//! `10^(i-1)`: level 1 is the case as it is, level 0 one step coarser. The quantities are the
+//! collapse peak pressure at each probe and the bubble period (time of the first minimum
+//! volume), with errors relative to the finest level; `study.md` names the coarsest level
+//! whose errors are all under 1 %.
 
 use super::load_case;
 use crate::plot::{write_svg, Figure, Series};
@@ -75,6 +84,9 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
         .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-study", base.case.name)));
     std::fs::create_dir_all(&dir)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", dir.display())))?;
+    if !base.structures.is_empty() {
+        return coupled_study(&base, &dir, levels);
+    }
     let sc = &base.scene;
     let free_field = sc.wall == Wall::None && sc.bodies.is_empty() && sc.gravity == 0.0;
     let rp_solution = free_field.then(|| {
@@ -258,4 +270,343 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
     )
     .map_err(|e| CommandError::Failed(format!("plot: {e}")))?;
     Ok(dir)
+}
+
+/// Error threshold of the recommended level (relative, both peak pressure and period).
+const RECOMMEND_BELOW: f64 = 0.01;
+
+/// Segments of a body's meridian (sphere) or faces (disk) at a ladder factor; `None` for shapes
+/// without a `segments` key (meridian). Even, and at least 8.
+fn scaled_body_segments(b: &fluid_bem::case::BodyInput, f: f64) -> Option<usize> {
+    let default = match b.shape.as_str() {
+        "sphere" => 48,
+        "disk" => 40,
+        _ => return None,
+    };
+    let n = b.segments.unwrap_or(default) as f64 * f;
+    Some((((n / 2.0).round() as usize) * 2).max(8))
+}
+
+struct CoupledLevel {
+    bubble_segments: usize,
+    body_segments: Vec<Option<usize>>,
+    tolerance: f64,
+    relative_tolerance: f64,
+    structure_tolerance_m: f64,
+    wall_s: f64,
+    steps: usize,
+    windows: Option<u64>,
+    mean_iterations: Option<f64>,
+    values: Vec<Option<f64>>,
+}
+
+fn coupled_study(
+    base: &fluid_bem::case::Resolved,
+    dir: &Path,
+    levels: usize,
+) -> Result<PathBuf, CommandError> {
+    use super::structure::{open_links, StructureMode};
+    use fluid_bem::io::run::run_coupled_to_dir;
+    let mut names: Vec<String> = QUANTITIES.iter().map(|s| s.to_string()).collect();
+    for p in &base.case.probes {
+        names.push(format!("peak_pressure_pa:{}", p.name));
+    }
+    // the quantities the recommendation and the plot look at
+    let period_k = names
+        .iter()
+        .position(|q| q == "time_of_min_volume_s")
+        .expect("period column");
+    let key: Vec<usize> = std::iter::once(period_k)
+        .chain(QUANTITIES.len()..names.len())
+        .collect();
+    let r_max_m = base.scales.length_m;
+    let base_segments = base.case.numerics.bubble_segments as f64;
+    let base_tol = base.case.numerics.tolerance;
+    let base_rel = base.case.coupling.relative_tolerance;
+    let base_struct = base
+        .case
+        .coupling
+        .structure_tolerance_m
+        .unwrap_or(base.coupling.structure_tolerance * r_max_m);
+    let body_names: Vec<String> = base.case.bodies.iter().map(|b| b.name.clone()).collect();
+    let mut rows: Vec<CoupledLevel> = Vec::new();
+    for i in 0..levels {
+        let f = std::f64::consts::SQRT_2.powi(i as i32 - 1);
+        let shrink = 10f64.powi(1 - i as i32);
+        let mut c = base.case.clone();
+        c.numerics.bubble_segments = ((base_segments * f).round() as usize).max(8);
+        c.numerics.tolerance = base_tol * shrink;
+        c.coupling.relative_tolerance = base_rel * shrink;
+        c.coupling.structure_tolerance_m = Some(base_struct * shrink);
+        c.output.vtk_interval = 0;
+        let mut body_segments = Vec::new();
+        for b in &mut c.bodies {
+            let n = scaled_body_segments(b, f);
+            if n.is_some() {
+                b.segments = n;
+            }
+            body_segments.push(n);
+        }
+        let level = CoupledLevel {
+            bubble_segments: c.numerics.bubble_segments,
+            body_segments,
+            tolerance: c.numerics.tolerance,
+            relative_tolerance: c.coupling.relative_tolerance,
+            structure_tolerance_m: base_struct * shrink,
+            wall_s: 0.0,
+            steps: 0,
+            windows: None,
+            mean_iterations: None,
+            values: vec![],
+        };
+        let resolved = resolve(c).map_err(|e| CommandError::Input(format!("level {i}: {e}")))?;
+        let level_dir = dir.join(format!("level_{i}"));
+        tracing::info!(
+            "level {i}: {} bubble segments, body segments {:?}, tolerance {:e}, coupling relative tolerance {:e}, structure tolerance {:e} m",
+            level.bubble_segments,
+            level.body_segments,
+            level.tolerance,
+            level.relative_tolerance,
+            level.structure_tolerance_m
+        );
+        let links = open_links(
+            &resolved.structures,
+            resolved.scales,
+            &StructureMode::InProcess,
+            &level_dir,
+            resolved.case.coupling.step_timeout_s,
+        )
+        .map_err(|e| CommandError::Failed(format!("level {i}: structure: {e}")))?;
+        let report = run_coupled_to_dir(
+            resolved,
+            &level_dir,
+            &mut fluid_bem::driver::NoObserver,
+            links,
+        )
+        .map_err(|e| CommandError::Failed(format!("level {i}: {e}")))?;
+        let s = report.summary;
+        if s.status != "completed" {
+            return Err(CommandError::Failed(format!(
+                "level {i} failed: {}",
+                s.error.unwrap_or_default()
+            )));
+        }
+        tracing::info!("level {i}: {:.1} s, {} steps", s.run.wall_s, s.run.steps);
+        rows.push(CoupledLevel {
+            wall_s: s.run.wall_s,
+            steps: s.run.steps,
+            windows: s.run.coupling_windows,
+            mean_iterations: s.run.coupling_iterations.filter(|x| x.is_finite()),
+            values: names.iter().map(|q| quantity(&s, q)).collect(),
+            ..level
+        });
+    }
+    let reference = rows.last().expect("levels >= 2").values.clone();
+    let rel = |v: Option<f64>, r: Option<f64>| match (v, r) {
+        (Some(v), Some(r)) if r != 0.0 => Some(((v - r) / r).abs()),
+        _ => None,
+    };
+    let fmt = |x: Option<f64>| x.map(|v| format!("{v:e}")).unwrap_or_default();
+    // the largest error over peak pressures and period, per level (None: a quantity is missing)
+    let worst: Vec<Option<f64>> = rows
+        .iter()
+        .map(|row| {
+            key.iter()
+                .map(|&k| rel(row.values[k], reference[k]))
+                .try_fold(0.0f64, |m, e| e.map(|e| m.max(e)))
+        })
+        .collect();
+    let recommended = worst
+        .iter()
+        .position(|w| w.is_some_and(|w| w < RECOMMEND_BELOW));
+    // CSV: the fluid-only columns, then the coupled ones
+    let mut csv = String::from("level,bubble_segments,tolerance,wall_s,steps,reference");
+    for q in &names {
+        let _ = write!(csv, ",{q},rel_error_{q},order_{q}");
+    }
+    csv += ",max_radius_error_m,order_max_radius_error";
+    for b in &body_names {
+        let _ = write!(csv, ",body_segments:{b}");
+    }
+    csv += ",relative_tolerance,structure_tolerance_m,coupling_windows,mean_coupling_iterations,max_rel_error_peak_period,recommended\n";
+    let mut series: Vec<Series> = key
+        .iter()
+        .map(|&k| Series {
+            name: format!("rel. error {}", names[k]),
+            points: vec![],
+            markers: true,
+        })
+        .collect();
+    for (i, row) in rows.iter().enumerate() {
+        let _ = write!(
+            csv,
+            "{i},{},{:e},{:.6},{},finest-level",
+            row.bubble_segments, row.tolerance, row.wall_s, row.steps
+        );
+        for (k, (&value, &r)) in row.values.iter().zip(&reference).enumerate() {
+            let e = rel(value, r);
+            let order = i
+                .checked_sub(1)
+                .and_then(|p| match (rel(rows[p].values[k], r), e) {
+                    (Some(a), Some(b)) if a > 0.0 && b > 0.0 => Some(
+                        (a / b).ln()
+                            / (row.bubble_segments as f64 / rows[p].bubble_segments as f64).ln(),
+                    ),
+                    _ => None,
+                });
+            let _ = write!(
+                csv,
+                ",{},{},{}",
+                fmt(value),
+                fmt(e),
+                order.map(|o| format!("{o:.3}")).unwrap_or_default()
+            );
+            if let Some(j) = key.iter().position(|&q| q == k) {
+                if let Some(e) = e.filter(|e| *e > 0.0) {
+                    series[j].points.push((row.wall_s, e));
+                }
+            }
+        }
+        csv += ",,";
+        for n in &row.body_segments {
+            let _ = write!(csv, ",{}", n.map(|n| n.to_string()).unwrap_or_default());
+        }
+        let _ = writeln!(
+            csv,
+            ",{:e},{:e},{},{},{},{}",
+            row.relative_tolerance,
+            row.structure_tolerance_m,
+            row.windows.map(|w| w.to_string()).unwrap_or_default(),
+            row.mean_iterations
+                .map(|m| format!("{m:.3}"))
+                .unwrap_or_default(),
+            fmt(worst[i]),
+            recommended == Some(i)
+        );
+    }
+    let csv_path = dir.join("study.csv");
+    std::fs::write(&csv_path, csv)
+        .map_err(|e| CommandError::Failed(format!("{}: {e}", csv_path.display())))?;
+    let plotted: Vec<Series> = series
+        .into_iter()
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    let title = format!(
+        "{}: error against run time (reference: finest level)",
+        base.case.name
+    );
+    for ext in ["svg", "png"] {
+        crate::plot::write_plot(
+            &dir.join(format!("study_error_vs_time.{ext}")),
+            &Figure {
+                title: &title,
+                x_label: "wall time (s)",
+                y_label: "relative error",
+                log_x: true,
+                log_y: true,
+                series: &plotted,
+            },
+        )
+        .map_err(|e| CommandError::Failed(format!("plot: {e}")))?;
+    }
+    let md = coupled_markdown(
+        &base.case.name,
+        &names,
+        &key,
+        &body_names,
+        &rows,
+        &reference,
+        recommended,
+    );
+    let md_path = dir.join("study.md");
+    std::fs::write(&md_path, &md)
+        .map_err(|e| CommandError::Failed(format!("{}: {e}", md_path.display())))?;
+    println!("{md}");
+    Ok(dir.to_path_buf())
+}
+
+fn coupled_markdown(
+    case_name: &str,
+    names: &[String],
+    key: &[usize],
+    body_names: &[String],
+    rows: &[CoupledLevel],
+    reference: &[Option<f64>],
+    recommended: Option<usize>,
+) -> String {
+    let n = rows.len();
+    let mut out = format!(
+        "Resolution study of the coupled case `{case_name}` ({n} levels, structures in process; errors relative to the finest level, {}).\n\n",
+        n - 1
+    );
+    out += "Ladder: level i multiplies the bubble segments and each sphere's or disk's segments (for an FE sphere also its circumferential elements) by sqrt(2)^(i-1), and divides the DP tolerance and the coupling tolerances (relative_tolerance, structure_tolerance_m) by 10^(i-1); level 1 is the case as it is.\n\n";
+    let label = |q: &str| match q.strip_prefix("peak_pressure_pa:") {
+        Some(p) => format!("peak {p} (Pa)"),
+        None => "period (s)".to_string(),
+    };
+    out += "| level | bubble segments | body segments | DP tolerance | coupling rel. tol. | structure tol. (m) | wall (s) | windows |";
+    for &k in key {
+        let _ = write!(out, " {} | error |", label(&names[k]));
+    }
+    out += "\n|---|---|---|---|---|---|---|---|";
+    for _ in key {
+        out += "---|---|";
+    }
+    out += "\n";
+    for (i, r) in rows.iter().enumerate() {
+        let segs: Vec<String> = r
+            .body_segments
+            .iter()
+            .zip(body_names)
+            .filter_map(|(s, b)| s.map(|s| format!("{b} {s}")))
+            .collect();
+        let _ = write!(
+            out,
+            "| {i}{} | {} | {} | {:.0e} | {:.0e} | {:.2e} | {:.1} | {} |",
+            if recommended == Some(i) {
+                " (recommended)"
+            } else {
+                ""
+            },
+            r.bubble_segments,
+            segs.join(", "),
+            r.tolerance,
+            r.relative_tolerance,
+            r.structure_tolerance_m,
+            r.wall_s,
+            r.windows.map(|w| w.to_string()).unwrap_or_default()
+        );
+        for &k in key {
+            let v = r.values[k].map(|v| format!("{v:.5e}")).unwrap_or_default();
+            let e = match (r.values[k], reference[k]) {
+                (Some(v), Some(rf)) if rf != 0.0 => {
+                    format!("{:.3} %", 100.0 * ((v - rf) / rf).abs())
+                }
+                _ => String::new(),
+            };
+            let _ = write!(out, " {v} | {e} |");
+        }
+        out += "\n";
+    }
+    out += "\n";
+    match recommended {
+        Some(i) if i + 1 < n => {
+            let _ = writeln!(
+                out,
+                "Recommended resolution: level {i} ({} bubble segments, DP tolerance {:.0e}): the coarsest level whose errors in peak pressure and period are both under 1 %.",
+                rows[i].bubble_segments, rows[i].tolerance
+            );
+        }
+        Some(i) => {
+            let _ = writeln!(
+                out,
+                "Recommended resolution: level {i}, the finest ({} bubble segments, DP tolerance {:.0e}): no coarser level has its errors in peak pressure and period both under 1 %; add levels to show convergence.",
+                rows[i].bubble_segments, rows[i].tolerance
+            );
+        }
+        None => {
+            out += "Recommended resolution: none: the finest level lacks a peak pressure or the period (the run ended before the collapse).\n";
+        }
+    }
+    out
 }
