@@ -6,35 +6,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+
+use common::{root, shm_entries};
 
 fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("bubblefsi-coupled-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp("coupled", name)
 }
 
-/// `struct-fe` is found next to `bubblefsi`: build it (once per test process) so that a run of
-/// this crate's tests alone never uses a stale one.
 fn ensure_struct_fe() {
-    static BUILD: std::sync::Once = std::sync::Once::new();
-    BUILD.call_once(|| {
-        let bin = PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi"));
-        let release = bin.parent().is_some_and(|d| d.ends_with("release"));
-        let mut args = vec!["build", "-p", "struct-fe"];
-        if release {
-            args.push("--release");
-        }
-        let status = Command::new(env!("CARGO"))
-            .args(&args)
-            .current_dir(root())
-            .status()
-            .unwrap();
-        assert!(status.success());
-    });
+    common::built("struct-fe", "struct-fe");
 }
 
 /// `bubblefsi run CASE --quiet ARGS --out OUT`, run from `cwd`.
@@ -77,17 +58,6 @@ fn wait_for_structure(child: &std::process::Child, run_dir: &Path) -> String {
         );
         std::thread::sleep(Duration::from_millis(50));
     }
-}
-
-fn shm_entries() -> Vec<String> {
-    std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with("bfsi"))
-                .collect()
-        })
-        .unwrap_or_default()
 }
 
 #[test]

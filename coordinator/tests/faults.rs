@@ -12,39 +12,19 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+
+use common::root;
 
 /// A fresh directory of this test alone.
 fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("bubblefsi-faults-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp("faults", name)
 }
 
 /// The protocol's test peer, next to `bubblefsi` (built here, so that it is never older than
 /// this test).
 fn test_structure() -> PathBuf {
-    let bin =
-        PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi")).with_file_name("protocol-test-structure");
-    {
-        let status = Command::new(env!("CARGO"))
-            .args([
-                "build",
-                "-p",
-                "protocol",
-                "--bin",
-                "protocol-test-structure",
-            ])
-            .current_dir(root())
-            .status()
-            .unwrap();
-        assert!(status.success());
-    }
-    assert!(bin.exists(), "{} not built", bin.display());
-    bin
+    common::built("protocol", "protocol-test-structure")
 }
 
 /// Entries anywhere under `dir` whose name starts with `prefix`.

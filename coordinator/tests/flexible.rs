@@ -6,29 +6,16 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
+
+use common::{root, shm_entries};
 
 fn temp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("bubblefsi-flexible-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::temp("flexible", name)
 }
 
-/// `struct-fe` next to `bubblefsi`; built when this crate's tests run alone.
 fn struct_fe() -> PathBuf {
-    let bin = PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi")).with_file_name("struct-fe");
-    if !bin.exists() {
-        let status = Command::new(env!("CARGO"))
-            .args(["build", "-p", "struct-fe"])
-            .current_dir(root())
-            .status()
-            .unwrap();
-        assert!(status.success());
-    }
-    bin
+    common::built("struct-fe", "struct-fe")
 }
 
 fn bubblefsi_run(case: &Path, args: &[&str], out: &Path) -> std::process::Output {
@@ -41,17 +28,6 @@ fn bubblefsi_run(case: &Path, args: &[&str], out: &Path) -> std::process::Output
         .arg(out)
         .output()
         .unwrap()
-}
-
-fn shm_entries() -> Vec<String> {
-    std::fs::read_dir("/dev/shm")
-        .map(|d| {
-            d.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().into_owned())
-                .filter(|n| n.starts_with("bfsi"))
-                .collect()
-        })
-        .unwrap_or_default()
 }
 
 /// cases/sphere-1.5-flexible.toml cut to its first 3 ms (the impulsive start and the first

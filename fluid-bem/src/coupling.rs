@@ -537,14 +537,16 @@ pub fn coupled_step(
                 stats.iterations += u64::from(iteration + 1);
                 stats.max_iterations = stats.max_iterations.max(iteration + 1);
                 let event = sim.commit_with_pressures(attempt, Some(pressures))?;
-                // the structure's local error bounds the next window
+                // the structure's local error bounds the next window: the gap between the
+                // end displacements and the window's first input, the predictor's (the
+                // displacements lead the flat state vector)
                 let mut factor: f64 = 5.0;
-                for (b, out) in bodies.iter().zip(&outputs) {
-                    let predicted = b.predict(dt);
+                for (h, out) in history.iter().zip(&outputs) {
+                    let predicted = &h[0].0[..out.displacement.len()];
                     let gap = out
                         .displacement
                         .iter()
-                        .zip(&predicted.displacement)
+                        .zip(predicted)
                         .map(|(o, p)| (o - p).abs())
                         .fold(0.0, f64::max);
                     let ratio = gap / opts.structure_tolerance;

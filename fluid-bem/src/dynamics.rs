@@ -1005,10 +1005,7 @@ impl Simulation {
             2.0 * PI * a * src.nz * src.r * jac
         });
         let zc = b.center_z;
-        // first moment int (z - z_c) dV = -pi int r^2 (z - zc) z' dxi, z' = -n_r J
-        let moment = bp.integrate(6, |src, jac, _, _| {
-            PI * src.r * src.r * (src.z - zc) * src.nr * jac
-        });
+        let moment = first_moment(bp, zc);
         let v = s.volume;
         let k = b.polytropic_index;
         let gas_energy = if (k - 1.0).abs() < 1e-12 {
@@ -1023,9 +1020,7 @@ impl Simulation {
         let (mut body_volume, mut body_moment) = (0.0, 0.0);
         for piece in s.geom.pieces.iter().filter(|p| p.surface > 0) {
             body_volume += piece.integrate(6, |src, jac, _, _| PI * src.r * src.r * src.nr * jac);
-            body_moment += piece.integrate(6, |src, jac, _, _| {
-                PI * src.r * src.r * (src.z - zc) * src.nr * jac
-            });
+            body_moment += first_moment(piece, zc);
         }
         let ambient = (1.0 - b.vapour_pressure) * v + body_volume;
         let surface = b.surface_tension * s.area;
@@ -1067,6 +1062,14 @@ impl Simulation {
                 .unwrap_or_default(),
         }
     }
+}
+
+/// First moment `int (z - zc) dV` of the volume a meridian piece bounds towards the axis:
+/// `-pi int r^2 (z - zc) z' dxi` with `z' = -n_r J`.
+fn first_moment(piece: &Piece, zc: f64) -> f64 {
+    piece.integrate(6, |src, jac, _, _| {
+        PI * src.r * src.r * (src.z - zc) * src.nr * jac
+    })
 }
 
 fn partial_arc_length(piece: &Piece, k: usize, t_end: f64) -> f64 {

@@ -470,16 +470,9 @@ impl RigidBody {
         }
         let mut out = [[0.0; 3]; 3];
         for d in 0..3 {
-            // the node component that moves with a translation along world axis d
-            let c = match dim {
-                2 if d == 2 => 1,
-                2 => continue,
-                _ => d,
-            };
-            let q: Vec<f64> = (0..n)
-                .map(|i| (0..n).map(|j| s[i * n * dim + j * dim + c]).sum())
-                .collect();
-            let (f, _) = self.surface_load(&q)?;
+            let mut unit = [0.0; 3];
+            unit[d] = 1.0;
+            let (f, _) = self.surface_load(&self.operator_pressures(s, unit))?;
             for (row, fk) in out.iter_mut().zip(f) {
                 row[d] = fk;
             }
@@ -543,11 +536,8 @@ impl RigidBody {
         let (f1, m1, a1) = match added_mass {
             None => (f_hat, m_hat, add(scale(f_hat, 1.0 / m), g)),
             Some(s) => {
-                let m_add = self.added_mass_matrix(s)?;
-                let a1 = self.accelerations_with_added_mass(f_hat, &m_add, t1);
-                let (_, m_a) = self.surface_load(&self.operator_pressures(s, a1))?;
-                let f1 = sub(f_hat, mat_vec(&m_add, a1));
-                (f1, sub(m_hat, m_a), add(scale(f1, 1.0 / m), g))
+                let (f1, m1, _) = self.loads_with_added_mass(f_hat, m_hat, s, t1)?;
+                (f1, m1, add(scale(f1, 1.0 / m), g))
             }
         };
         // translation: trapezoidal rule
@@ -622,18 +612,32 @@ impl RigidBody {
     ) -> Result<(), RigidError> {
         let (mut f, mut m) = self.surface_load(pressures)?;
         if let Some(s) = added_mass {
-            let m_add = self.added_mass_matrix(s)?;
-            let a0 = self.accelerations_with_added_mass(f, &m_add, self.state.time_s);
-            let (_, m_a) = self.surface_load(&self.operator_pressures(s, a0))?;
-            f = sub(f, mat_vec(&m_add, a0));
-            m = sub(m, m_a);
+            (f, m, _) = self.loads_with_added_mass(f, m, s, self.state.time_s)?;
         }
         self.state.force_n = f;
         self.state.moment_n_m = m;
         Ok(())
     }
 
-    /// The pressures `s a` of a uniform translational acceleration `a` of every wetted node.
+    /// The true force and moment at time `t` of the loads `p_hat - s a` whose `p_hat` part is
+    /// (`f_hat`, `m_hat`), with the translational acceleration `a` they produce (solved with
+    /// the added mass, see [`RigidBody::added_mass_matrix`]); returns (force, moment, a).
+    fn loads_with_added_mass(
+        &self,
+        f_hat: V3,
+        m_hat: V3,
+        s: &[f64],
+        t: f64,
+    ) -> Result<(V3, V3, V3), RigidError> {
+        let m_add = self.added_mass_matrix(s)?;
+        let a = self.accelerations_with_added_mass(f_hat, &m_add, t);
+        let (_, m_a) = self.surface_load(&self.operator_pressures(s, a))?;
+        Ok((sub(f_hat, mat_vec(&m_add, a)), sub(m_hat, m_a), a))
+    }
+
+    /// The pressures `s a` of a uniform translational acceleration `a` (world) of every wetted
+    /// node; an axisymmetric surface moves only with the axial component (its node component
+    /// 1), a 3D mesh with all three. `s` has been checked to be `n` by `n d`.
     fn operator_pressures(&self, s: &[f64], a: V3) -> Vec<f64> {
         let n = self.spec.surface.node_count();
         let (dim, comps): (usize, Vec<(usize, f64)>) = match self.spec.surface {
