@@ -248,8 +248,7 @@ fn explicit_coupling_diverges_and_iqn_ils_converges_for_light_spheres() {
 /// bubble, 200 radii away, changes it by about (a / d)^3).
 #[test]
 fn added_mass_operator_of_a_sphere_is_half_the_displaced_mass() {
-    let (sim, bodies) = setup(1.0);
-    let _ = bodies;
+    let (sim, _) = setup(1.0);
     let op = sim.added_mass_operator(0).unwrap();
     let geometry = BodyGeometry::sphere(0.0, 1.0, 32);
     let surface = RigidSurface::Axisymmetric {
@@ -295,7 +294,7 @@ fn added_mass_operator_of_a_sphere_is_half_the_displaced_mass() {
 fn added_mass_coupling_is_stable_for_light_spheres() {
     for density in [0.5, 0.1] {
         let expected = (1.0 - density) * GRAVITY / (density + 0.5);
-        let (mut sim, mut bodies) = setup_with(density, true);
+        let (_, bodies) = setup_with(density, true);
         let a0 = bodies[0].state.acceleration.as_ref().unwrap()[1];
         println!("density {density}: a(0) = {a0:.5e} with the operator ({expected:.5e})");
         assert!((a0 / expected - 1.0).abs() < 0.01);
@@ -338,6 +337,5 @@ fn added_mass_coupling_is_stable_for_light_spheres() {
                 );
             }
         }
-        let _ = (&mut sim, &mut bodies);
     }
 }
