@@ -7,8 +7,8 @@ use crate::coupling::{Acceleration, CouplingOptions, InterfaceState, Scheme, Win
 use crate::mesh::point_segment_distance;
 use crate::rayleigh_plesset::max_radius_from_energy;
 use crate::scene::{
-    Body, BodyGeometry, BodyMotion, BubbleSpec, Fixed, Numerics, PrescribedTranslation, Probe,
-    ProbeLocation, Scene,
+    plate_face_radii, Body, BodyGeometry, BodyMotion, BubbleSpec, Fixed, Numerics,
+    PrescribedTranslation, Probe, ProbeLocation, Scene,
 };
 use crate::similitude;
 use serde::{Deserialize, Serialize};
@@ -131,7 +131,8 @@ pub struct StructureInput {
     /// Rigid: the body's mass. FE: the shell's total mass (or `density_kg_m3`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
-    /// FE: wall thickness (the outer radius is the body's radius).
+    /// FE sphere: wall thickness (the outer radius is the body's radius). FE disk wetted on one
+    /// face: the plate's thickness, if thinner than the disk (default: the disk's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness_m: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -159,6 +160,21 @@ pub struct StructureInput {
     pub rayleigh_alpha_per_s: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rayleigh_beta_s: Option<f64>,
+    /// FE disk: radius of the flexible (elastic) centre, clamped at its edge; the disk beyond
+    /// it is rigid and fixed (default: the disk's radius, the whole disk flexible).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible_radius_m: Option<f64>,
+    /// FE disk: face segments (and radial elements) across the flexible centre, uniform; the
+    /// rest of the body's `segments` grow geometrically from that spacing out to the rim.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flexible_segments: Option<usize>,
+    /// FE disk: the plate's mass per unit area (or `density_kg_m3`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mass_per_area_kg_m2: Option<f64>,
+    /// FE disk: the faces in the liquid, "both" (default), "bottom" or "top"; a dry face
+    /// carries `internal_pressure_pa` (default: the ambient pressure at the plate's depth).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wetted_faces: Option<String>,
 }
 
 /// Coupling of the fluid with the structures.
@@ -341,8 +357,13 @@ pub struct StructureSpec {
     pub body: usize,
     pub name: String,
     pub kind: StructureKind,
-    /// Wetted nodes (r, z), m, from the top axis point to the bottom one.
+    /// Wetted nodes (r, z), m, in the body's order (top axis point to bottom one).
     pub nodes_m: Vec<[f64; 2]>,
+    /// The body node of each wetted node (all of the body's nodes, in order, for a sphere or a
+    /// rigid body; the flexible centre's wetted faces for a plate, the rest of the disk fixed).
+    pub body_nodes: Vec<usize>,
+    /// The number of the body's nodes.
+    pub body_node_count: usize,
     /// The body's reference centre on the axis, m.
     pub centre_z_m: f64,
     pub gravity_m_s2: f64,
@@ -358,6 +379,40 @@ pub enum StructureKind {
     /// the body's `segments` elements along the meridian so that its outer nodes are the body's
     /// nodes.
     FeSphere(FeSphere),
+    /// An elastic circular plate on the axis (struct-fe's plate mesh), the flexible centre of
+    /// a disk body, clamped at its edge (`flexible_radius_m`); its wetted faces are the body's
+    /// face nodes out to that radius (`radial_elements` uniform segments), the disk beyond is
+    /// rigid and fixed.
+    FePlate(FePlate),
+}
+
+/// `[body.structure] kind = "fe"` on a disk, SI, defaults filled in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FePlate {
+    pub flexible_radius_m: f64,
+    pub radial_elements: usize,
+    /// The disk's thickness and the height of its bottom face.
+    pub thickness_m: f64,
+    pub z_bottom_m: f64,
+    pub youngs_modulus_pa: f64,
+    pub poisson_ratio: f64,
+    pub density_kg_m3: f64,
+    pub wetted_faces: WettedFaces,
+    /// Pressure on a dry face (unused when both faces are wetted).
+    pub dry_face_pressure_pa: f64,
+    pub thickness_elements: usize,
+    pub formulation: String,
+    pub scheme: FeScheme,
+    pub rayleigh_alpha_per_s: f64,
+    pub rayleigh_beta_s: f64,
+}
+
+/// The faces of a plate in the liquid.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WettedFaces {
+    Both,
+    Bottom,
+    Top,
 }
 
 /// `[body.structure] kind = "fe"` on a sphere, SI, defaults filled in.
@@ -715,14 +770,42 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         "a disk needs at least 4 face segments and 1 edge segment",
                     ));
                 }
-                BodyGeometry::disk(
-                    (zc - 0.5 * h) / length,
-                    a / length,
-                    h / length,
-                    n,
-                    ne,
-                    axis_spacing,
-                )
+                let plate = match (bi.motion.as_str(), &bi.structure) {
+                    ("structure", Some(st)) if st.kind == "fe" => {
+                        Some(plate_layout(st, &|k| key(&format!("structure.{k}")), a, n)?)
+                    }
+                    _ => None,
+                };
+                match plate {
+                    Some((flexible_m, n_flexible)) => {
+                        if axis_spacing.is_some() {
+                            return Err(invalid(
+                                &key("axis_spacing_m"),
+                                "not used by a disk with a plate: its flexible centre has uniform segments (structure.flexible_segments)",
+                            ));
+                        }
+                        let radii = plate_face_radii(
+                            flexible_m / length,
+                            n_flexible,
+                            a / length,
+                            n - n_flexible,
+                        );
+                        BodyGeometry::disk_with_radii(
+                            (zc - 0.5 * h) / length,
+                            h / length,
+                            &radii,
+                            ne,
+                        )
+                    }
+                    None => BodyGeometry::disk(
+                        (zc - 0.5 * h) / length,
+                        a / length,
+                        h / length,
+                        n,
+                        ne,
+                        axis_spacing,
+                    ),
+                }
             }
             "meridian" => {
                 let pts = bi
@@ -861,12 +944,25 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                             mass_kg: positive(&key("structure.mass_kg"), m)?,
                         }
                     }
+                    "fe" if bi.shape == "disk" => {
+                        let (zc_disk, radius_m) = centre_and_radius(bi, &key)?;
+                        let h = bi.thickness_m.unwrap_or(0.0);
+                        StructureKind::FePlate(fe_plate(
+                            st,
+                            &|k| key(&format!("structure.{k}")),
+                            radius_m,
+                            h,
+                            zc_disk - 0.5 * h,
+                            bi.segments.unwrap_or(40),
+                            &|z| p0 + rho * g * (zc_m - z),
+                        )?)
+                    }
                     "fe" => {
                         if bi.shape != "sphere" {
                             return Err(invalid(
                                 &key("structure.kind"),
                                 format!(
-                                    "kind = \"fe\" is available for shape = \"sphere\" bodies only (got shape = \"{}\")",
+                                    "kind = \"fe\" is available for shape = \"sphere\" or \"disk\" bodies only (got shape = \"{}\")",
                                     bi.shape
                                 ),
                             ));
@@ -890,16 +986,20 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         ))
                     }
                 };
+                let body_nodes: Vec<usize> = match &kind {
+                    StructureKind::FePlate(plate) => plate_body_nodes(&geometry, plate),
+                    _ => (0..geometry.len()).collect(),
+                };
                 structures.push(StructureSpec {
                     body: i,
                     name: bi.name.clone(),
                     kind,
-                    nodes_m: geometry
-                        .r
+                    nodes_m: body_nodes
                         .iter()
-                        .zip(&geometry.z)
-                        .map(|(r, z)| [r * length, z * length])
+                        .map(|&j| [geometry.r[j] * length, geometry.z[j] * length])
                         .collect(),
+                    body_nodes,
+                    body_node_count: geometry.len(),
                     centre_z_m,
                     gravity_m_s2: g,
                 });
@@ -1022,32 +1122,30 @@ fn fe_only_keys(st: &StructureInput) -> Vec<&'static str> {
         ("scheme", st.scheme.is_some()),
         ("rayleigh_alpha_per_s", st.rayleigh_alpha_per_s.is_some()),
         ("rayleigh_beta_s", st.rayleigh_beta_s.is_some()),
+        ("flexible_radius_m", st.flexible_radius_m.is_some()),
+        ("flexible_segments", st.flexible_segments.is_some()),
+        ("mass_per_area_kg_m2", st.mass_per_area_kg_m2.is_some()),
+        ("wetted_faces", st.wetted_faces.is_some()),
     ]
     .into_iter()
     .filter_map(|(k, present)| present.then_some(k))
     .collect()
 }
 
-/// Validates `[body.structure] kind = "fe"` of a sphere of radius `radius_m` with `segments`
-/// meridian segments (`key` names a key of the table).
-fn fe_sphere(
-    st: &StructureInput,
-    key: &dyn Fn(&str) -> String,
-    radius_m: f64,
-    segments: usize,
-    ambient_at_centre_pa: f64,
-) -> Result<FeSphere, CaseError> {
+/// The material, element and integrator keys of `[body.structure] kind = "fe"` (sphere or
+/// plate).
+struct FeCommon {
+    youngs_modulus_pa: f64,
+    poisson_ratio: f64,
+    thickness_elements: usize,
+    formulation: String,
+    scheme: FeScheme,
+    rayleigh_alpha_per_s: f64,
+    rayleigh_beta_s: f64,
+}
+
+fn fe_common(st: &StructureInput, key: &dyn Fn(&str) -> String) -> Result<FeCommon, CaseError> {
     let required = |k: &str, v: Option<f64>| v.ok_or_else(|| invalid(&key(k), "missing"));
-    let thickness_m = positive(
-        &key("thickness_m"),
-        required("thickness_m", st.thickness_m)?,
-    )?;
-    if thickness_m >= 0.5 * radius_m {
-        return Err(invalid(
-            &key("thickness_m"),
-            format!("must be below half the sphere's radius {radius_m} m (got {thickness_m} m)"),
-        ));
-    }
     let youngs_modulus_pa = positive(
         &key("youngs_modulus_pa"),
         required("youngs_modulus_pa", st.youngs_modulus_pa)?,
@@ -1059,26 +1157,6 @@ fn fe_sphere(
             format!("must lie in (-1, 0.5) (got {nu})"),
         ));
     }
-    let shell = match (st.density_kg_m3, st.mass_kg) {
-        (Some(d), None) => ShellMass::DensityKgM3(positive(&key("density_kg_m3"), d)?),
-        (None, Some(m)) => ShellMass::TotalKg(positive(&key("mass_kg"), m)?),
-        (Some(_), Some(_)) => {
-            return Err(invalid(
-                &key("mass_kg"),
-                "give either density_kg_m3 or mass_kg (the shell's total mass), not both",
-            ))
-        }
-        (None, None) => {
-            return Err(invalid(
-                &key("density_kg_m3"),
-                "missing (or give mass_kg, the shell's total mass)",
-            ))
-        }
-    };
-    let internal_pressure_pa = match st.internal_pressure_pa {
-        Some(p) => non_negative(&key("internal_pressure_pa"), p)?,
-        None => ambient_at_centre_pa,
-    };
     let thickness_elements = st.thickness_elements.unwrap_or(1);
     if !(1..=64).contains(&thickness_elements) {
         return Err(invalid(
@@ -1140,14 +1218,9 @@ fn fe_sphere(
             ))
         }
     };
-    Ok(FeSphere {
-        radius_m,
-        thickness_m,
+    Ok(FeCommon {
         youngs_modulus_pa,
         poisson_ratio: nu,
-        shell,
-        internal_pressure_pa,
-        circumferential_elements: segments,
         thickness_elements,
         formulation,
         scheme,
@@ -1157,6 +1230,258 @@ fn fe_sphere(
         )?,
         rayleigh_beta_s: non_negative(&key("rayleigh_beta_s"), st.rayleigh_beta_s.unwrap_or(0.0))?,
     })
+}
+
+/// The plate keys of `[body.structure]` (those present).
+fn plate_only_keys(st: &StructureInput) -> Vec<&'static str> {
+    [
+        ("flexible_radius_m", st.flexible_radius_m.is_some()),
+        ("flexible_segments", st.flexible_segments.is_some()),
+        ("mass_per_area_kg_m2", st.mass_per_area_kg_m2.is_some()),
+        ("wetted_faces", st.wetted_faces.is_some()),
+    ]
+    .into_iter()
+    .filter_map(|(k, present)| present.then_some(k))
+    .collect()
+}
+
+/// Validates `[body.structure] kind = "fe"` of a sphere of radius `radius_m` with `segments`
+/// meridian segments (`key` names a key of the table).
+fn fe_sphere(
+    st: &StructureInput,
+    key: &dyn Fn(&str) -> String,
+    radius_m: f64,
+    segments: usize,
+    ambient_at_centre_pa: f64,
+) -> Result<FeSphere, CaseError> {
+    if let Some(k) = plate_only_keys(st).first() {
+        return Err(invalid(
+            &key(k),
+            "only used by a disk's plate (shape = \"disk\")",
+        ));
+    }
+    let thickness_m = positive(
+        &key("thickness_m"),
+        st.thickness_m
+            .ok_or_else(|| invalid(&key("thickness_m"), "missing"))?,
+    )?;
+    if thickness_m >= 0.5 * radius_m {
+        return Err(invalid(
+            &key("thickness_m"),
+            format!("must be below half the sphere's radius {radius_m} m (got {thickness_m} m)"),
+        ));
+    }
+    let common = fe_common(st, key)?;
+    let shell = match (st.density_kg_m3, st.mass_kg) {
+        (Some(d), None) => ShellMass::DensityKgM3(positive(&key("density_kg_m3"), d)?),
+        (None, Some(m)) => ShellMass::TotalKg(positive(&key("mass_kg"), m)?),
+        (Some(_), Some(_)) => {
+            return Err(invalid(
+                &key("mass_kg"),
+                "give either density_kg_m3 or mass_kg (the shell's total mass), not both",
+            ))
+        }
+        (None, None) => {
+            return Err(invalid(
+                &key("density_kg_m3"),
+                "missing (or give mass_kg, the shell's total mass)",
+            ))
+        }
+    };
+    let internal_pressure_pa = match st.internal_pressure_pa {
+        Some(p) => non_negative(&key("internal_pressure_pa"), p)?,
+        None => ambient_at_centre_pa,
+    };
+    Ok(FeSphere {
+        radius_m,
+        thickness_m,
+        youngs_modulus_pa: common.youngs_modulus_pa,
+        poisson_ratio: common.poisson_ratio,
+        shell,
+        internal_pressure_pa,
+        circumferential_elements: segments,
+        thickness_elements: common.thickness_elements,
+        formulation: common.formulation,
+        scheme: common.scheme,
+        rayleigh_alpha_per_s: common.rayleigh_alpha_per_s,
+        rayleigh_beta_s: common.rayleigh_beta_s,
+    })
+}
+
+/// The flexible centre of an FE disk: its radius and uniform face segments (m, count), from
+/// the disk's radius `radius_m` and `segments` face segments.
+fn plate_layout(
+    st: &StructureInput,
+    key: &dyn Fn(&str) -> String,
+    radius_m: f64,
+    segments: usize,
+) -> Result<(f64, usize), CaseError> {
+    let flexible = match st.flexible_radius_m {
+        Some(r) => positive(&key("flexible_radius_m"), r)?,
+        None => radius_m,
+    };
+    if flexible > radius_m * (1.0 + 1e-12) {
+        return Err(invalid(
+            &key("flexible_radius_m"),
+            format!("{flexible} m exceeds the disk's radius {radius_m} m"),
+        ));
+    }
+    let whole = flexible >= radius_m * (1.0 - 1e-12);
+    let n_flexible = match st.flexible_segments {
+        Some(n) => n,
+        None if whole => segments,
+        None => {
+            return Err(invalid(
+                &key("flexible_segments"),
+                "missing: give the face segments across the flexible centre (the rest of the disk's segments go to the rigid part)",
+            ))
+        }
+    };
+    if n_flexible < 2 {
+        return Err(invalid(
+            &key("flexible_segments"),
+            format!("must be at least 2 (got {n_flexible})"),
+        ));
+    }
+    if whole && n_flexible != segments {
+        return Err(invalid(
+            &key("flexible_segments"),
+            format!("the whole disk is flexible, so it must equal the disk's segments ({segments}; got {n_flexible})"),
+        ));
+    }
+    if !whole && n_flexible >= segments {
+        return Err(invalid(
+            &key("flexible_segments"),
+            format!("must be below the disk's segments ({segments}; got {n_flexible}), which also cover the rigid part out to {radius_m} m"),
+        ));
+    }
+    Ok((if whole { radius_m } else { flexible }, n_flexible))
+}
+
+/// Validates `[body.structure] kind = "fe"` of a disk (radius `radius_m`, thickness
+/// `thickness_m`, bottom face at `z_bottom_m`, `segments` face segments).
+fn fe_plate(
+    st: &StructureInput,
+    key: &dyn Fn(&str) -> String,
+    radius_m: f64,
+    thickness_m: f64,
+    z_bottom_m: f64,
+    segments: usize,
+    ambient_at: &dyn Fn(f64) -> f64,
+) -> Result<FePlate, CaseError> {
+    if st.mass_kg.is_some() {
+        return Err(invalid(
+            &key("mass_kg"),
+            "give a plate's density_kg_m3 or mass_per_area_kg_m2",
+        ));
+    }
+    let (flexible_radius_m, radial_elements) = plate_layout(st, key, radius_m, segments)?;
+    let common = fe_common(st, key)?;
+    let wetted_faces = match st.wetted_faces.as_deref() {
+        None | Some("both") => WettedFaces::Both,
+        Some("bottom") => WettedFaces::Bottom,
+        Some("top") => WettedFaces::Top,
+        Some(other) => {
+            return Err(invalid(
+                &key("wetted_faces"),
+                format!("unknown \"{other}\" (both, bottom, top)"),
+            ))
+        }
+    };
+    // a plate wetted on one face may be thinner than the disk: it lies against that face, the
+    // rest of the disk a rigid backing with a dry cavity behind the plate
+    let disk_thickness_m = thickness_m;
+    let thickness_m = match st.thickness_m {
+        None => disk_thickness_m,
+        Some(t) => {
+            let t = positive(&key("thickness_m"), t)?;
+            let same = (t - disk_thickness_m).abs() <= 1e-9 * disk_thickness_m;
+            if wetted_faces == WettedFaces::Both && !same {
+                return Err(invalid(
+                    &key("thickness_m"),
+                    format!("with both faces wetted the plate is the disk's whole thickness ({disk_thickness_m} m; got {t} m)"),
+                ));
+            }
+            if t > disk_thickness_m * (1.0 + 1e-9) {
+                return Err(invalid(
+                    &key("thickness_m"),
+                    format!("exceeds the disk's thickness {disk_thickness_m} m (got {t} m)"),
+                ));
+            }
+            if same {
+                disk_thickness_m
+            } else {
+                t
+            }
+        }
+    };
+    let z_bottom_m = match wetted_faces {
+        WettedFaces::Top => z_bottom_m + disk_thickness_m - thickness_m,
+        _ => z_bottom_m,
+    };
+    let density_kg_m3 = match (st.density_kg_m3, st.mass_per_area_kg_m2) {
+        (Some(d), None) => positive(&key("density_kg_m3"), d)?,
+        (None, Some(m)) => positive(&key("mass_per_area_kg_m2"), m)? / thickness_m,
+        (Some(_), Some(_)) => {
+            return Err(invalid(
+                &key("mass_per_area_kg_m2"),
+                "give either density_kg_m3 or mass_per_area_kg_m2, not both",
+            ))
+        }
+        (None, None) => {
+            return Err(invalid(
+                &key("density_kg_m3"),
+                "missing (or give mass_per_area_kg_m2)",
+            ))
+        }
+    };
+    let dry_z = match wetted_faces {
+        WettedFaces::Both => {
+            if st.internal_pressure_pa.is_some() {
+                return Err(invalid(
+                    &key("internal_pressure_pa"),
+                    "both faces are wetted (wetted_faces = \"both\"): there is no dry face to load",
+                ));
+            }
+            z_bottom_m
+        }
+        WettedFaces::Bottom => z_bottom_m + thickness_m,
+        WettedFaces::Top => z_bottom_m,
+    };
+    let dry_face_pressure_pa = match st.internal_pressure_pa {
+        Some(p) => non_negative(&key("internal_pressure_pa"), p)?,
+        None => ambient_at(dry_z),
+    };
+    Ok(FePlate {
+        flexible_radius_m,
+        radial_elements,
+        thickness_m,
+        z_bottom_m,
+        youngs_modulus_pa: common.youngs_modulus_pa,
+        poisson_ratio: common.poisson_ratio,
+        density_kg_m3,
+        wetted_faces,
+        dry_face_pressure_pa,
+        thickness_elements: common.thickness_elements,
+        formulation: common.formulation,
+        scheme: common.scheme,
+        rayleigh_alpha_per_s: common.rayleigh_alpha_per_s,
+        rayleigh_beta_s: common.rayleigh_beta_s,
+    })
+}
+
+/// The body nodes a plate's structure moves, in the body's order: the face nodes out to the
+/// flexible radius (`n_face` nodes per face: `radial_elements + 1`) of the wetted faces.
+fn plate_body_nodes(geometry: &BodyGeometry, plate: &FePlate) -> Vec<usize> {
+    let n = plate.radial_elements + 1;
+    let len = geometry.len();
+    let top = 0..n;
+    let bottom = len - n..len;
+    match plate.wetted_faces {
+        WettedFaces::Both => top.chain(bottom).collect(),
+        WettedFaces::Top => top.collect(),
+        WettedFaces::Bottom => bottom.collect(),
+    }
 }
 
 /// The axial centre and the radius of a sphere or disk body (both required).
@@ -1231,6 +1556,7 @@ fn point_in_meridian(p: (f64, f64), g: &BodyGeometry) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use approx::assert_relative_eq;
 
     const MINIMAL: &str = r#"
 name = "rayleigh-free-field"
@@ -1323,6 +1649,136 @@ mass_kg = 82251.0
 [time]
 end_s = 0.0365
 "#;
+
+    const PLATE: &str = include_str!("../../cases/plate-flexible.toml");
+
+    #[test]
+    fn fe_plate_resolves_its_flexible_centre_onto_the_disk_nodes() {
+        let r = resolve_str(PLATE).unwrap();
+        let s = &r.structures[0];
+        let StructureKind::FePlate(p) = &s.kind else {
+            panic!("{:?}", s.kind)
+        };
+        // 97 lbm/ft^2 over R_max / 32
+        assert_relative_eq!(
+            p.density_kg_m3 * p.thickness_m,
+            473.59548,
+            max_relative = 1e-12
+        );
+        assert_eq!(p.radial_elements, 20);
+        assert_eq!(p.wetted_faces, WettedFaces::Both);
+        // 40 segments per face and one on the rim: 82 nodes; both faces out to R_f wetted
+        assert_eq!(s.body_node_count, 82);
+        assert_eq!(s.body_nodes.len(), 42);
+        let g = &r.scene.bodies[0].geometry;
+        let l = r.scales.length_m;
+        for (k, &j) in s.body_nodes.iter().enumerate() {
+            assert_relative_eq!(s.nodes_m[k][0], g.r[j] * l, epsilon = 1e-15);
+            assert_relative_eq!(s.nodes_m[k][1], g.z[j] * l, epsilon = 1e-15);
+            assert!(g.r[j] * l <= p.flexible_radius_m * (1.0 + 1e-12));
+        }
+        // uniform across the plate, R_f a node, growing out to R_p
+        let rf = p.flexible_radius_m / l;
+        for i in 0..=20 {
+            assert_relative_eq!(g.r[i], rf * i as f64 / 20.0, max_relative = 1e-12);
+        }
+        let outer: Vec<f64> = g.r[20..=40].windows(2).map(|w| w[1] - w[0]).collect();
+        assert_relative_eq!(outer[0], rf / 20.0, max_relative = 1e-9);
+        assert!(outer.windows(2).all(|w| w[1] > w[0]));
+        assert_relative_eq!(g.r[40] * l, 15.576404, max_relative = 1e-12);
+        // the bottom face, rim to axis, ends the meridian
+        assert_relative_eq!(s.nodes_m[41][0], 0.0);
+        assert_relative_eq!(s.nodes_m[41][1], 0.1416037, max_relative = 1e-6);
+    }
+
+    #[test]
+    fn fe_plate_errors_name_the_key() {
+        let e = |from: &str, to: &str| {
+            let text = PLATE.replace(from, to);
+            assert_ne!(text, PLATE, "{from} not in the case");
+            resolve_str(&text).unwrap_err().to_string()
+        };
+        let key = "body[0].structure.";
+        for (from, to, want) in [
+            (
+                "flexible_radius_m = 0.47201225",
+                "flexible_radius_m = 20.0",
+                "flexible_radius_m",
+            ),
+            (
+                "flexible_segments = 20",
+                "flexible_segments = 40",
+                "flexible_segments",
+            ),
+            ("flexible_segments = 20", "", "flexible_segments"),
+            (
+                "wetted_faces = \"both\"",
+                "wetted_faces = \"left\"",
+                "wetted_faces",
+            ),
+            (
+                "wetted_faces = \"both\"",
+                "internal_pressure_pa = 1e5",
+                "internal_pressure_pa",
+            ),
+            (
+                "wetted_faces = \"both\"",
+                "thickness_m = 0.003",
+                "thickness_m",
+            ),
+            (
+                "wetted_faces = \"both\"",
+                "wetted_faces = \"bottom\"\nthickness_m = 0.01",
+                "thickness_m",
+            ),
+            (
+                "mass_per_area_kg_m2 = 473.59548",
+                "mass_per_area_kg_m2 = 473.59548\ndensity_kg_m3 = 7850.0",
+                "mass_per_area_kg_m2",
+            ),
+        ] {
+            let got = e(from, to);
+            assert!(got.starts_with(&format!("{key}{want}:")), "{to}: {got}");
+        }
+        // axis spacing is the plate's own business
+        let got = e(
+            "edge_segments = 1",
+            "edge_segments = 1\naxis_spacing_m = 0.01",
+        );
+        assert!(got.starts_with("body[0].axis_spacing_m:"), "{got}");
+        // plate keys on a sphere
+        let got = fe_error(
+            "mass_kg = 82251.0",
+            "mass_kg = 82251.0\nflexible_radius_m = 1.0",
+        );
+        assert!(
+            got.starts_with("body[0].structure.flexible_radius_m:"),
+            "{got}"
+        );
+        // one wetted face: the plate may be thinner, against that face, its dry face loaded
+        let r = resolve_str(&PLATE.replace(
+            "wetted_faces = \"both\"",
+            "wetted_faces = \"top\"\nthickness_m = 0.003",
+        ))
+        .unwrap();
+        let StructureKind::FePlate(p) = &r.structures[0].kind else {
+            panic!()
+        };
+        // the disk's top face: its centre plus half its thickness
+        assert_relative_eq!(
+            p.z_bottom_m + p.thickness_m,
+            0.1445537 + 0.5 * 0.0059001531,
+            max_relative = 1e-12
+        );
+        assert_relative_eq!(p.density_kg_m3, 473.59548 / 0.003, max_relative = 1e-12);
+        // the ambient pressure at the dry (bottom) face of the plate: P_o - rho g z
+        assert_relative_eq!(
+            p.dry_face_pressure_pa,
+            598425.7 - 1000.0 * 9.81 * p.z_bottom_m,
+            max_relative = 1e-12
+        );
+        assert_eq!(r.structures[0].body_nodes, (0..21).collect::<Vec<_>>());
+    }
 
     fn fe_error(from: &str, to: &str) -> String {
         let text = FE_SPHERE.replace(from, to);
@@ -1449,11 +1905,21 @@ end_s = 0.0365
                 "{from} -> {to}: {e}"
             );
         }
-        // a disk cannot be an FE sphere
+        // a disk's FE structure is a plate: the sphere's total mass is refused by name
         let disk = FE_SPHERE.replace("shape = \"sphere\"", "shape = \"disk\"\nthickness_m = 0.1");
         let e = resolve_str(&disk).unwrap_err().to_string();
         assert!(
-            e.starts_with("body[0].structure.kind:") && e.contains("sphere"),
+            e.starts_with("body[0].structure.mass_kg:") && e.contains("mass_per_area_kg_m2"),
+            "{e}"
+        );
+        // a meridian body cannot be an FE structure
+        let meridian = FE_SPHERE.replace(
+            "shape = \"sphere\"",
+            "shape = \"meridian\"\npoints_m = [[0.0, 1.0], [1.0, 0.0], [0.0, -1.0]]",
+        );
+        let e = resolve_str(&meridian).unwrap_err().to_string();
+        assert!(
+            e.starts_with("body[0].structure.kind:") && e.contains("\"sphere\" or \"disk\""),
             "{e}"
         );
         // a rigid body still needs its mass

@@ -87,6 +87,158 @@ pub trait StructureLink {
     }
 }
 
+/// A structure that moves part of a body: its wetted nodes are the body nodes `body_nodes`
+/// (wetted node `k` is body node `body_nodes[k]`), the rest of the body stays where it is (a
+/// plate's rigid, fixed rim, say). Speaks body-node arrays to the coupling and wetted-node
+/// arrays to the structure: pressures and the rows of the added-mass operator are those of
+/// the wetted nodes, its columns those of the wetted nodes' accelerations (the fixed nodes do
+/// not accelerate, so nothing is lost); replies are zero on the fixed nodes.
+pub struct SubsetLink {
+    inner: Box<dyn StructureLink>,
+    body_nodes: Vec<usize>,
+    body_node_count: usize,
+    pressures: Vec<f64>,
+    operator: Vec<f64>,
+}
+
+impl SubsetLink {
+    /// `body_nodes` must be distinct indices below `body_node_count`.
+    pub fn new(
+        inner: Box<dyn StructureLink>,
+        body_nodes: Vec<usize>,
+        body_node_count: usize,
+    ) -> Result<Self, String> {
+        let mut seen = vec![false; body_node_count];
+        for &j in &body_nodes {
+            if j >= body_node_count || std::mem::replace(&mut seen[j], true) {
+                return Err(format!(
+                    "wetted node list of {}: body node {j} is out of range (0..{body_node_count}) or listed twice",
+                    inner.name()
+                ));
+            }
+        }
+        Ok(SubsetLink {
+            inner,
+            body_nodes,
+            body_node_count,
+            pressures: Vec::new(),
+            operator: Vec::new(),
+        })
+    }
+
+    /// The wetted nodes' pressures and operator, from the body's.
+    fn restrict(&mut self, pressures: &[f64], added_mass: Option<&[f64]>) -> bool {
+        self.pressures.clear();
+        self.pressures
+            .extend(self.body_nodes.iter().map(|&j| pressures[j]));
+        let Some(op) = added_mass else {
+            return false;
+        };
+        let (n, m) = (self.body_node_count, self.body_nodes.len());
+        self.operator.clear();
+        self.operator.reserve(2 * m * m);
+        for &i in &self.body_nodes {
+            let row = &op[i * 2 * n..(i + 1) * 2 * n];
+            for &j in &self.body_nodes {
+                self.operator.push(row[2 * j]);
+                self.operator.push(row[2 * j + 1]);
+            }
+        }
+        true
+    }
+
+    /// The body's state from the wetted nodes' (zero on the fixed nodes).
+    fn expand(&self, wetted: InterfaceState) -> InterfaceState {
+        let n = self.body_node_count;
+        let spread = |v: &[f64]| {
+            let mut out = vec![0.0; 2 * n];
+            for (k, &j) in self.body_nodes.iter().enumerate() {
+                out[2 * j] = v[2 * k];
+                out[2 * j + 1] = v[2 * k + 1];
+            }
+            out
+        };
+        InterfaceState {
+            displacement: spread(&wetted.displacement),
+            velocity: spread(&wetted.velocity),
+            acceleration: wetted.acceleration.as_deref().map(spread),
+        }
+    }
+
+    fn check(&self, s: &InterfaceState) -> Result<(), String> {
+        let m = 2 * self.body_nodes.len();
+        let bad = s.displacement.len() != m
+            || s.velocity.len() != m
+            || s.acceleration.as_ref().is_some_and(|a| a.len() != m);
+        if bad {
+            return Err(format!(
+                "{} replied {} values per field for {} wetted nodes",
+                self.inner.name(),
+                s.displacement.len(),
+                self.body_nodes.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl StructureLink for SubsetLink {
+    fn initialize(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        let with = self.restrict(pressures, added_mass);
+        let s = self
+            .inner
+            .initialize(&self.pressures, with.then_some(&self.operator[..]))?;
+        self.check(&s)?;
+        Ok(self.expand(s))
+    }
+
+    fn advance(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        let with = self.restrict(pressures, added_mass);
+        let s = self.inner.advance(
+            step,
+            t,
+            dt,
+            iteration,
+            &self.pressures,
+            with.then_some(&self.operator[..]),
+        )?;
+        self.check(&s)?;
+        Ok(self.expand(s))
+    }
+
+    fn accepts_added_mass(&self) -> bool {
+        self.inner.accepts_added_mass()
+    }
+
+    fn accept(&mut self, step: u64) -> Result<(), String> {
+        self.inner.accept(step)
+    }
+
+    fn name(&self) -> String {
+        self.inner.name()
+    }
+
+    fn round_trip_seconds(&self) -> f64 {
+        self.inner.round_trip_seconds()
+    }
+
+    fn solve_seconds(&self) -> Option<f64> {
+        self.inner.solve_seconds()
+    }
+}
+
 /// Interface acceleration of the implicit iterations.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Acceleration {

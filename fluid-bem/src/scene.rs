@@ -62,10 +62,19 @@ impl BodyGeometry {
         edge_segments: usize,
         axis_spacing: Option<f64>,
     ) -> Self {
+        let f = face_radii(a, face_segments, axis_spacing);
+        Self::disk_with_radii(z_bottom, h, &f, edge_segments)
+    }
+
+    /// Disk of thickness `h` whose bottom face is at `z_bottom`, with face nodes at `radii`
+    /// (increasing from 0 to the rim) and `edge_segments` on the rim.
+    pub fn disk_with_radii(z_bottom: f64, h: f64, radii: &[f64], edge_segments: usize) -> Self {
+        let a = *radii.last().expect("a disk face has nodes");
+        let face_segments = radii.len() - 1;
         let mut r = Vec::new();
         let mut z = Vec::new();
-        let f = face_radii(a, face_segments, axis_spacing);
-        for v in &f {
+        let f = radii;
+        for v in f {
             r.push(*v);
             z.push(z_bottom + h);
         }
@@ -104,6 +113,49 @@ impl BodyGeometry {
         }
         v
     }
+}
+
+/// Radii of the nodes of a disk face with a plate in its centre: `n_inner` uniform segments
+/// out to `r_inner`, then `n_outer` segments growing geometrically from that spacing out to
+/// the rim `a` (the growth ratio by bisection; below 1 if uniform spacing would overshoot).
+pub fn plate_face_radii(r_inner: f64, n_inner: usize, a: f64, n_outer: usize) -> Vec<f64> {
+    let h0 = r_inner / n_inner as f64;
+    let mut out: Vec<f64> = (0..=n_inner).map(|i| h0 * i as f64).collect();
+    out[n_inner] = r_inner;
+    if n_outer == 0 {
+        return out;
+    }
+    let span = a - r_inner;
+    let total = |q: f64| {
+        if (q - 1.0).abs() < 1e-12 {
+            h0 * n_outer as f64
+        } else {
+            h0 * (q.powi(n_outer as i32) - 1.0) / (q - 1.0)
+        }
+    };
+    let (mut lo, mut hi) = (1e-3_f64, 1e3_f64);
+    for _ in 0..200 {
+        let mid = (lo * hi).sqrt();
+        if total(mid) < span {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let q = (lo * hi).sqrt();
+    let mut spacing = h0;
+    let mut x = r_inner;
+    for _ in 0..n_outer {
+        x += spacing;
+        out.push(x);
+        spacing *= q;
+    }
+    // the rim exactly, the small bisection remainder spread over the outer part
+    let scale = span / (x - r_inner);
+    for v in &mut out[n_inner + 1..] {
+        *v = r_inner + (*v - r_inner) * scale;
+    }
+    out
 }
 
 /// Radii of the nodes of a disk face, from the axis (0) to the rim (`a`), `n` segments.

@@ -616,6 +616,10 @@ impl TransientSolver {
     pub fn model(&self) -> &Model {
         &self.sys.model
     }
+    /// Gives the model back (to solve for its modes with an added mass, say).
+    pub fn into_model(self) -> Model {
+        self.sys.model
+    }
     pub fn time_s(&self) -> f64 {
         self.state.time_s
     }

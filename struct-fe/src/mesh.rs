@@ -248,7 +248,7 @@ impl PlateMesh {
         }
     }
 
-    /// Generates the mesh. Groups: edges `bottom`, `top`; nodes `edge` (all nodes at
+    /// Generates the mesh. Groups: edges `bottom`, `top`, `faces` (top, then bottom); nodes `edge` (all nodes at
     /// `r = flexible_radius_m`), `edge_mid` (the mid-thickness node there, when the number of
     /// thickness elements is even), `centre` (nodes on the axis), `centre_bottom`;
     /// elements `flexible` and, with a rim, `rigid`. All elements use material 0 (flexible) and
@@ -316,6 +316,10 @@ impl PlateMesh {
             "top".into(),
             (0..nr).rev().map(|i| [id(i + 1, nt), id(i, nt)]).collect(),
         );
+        // both faces, top then bottom: as one meridian runs, top axis point to bottom one
+        let mut faces: Vec<[usize; 2]> = (0..nr).map(|i| [id(i, nt), id(i + 1, nt)]).collect();
+        faces.extend((0..nr).rev().map(|i| [id(i + 1, 0), id(i, 0)]));
+        mesh.edge_groups.insert("faces".into(), faces);
         mesh.node_groups
             .insert("edge".into(), (0..=nt).map(|j| id(n_flex, j)).collect());
         if nt.is_multiple_of(2) {

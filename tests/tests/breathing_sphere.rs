@@ -5,7 +5,7 @@
 //! from the case's structure file, the implicit coupling), its period measured from the
 //! sphere's volume history.
 
-use bubblefsi_tests::case_text;
+use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings};
 use coordinator::io::structure::{open_links, StructureMode};
 use fluid_bem::case::{resolve_str, Resolved, ShellMass, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
@@ -85,82 +85,6 @@ fn lame_omega(b: f64, h: f64, e: f64, nu: f64, rho_s: f64, rho_f: f64) -> f64 {
         })
         .sum();
     (stiffness / (rho_f * 4.0 * PI * b.powi(3) + shell_mass)).sqrt()
-}
-
-/// Period from the zero crossings of `w` about its mean over whole periods (linear
-/// interpolation between steps); also the number of half periods used.
-fn period_from_crossings(t: &[f64], w: &[f64]) -> (f64, usize) {
-    let (lo, hi) = w
-        .iter()
-        .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
-    let mean = 0.5 * (lo + hi);
-    let mut crossings = Vec::new();
-    for i in 1..w.len() {
-        let (x0, x1) = (w[i - 1] - mean, w[i] - mean);
-        if (x0 < 0.0) != (x1 < 0.0) {
-            crossings.push(t[i - 1] - x0 * (t[i] - t[i - 1]) / (x1 - x0));
-        }
-    }
-    // an even number of half periods, so that an error in the mean cancels
-    let mut halves = crossings.len().saturating_sub(1);
-    halves -= halves % 2;
-    assert!(halves >= 4, "too few crossings: {crossings:?}");
-    (
-        2.0 * (crossings[halves] - crossings[0]) / halves as f64,
-        halves,
-    )
-}
-
-/// Least-squares fit of m + A cos(omega t) + B sin(omega t): the residual for one omega.
-fn fit_residual(t: &[f64], w: &[f64], omega: f64) -> f64 {
-    let rows: Vec<[f64; 3]> = t
-        .iter()
-        .map(|&t| [1.0, (omega * t).cos(), (omega * t).sin()])
-        .collect();
-    let mut m = [[0.0; 3]; 3];
-    let mut rhs = [0.0; 3];
-    for (row, &y) in rows.iter().zip(w) {
-        for i in 0..3 {
-            rhs[i] += row[i] * y;
-            for j in 0..3 {
-                m[i][j] += row[i] * row[j];
-            }
-        }
-    }
-    // Cramer's rule (3 x 3, well conditioned over several periods)
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&m);
-    let x: [f64; 3] = std::array::from_fn(|c| {
-        let mut mc = m;
-        for (row, v) in mc.iter_mut().zip(rhs) {
-            row[c] = v;
-        }
-        det(&mc) / d
-    });
-    rows.iter()
-        .zip(w)
-        .map(|(row, &y)| (row[0] * x[0] + row[1] * x[1] + row[2] * x[2] - y).powi(2))
-        .sum()
-}
-
-/// The omega of the best fit near `guess` (golden section over +-5 %).
-fn fitted_omega(t: &[f64], w: &[f64], guess: f64) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut lo, mut hi) = (0.95 * guess, 1.05 * guess);
-    for _ in 0..80 {
-        let x1 = hi - g * (hi - lo);
-        let x2 = lo + g * (hi - lo);
-        if fit_residual(t, w, x1) < fit_residual(t, w, x2) {
-            hi = x2;
-        } else {
-            lo = x1;
-        }
-    }
-    0.5 * (lo + hi)
 }
 
 #[test]

@@ -3,6 +3,7 @@
 use super::load_case;
 use crate::CommandError;
 use fluid_bem::bem::Wall;
+use fluid_bem::case::StructureKind;
 use fluid_bem::scene::ProbeLocation;
 use std::fmt::Write;
 use std::path::Path;
@@ -45,17 +46,25 @@ pub fn check(path: &Path) -> Result<String, CommandError> {
             "none".into()
         }
     );
-    for body in &sc.bodies {
+    for (i, body) in sc.bodies.iter().enumerate() {
         let g = &body.geometry;
+        let motion = match r.structures.iter().find(|st| st.body == i) {
+            Some(st) => format!(
+                "moved by a structure ({}; {} of its {} nodes wetted)",
+                describe_structure(&st.kind),
+                st.body_nodes.len(),
+                st.body_node_count
+            ),
+            None => format!("{:?}", body.motion),
+        };
         let _ = writeln!(
             o,
-            "body {}: {} nodes, {} corners, z from {:.6} to {:.6} R_max, motion {:?}",
+            "body {}: {} nodes, {} corners, z from {:.6} to {:.6} R_max, motion {motion}",
             body.name,
             g.len(),
             g.corners.len(),
             g.z.iter().cloned().fold(f64::MAX, f64::min),
             g.z.iter().cloned().fold(f64::MIN, f64::max),
-            body.motion
         );
     }
     for p in &sc.probes {
@@ -85,4 +94,29 @@ pub fn check(path: &Path) -> Result<String, CommandError> {
         sc.end_time
     );
     Ok(o)
+}
+
+/// One line on a structure, SI.
+fn describe_structure(kind: &StructureKind) -> String {
+    match kind {
+        StructureKind::Rigid { mass_kg } => format!("rigid body of {mass_kg:e} kg"),
+        StructureKind::FeSphere(fe) => format!(
+            "FE hollow sphere, outer radius {:e} m, wall {:e} m, E = {:e} Pa, {} x {} elements",
+            fe.radius_m,
+            fe.thickness_m,
+            fe.youngs_modulus_pa,
+            fe.circumferential_elements,
+            fe.thickness_elements
+        ),
+        StructureKind::FePlate(fe) => format!(
+            "FE plate, flexible and clamped at r = {:e} m, {:e} m thick, E = {:e} Pa, {:e} kg/m^3, {} x {} elements, wetted {:?}",
+            fe.flexible_radius_m,
+            fe.thickness_m,
+            fe.youngs_modulus_pa,
+            fe.density_kg_m3,
+            fe.radial_elements,
+            fe.thickness_elements,
+            fe.wetted_faces
+        ),
+    }
 }

@@ -190,7 +190,10 @@ fn run_figures(dir: &Path, h: &History, opts: &PlotOptions) -> Result<Vec<PathBu
                 Some(line(&format!("{b}: largest radial"), i))
             } else {
                 let b = n.strip_prefix("uz_")?.strip_suffix("_m")?;
-                Some(line(&format!("{b}: axial, top node"), i))
+                // a probe's node (the probe has its pressure column) or a body's top node
+                let probe = h.names.iter().any(|m| probe_name(m) == Some(b));
+                let what = if probe { "axial" } else { "axial, top node" };
+                Some(line(&format!("{b}: {what}"), i))
             }
         })
         .collect();

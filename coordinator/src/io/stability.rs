@@ -92,16 +92,16 @@ fn structure_body(case: &CaseFile) -> Option<usize> {
         .position(|b| b.motion == "structure" && b.structure.is_some())
 }
 
-/// Height of the body's point nearest a bubble above it (its top), m.
-fn body_top_z(body: &fluid_bem::case::BodyInput) -> Option<f64> {
+/// Lowest and highest z of a body (m).
+fn body_extent_z(body: &fluid_bem::case::BodyInput) -> Option<(f64, f64)> {
     let cz = body.center_m.as_ref().and_then(|c| c.last().copied());
     match body.shape.as_str() {
-        "sphere" => Some(cz? + body.radius_m?),
-        "disk" => Some(cz? + 0.5 * body.thickness_m?),
-        "meridian" => body
-            .points_m
-            .as_ref()
-            .and_then(|p| p.iter().map(|q| q[1]).reduce(f64::max)),
+        "sphere" => Some((cz? - body.radius_m?, cz? + body.radius_m?)),
+        "disk" => Some((cz? - 0.5 * body.thickness_m?, cz? + 0.5 * body.thickness_m?)),
+        "meridian" => {
+            let z = body.points_m.as_ref()?.iter().map(|q| q[1]);
+            Some((z.clone().reduce(f64::min)?, z.reduce(f64::max)?))
+        }
         _ => None,
     }
 }
@@ -141,10 +141,13 @@ pub fn variant_case(
             } else if let Some(d) = s.density_kg_m3.as_mut() {
                 *d /= 100.0;
                 format!("density of '{body_name}' / 100 ({:.4e} kg/m3)", *d)
+            } else if let Some(m) = s.mass_per_area_kg_m2.as_mut() {
+                *m /= 100.0;
+                format!("mass per area of '{body_name}' / 100 ({:.4e} kg/m2)", *m)
             } else {
                 return Ok((
                     None,
-                    format!("skipped: '{body_name}' has neither mass_kg nor density_kg_m3"),
+                    format!("skipped: '{body_name}' has neither mass_kg, density_kg_m3 nor mass_per_area_kg_m2"),
                 ));
             }
         }
@@ -165,17 +168,19 @@ pub fn variant_case(
             )
         }
         "small-standoff" => {
-            let top = body_top_z(&c.bodies[ib])
-                .ok_or_else(|| format!("body '{body_name}': no top point"))?;
+            let (bottom, top) = body_extent_z(&c.bodies[ib])
+                .ok_or_else(|| format!("body '{body_name}': no extent along the axis"))?;
             let z = c.bubble.center_m.last().copied().ok_or("bubble centre")?;
-            if z <= top {
+            let (old, new_z) = if z > top {
+                ((z - top) / r_max_m, top + 0.5 * r_max_m)
+            } else if z < bottom {
+                ((bottom - z) / r_max_m, bottom - 0.5 * r_max_m)
+            } else {
                 return Ok((
                     None,
-                    format!("skipped: the bubble is not above '{body_name}'"),
+                    format!("skipped: the bubble is neither above nor below '{body_name}'"),
                 ));
-            }
-            let old = (z - top) / r_max_m;
-            let new_z = top + 0.5 * r_max_m;
+            };
             *c.bubble.center_m.last_mut().expect("bubble centre") = new_z;
             format!("standoff {old:.3} -> 0.5 R_max (bubble centre at z = {new_z:.6} m)")
         }

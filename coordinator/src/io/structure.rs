@@ -3,8 +3,10 @@
 //! user's own program (`--structure-cmd`), all through `protocol::Client`, so that the three
 //! run the same messages. Converts between the fluid's nondimensional variables and SI.
 
-use fluid_bem::case::{FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec};
-use fluid_bem::coupling::{InterfaceState, StructureLink};
+use fluid_bem::case::{
+    FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
+};
+use fluid_bem::coupling::{InterfaceState, StructureLink, SubsetLink};
 use protocol::{
     Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
     LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,
@@ -62,7 +64,76 @@ pub fn structure_file(spec: &StructureSpec) -> Result<String, String> {
     match &spec.kind {
         StructureKind::Rigid { mass_kg } => Ok(rigid_file(spec, *mass_kg)),
         StructureKind::FeSphere(fe) => fe_sphere_file(spec, fe),
+        StructureKind::FePlate(fe) => Ok(fe_plate_file(spec, fe)),
     }
+}
+
+/// struct-fe's `[fe] scheme` value.
+fn scheme_value(scheme: FeScheme) -> String {
+    match scheme {
+        FeScheme::AverageAcceleration => "\"average-acceleration\"".to_string(),
+        FeScheme::Hht { alpha } => format!("{{ hht_alpha = {} }}", num(alpha)),
+        FeScheme::GeneralizedAlpha { rho_inf } => {
+            format!("{{ generalized_alpha_rho_inf = {} }}", num(rho_inf))
+        }
+    }
+}
+
+/// The elastic plate of a `kind = "fe"` disk: struct-fe's plate mesh over the flexible centre
+/// (the body's own face radii there, uniform), clamped at its edge (every node at the
+/// flexible radius, through the thickness), wetted on the body's wetted faces; a dry face
+/// carries its pressure. No gravity: the plate's weight is carried by its supports (linear
+/// elasticity: a static sag that the bubble's loads add to, not change).
+fn fe_plate_file(spec: &StructureSpec, fe: &FePlate) -> String {
+    let (wetted, dry) = match fe.wetted_faces {
+        WettedFaces::Both => ("faces", None),
+        WettedFaces::Bottom => ("bottom", Some("top")),
+        WettedFaces::Top => ("top", Some("bottom")),
+    };
+    let dry = dry
+        .map(|g| {
+            format!(
+                "internal_pressure_pa = {}\ninternal_pressure_group = \"{g}\"\n",
+                num(fe.dry_face_pressure_pa)
+            )
+        })
+        .unwrap_or_default();
+    format!(
+        "# Written by bubblefsi for body \"{name}\" (the elastic centre of a disk, clamped at r = {rf} m).
+kind = \"fe\"
+[fe]
+mesh = \"plate\"
+formulation = \"{formulation}\"
+scheme = {scheme}
+wetted_group = \"{wetted}\"
+{dry}supports = [{{ group = \"edge\", fix_r = true, fix_z = true }}]
+[fe.material]
+youngs_modulus_pa = {e}
+poisson_ratio = {nu}
+density_kg_m3 = {density}
+rayleigh_alpha_per_s = {ra}
+rayleigh_beta_s = {rb}
+[fe.plate]
+flexible_radius_m = {rf}
+thickness_m = {h}
+radial_elements = {nr}
+thickness_elements = {nt}
+z_bottom_m = {zb}
+",
+        name = spec.name,
+        formulation = fe.formulation,
+        scheme = scheme_value(fe.scheme),
+        e = num(fe.youngs_modulus_pa),
+        nu = num(fe.poisson_ratio),
+        density = num(fe.density_kg_m3),
+        ra = num(fe.rayleigh_alpha_per_s),
+        rb = num(fe.rayleigh_beta_s),
+        rf = num(fe.flexible_radius_m),
+        h = num(fe.thickness_m),
+        nr = fe.radial_elements,
+        nt = fe.thickness_elements,
+        zb = num(fe.z_bottom_m),
+    )
 }
 
 fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> String {
@@ -113,13 +184,7 @@ fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<String, String>
             )
         }
     };
-    let scheme = match fe.scheme {
-        FeScheme::AverageAcceleration => "\"average-acceleration\"".to_string(),
-        FeScheme::Hht { alpha } => format!("{{ hht_alpha = {} }}", num(alpha)),
-        FeScheme::GeneralizedAlpha { rho_inf } => {
-            format!("{{ generalized_alpha_rho_inf = {} }}", num(rho_inf))
-        }
-    };
+    let scheme = scheme_value(fe.scheme);
     Ok(format!(
         "# Written by bubblefsi for body \"{name}\" (a free hollow elastic sphere whose outer surface is the body).
 kind = \"fe\"
@@ -189,7 +254,18 @@ fn checked<T: ClientTransport + 'static>(
         .as_ref()
         .ok_or("the structure session has ended")?;
     check_wetted_nodes(&client.handshake().surface, spec, &link.name)?;
-    Ok(Box::new(link))
+    let whole = spec.body_nodes.len() == spec.body_node_count
+        && spec.body_nodes.iter().enumerate().all(|(k, &j)| k == j);
+    if whole {
+        Ok(Box::new(link))
+    } else {
+        // a plate in a disk: the structure moves part of the body
+        Ok(Box::new(SubsetLink::new(
+            Box::new(link),
+            spec.body_nodes.clone(),
+            spec.body_node_count,
+        )?))
+    }
 }
 
 /// Refuses a structure whose wetted nodes are not the body's nodes (same order, within 1e-9

@@ -342,7 +342,21 @@ fn coupled_study(
         let mut body_segments = Vec::new();
         for b in &mut c.bodies {
             let n = scaled_body_segments(b, f);
-            if n.is_some() {
+            if let Some(scaled) = n {
+                // a plate's flexible centre keeps its share of the face segments
+                let base_n = b.segments.unwrap_or(40);
+                if let Some(nf) = b
+                    .structure
+                    .as_mut()
+                    .and_then(|st| st.flexible_segments.as_mut())
+                {
+                    *nf = if *nf >= base_n {
+                        scaled
+                    } else {
+                        let share = *nf as f64 / base_n as f64;
+                        ((share * scaled as f64).round() as usize).clamp(2, scaled - 1)
+                    };
+                }
                 b.segments = n;
             }
             body_segments.push(n);

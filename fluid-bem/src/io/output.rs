@@ -7,6 +7,7 @@ use super::vtk::{write_vtp, MeridianSurface, PvdWriter};
 use crate::case::{Resolved, Scales};
 use crate::driver::Observer;
 use crate::dynamics::{Diagnostics, Simulation};
+use crate::scene::ProbeLocation;
 use crate::summary::Summary;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
@@ -29,8 +30,11 @@ pub struct RunWriter {
     /// Structure-driven bodies (indices into the scene's bodies) whose displacements from
     /// step 0 go into `history.csv`: `uz_<body>_m` of the body's first (top axis) node and
     /// `ur_max_<body>_m`, the largest radial displacement (outward positive) of its off-axis
-    /// nodes.
+    /// nodes (then `uz_<probe>_m` of the probes on those bodies).
     displaced: Vec<usize>,
+    /// Probes on nodes of structure-driven bodies (body, node): `uz_<probe>_m`, the axial
+    /// displacement of the probe's node.
+    displaced_probes: Vec<(usize, usize)>,
     /// Node positions (r, z, nondimensional) of every body at step 0: the reference of the
     /// displacements.
     body_reference: Option<Vec<(Vec<f64>, Vec<f64>)>>,
@@ -77,6 +81,15 @@ impl RunWriter {
             let name = &resolved.body_names[b];
             header += &format!(",uz_{name}_m,ur_max_{name}_m");
         }
+        let mut displaced_probes = Vec::new();
+        for pr in &resolved.scene.probes {
+            if let ProbeLocation::BodyNode { body, node } = pr.location {
+                if displaced.contains(&body) {
+                    header += &format!(",uz_{}_m", pr.name);
+                    displaced_probes.push((body, node));
+                }
+            }
+        }
         writeln!(history, "{header}").map_err(|e| io_err(&hp, e))?;
         let vtk_interval = resolved.case.output.vtk_interval;
         let (pvd, contours) = if vtk_interval > 0 {
@@ -102,6 +115,7 @@ impl RunWriter {
             body_names: resolved.body_names.clone(),
             contours,
             displaced,
+            displaced_probes,
             body_reference: None,
         })
     }
@@ -235,6 +249,10 @@ impl Observer for RunWriter {
                         .fold(None, |m: Option<f64>, u| Some(m.map_or(u, |m| m.max(u))))
                         .unwrap_or(0.0);
                 line += &format!(",{},{}", uz * s.length_m, ur * s.length_m);
+            }
+            for &(b, j) in &self.displaced_probes {
+                let uz = bodies[b].z[j] - reference[b].1[j];
+                line += &format!(",{}", uz * s.length_m);
             }
         }
         writeln!(self.history, "{line}").map_err(|e| io_err(&self.dir, e))?;

@@ -107,7 +107,7 @@ pub fn run_coupled_to_dir(
                 match link.initialize(&p0, operator.as_deref()) {
                     Ok(state0) => coupled.push(CoupledBody::new(
                         spec.body,
-                        spec.nodes_m.len(),
+                        spec.body_node_count,
                         link,
                         state0.acceleration,
                     )),

@@ -1,0 +1,193 @@
+//! Issue 5, acceptance 1 (second point): a clamped circular plate wetted on one side in a rigid
+//! baffle has f_wet / f_dry = 1 / sqrt(1 + Gamma rho_f a / (rho_s h)), Gamma = 0.6538 for the
+//! first axisymmetric mode (references/structures.md, section 2: the exact clamped mode shape;
+//! Lamb's 1920 value 0.6689 assumes (1 - r^2)^2), within 2 %. `cases/wetted-plate.toml`: a
+//! steel plate, a / h = 80, closing a dry cavity in the bottom face of a thick rigid disk.
+//!
+//! Two ways through the coupled system's own parts:
+//! 1. modes: the BEM's added-mass operator on the plate's wetted nodes (the operator the
+//!    coupled runs hand the structure, `[coupling] added_mass = true`) goes into struct-fe's
+//!    mass matrix; the first mode of the plate built from the case's structure file, wet and
+//!    dry;
+//! 2. a run: the case run as `bubblefsi run --structure in-process` runs it, the plate ringing
+//!    in the water, its period from the plate's volume history, against the dry FE frequency.
+
+use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings};
+use coordinator::io::structure::{in_process_structure, open_links, StructureMode};
+use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
+use fluid_bem::driver::{Observer, Stop};
+use fluid_bem::dynamics::{Diagnostics, Simulation};
+use fluid_bem::io::run::run_coupled_to_dir;
+use fluid_bem::scene::BodyGeometry;
+use std::f64::consts::PI;
+use struct_fe::config::Structure;
+use struct_fe::{natural_modes, Model};
+
+const CASE: &str = "wetted-plate.toml";
+/// The added-virtual-mass factor of the first axisymmetric mode of a clamped plate in a rigid
+/// baffle, one side wetted (references/structures.md, section 2).
+const GAMMA: f64 = 0.6538;
+
+fn plate(resolved: &Resolved) -> FePlate {
+    match &resolved.structures[0].kind {
+        StructureKind::FePlate(p) => p.clone(),
+        other => panic!("{CASE}: the baffle's structure must be an FE plate, got {other:?}"),
+    }
+}
+
+/// The plate's FE model, built from the case's structure file as the runs build it.
+fn plate_model(resolved: &Resolved) -> Model {
+    match in_process_structure(&resolved.structures[0]).unwrap() {
+        Structure::Fe(server) => server.into_solver().into_model(),
+        Structure::Rigid(_) => panic!("{CASE}: not a finite-element structure"),
+    }
+}
+
+/// f_wet / f_dry of the formula.
+fn formula_ratio(resolved: &Resolved) -> f64 {
+    let p = plate(resolved);
+    let rho_f = resolved.scales.density_kg_m3;
+    1.0 / (1.0 + GAMMA * rho_f * p.flexible_radius_m / (p.density_kg_m3 * p.thickness_m)).sqrt()
+}
+
+/// The liquid's added-mass operator on the plate's wetted nodes, SI (Pa per m/s^2, wetted
+/// rows by 2 x wetted columns), from the BEM of the case's scene.
+fn wetted_operator(text: &str) -> Vec<f64> {
+    let resolved = resolve_str(text).unwrap();
+    let spec = resolved.structures[0].clone();
+    let scales = resolved.scales;
+    let sim = Simulation::new(resolved.scene).unwrap();
+    let full = sim.added_mass_operator(spec.body).unwrap();
+    let n = spec.body_node_count;
+    // nondimensional rho R_max: P_o T^2 / R_max
+    let scale = scales.pressure_pa * scales.time_s * scales.time_s / scales.length_m;
+    let mut s = Vec::new();
+    for &i in &spec.body_nodes {
+        for &j in &spec.body_nodes {
+            s.push(full[i * 2 * n + 2 * j] * scale);
+            s.push(full[i * 2 * n + 2 * j + 1] * scale);
+        }
+    }
+    s
+}
+
+/// First natural frequency of the plate (Hz) with the liquid's operator `s` (SI) in its mass
+/// matrix (None: dry); also the operator's largest relative asymmetry.
+fn first_frequency(resolved: &Resolved, s: Option<&[f64]>) -> (f64, f64) {
+    let mut model = plate_model(resolved);
+    let mut asymmetry = 0.0;
+    if let Some(s) = s {
+        let mut added = model.added_mass(s).unwrap();
+        // the collocation BEM's added mass is symmetric only to discretisation error: its
+        // symmetric part (the same kinetic energy, x' M_a x) goes into the mass matrix
+        let b = &added.block;
+        let scale = b.amax();
+        let sym = (b + b.transpose()) * 0.5;
+        asymmetry = (b - &sym).amax() / scale;
+        added.block = sym;
+        model.augment_mass(&added).unwrap();
+    }
+    let modes = natural_modes(&model, 1).unwrap();
+    (modes[0].frequency_hz, asymmetry)
+}
+
+#[test]
+fn baffled_plate_first_mode_wet_over_dry_matches_the_added_virtual_mass_factor() {
+    let text = case_text(CASE);
+    let resolved = resolve_str(&text).unwrap();
+    let p = plate(&resolved);
+    let expected = formula_ratio(&resolved);
+    let (f_dry, _) = first_frequency(&resolved, None);
+    // the dry plate first: Leissa's clamped lambda^2 = 10.2158 (D = E h^3 / (12 (1 - nu^2)))
+    let d = p.youngs_modulus_pa * p.thickness_m.powi(3) / (12.0 * (1.0 - p.poisson_ratio.powi(2)));
+    let f_kirchhoff = 10.2158 / (2.0 * PI * p.flexible_radius_m.powi(2))
+        * (d / (p.density_kg_m3 * p.thickness_m)).sqrt();
+    println!("dry: FE {f_dry:.4} Hz, Kirchhoff {f_kirchhoff:.4} Hz");
+    assert!((f_dry / f_kirchhoff - 1.0).abs() < 5e-3);
+
+    let op = wetted_operator(&text);
+    let (f_wet, asymmetry) = first_frequency(&resolved, Some(&op));
+    let ratio = f_wet / f_dry;
+    println!(
+        "wet: {f_wet:.4} Hz; f_wet / f_dry = {ratio:.5}, formula (Gamma = {GAMMA}) {expected:.5} ({:+.3} %); operator asymmetry {asymmetry:.2e}",
+        100.0 * (ratio / expected - 1.0)
+    );
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.02,
+        "f_wet / f_dry = {ratio}, expected {expected}"
+    );
+    // the added mass it implies, against Gamma itself
+    let implied = ((1.0 / (ratio * ratio)) - 1.0) * p.density_kg_m3 * p.thickness_m
+        / (resolved.scales.density_kg_m3 * p.flexible_radius_m);
+    println!("implied Gamma {implied:.4} (exact 0.6538, Lamb 0.6689)");
+    assert!((implied / GAMMA - 1.0).abs() < 0.01, "Gamma {implied}");
+}
+
+/// The plate's volume displacement: the body's enclosed volume (only the plate moves).
+struct Swept {
+    body: usize,
+    time_s: f64,
+    volume_m3: f64,
+    t: Vec<f64>,
+    v: Vec<f64>,
+}
+
+impl Observer for Swept {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+        let k = &sim.snapshot().bodies[self.body];
+        let g = BodyGeometry {
+            r: k.r.clone(),
+            z: k.z.clone(),
+            corners: Vec::new(),
+        };
+        self.t.push(d.t * self.time_s);
+        self.v.push(g.polygon_volume() * self.volume_m3);
+        Ok(())
+    }
+}
+
+#[test]
+fn baffled_plate_rings_in_the_water_at_the_wet_frequency() {
+    let resolved = resolve_str(&case_text(CASE)).unwrap();
+    let expected = formula_ratio(&resolved);
+    let (f_dry, _) = first_frequency(&resolved, None);
+    let scales = resolved.scales;
+    let body = resolved.structures[0].body;
+    let dir = std::env::temp_dir().join(format!("bubblefsi-wetted-plate-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let links = open_links(
+        &resolved.structures,
+        scales,
+        &StructureMode::InProcess,
+        &dir,
+        resolved.case.coupling.step_timeout_s,
+    )
+    .unwrap();
+    let mut rec = Swept {
+        body,
+        time_s: scales.time_s,
+        volume_m3: scales.volume_m3(),
+        t: Vec::new(),
+        v: Vec::new(),
+    };
+    let report = run_coupled_to_dir(resolved, &dir, &mut rec, links).unwrap();
+    assert!(
+        matches!(report.outcome, Ok(Stop::EndTime)),
+        "{:?}",
+        report.outcome
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let (measured, halves) = period_from_crossings(&rec.t, &rec.v);
+    let fitted = 2.0 * PI / fitted_omega(&rec.t, &rec.v, 2.0 * PI / measured);
+    let ratio = 1.0 / (measured * f_dry);
+    println!(
+        "{} steps, {:.2} coupling iterations per window; wet period {measured:.6e} s ({halves} half periods; fit {fitted:.6e} s): f_wet / f_dry = {ratio:.5}, formula {expected:.5} ({:+.3} %)",
+        report.summary.run.steps,
+        report.summary.run.coupling_iterations.unwrap_or(0.0),
+        100.0 * (ratio / expected - 1.0)
+    );
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.02,
+        "f_wet / f_dry = {ratio}, expected {expected}"
+    );
+}
