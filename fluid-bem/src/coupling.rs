@@ -877,6 +877,93 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// A structure of `m` wetted nodes that records what it is given and answers with
+    /// displacements `0.1 * (k + 1)` and velocities `pressure_k` on node `k` (both components),
+    /// accelerations the row sums of the operator.
+    struct Recorder {
+        m: usize,
+        pressures: Vec<f64>,
+        operator: Vec<f64>,
+    }
+
+    impl Recorder {
+        fn reply(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+            assert_eq!(p.len(), self.m);
+            self.pressures = p.to_vec();
+            self.operator = s.map(<[f64]>::to_vec).unwrap_or_default();
+            let two = |f: &dyn Fn(usize) -> f64| (0..2 * self.m).map(|i| f(i / 2)).collect();
+            Ok(InterfaceState {
+                displacement: two(&|k| 0.1 * (k + 1) as f64),
+                velocity: two(&|k| p[k]),
+                acceleration: s
+                    .map(|s| two(&|k| s[k * 2 * self.m..(k + 1) * 2 * self.m].iter().sum())),
+            })
+        }
+    }
+
+    impl StructureLink for std::rc::Rc<std::cell::RefCell<Recorder>> {
+        fn initialize(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+            self.borrow_mut().reply(p, s)
+        }
+        fn advance(
+            &mut self,
+            _: u64,
+            _: f64,
+            _: f64,
+            _: u32,
+            p: &[f64],
+            s: Option<&[f64]>,
+        ) -> Result<InterfaceState, String> {
+            self.borrow_mut().reply(p, s)
+        }
+        fn accepts_added_mass(&self) -> bool {
+            true
+        }
+        fn accept(&mut self, _: u64) -> Result<(), String> {
+            Ok(())
+        }
+        fn name(&self) -> String {
+            "recorder".into()
+        }
+    }
+
+    #[test]
+    fn subset_link_restricts_loads_and_operator_and_spreads_the_reply() {
+        let inner = std::rc::Rc::new(std::cell::RefCell::new(Recorder {
+            m: 2,
+            pressures: Vec::new(),
+            operator: Vec::new(),
+        }));
+        // body of 4 nodes; the structure moves nodes 3 and 1, in that order
+        let mut link = SubsetLink::new(Box::new(inner.clone()), vec![3, 1], 4).unwrap();
+        let p = [10.0, 11.0, 12.0, 13.0];
+        // operator entry (i, j, c) = 100 i + 10 j + c
+        let op: Vec<f64> = (0..4)
+            .flat_map(|i| {
+                (0..4).flat_map(move |j| (0..2).map(move |c| (100 * i + 10 * j + c) as f64))
+            })
+            .collect();
+        let out = link.advance(1, 0.0, 0.1, 0, &p, Some(&op)).unwrap();
+        let rec = inner.borrow();
+        assert_eq!(rec.pressures, [13.0, 11.0]);
+        // rows 3, 1; columns (3, r), (3, z), (1, r), (1, z)
+        assert_eq!(
+            rec.operator,
+            [330.0, 331.0, 310.0, 311.0, 130.0, 131.0, 110.0, 111.0]
+        );
+        assert_eq!(out.displacement, [0.0, 0.0, 0.2, 0.2, 0.0, 0.0, 0.1, 0.1]);
+        assert_eq!(out.velocity, [0.0, 0.0, 11.0, 11.0, 0.0, 0.0, 13.0, 13.0]);
+        let a = out.acceleration.unwrap();
+        assert_eq!(a, [0.0, 0.0, 482.0, 482.0, 0.0, 0.0, 1282.0, 1282.0]);
+        drop(rec);
+        // without an operator, none goes along
+        let out = link.initialize(&p, None).unwrap();
+        assert!(inner.borrow().operator.is_empty() && out.acceleration.is_none());
+        // a node twice, or out of range, is refused
+        assert!(SubsetLink::new(Box::new(inner.clone()), vec![1, 1], 4).is_err());
+        assert!(SubsetLink::new(Box::new(inner), vec![4], 4).is_err());
+    }
+
     #[test]
     fn least_squares_solves_a_consistent_system_and_drops_dependent_columns() {
         let v = vec![

@@ -364,3 +364,56 @@ pub struct Scene {
     pub numerics: Numerics,
     pub end_time: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Plate radii: uniform across the plate, the plate's edge and the rim exact, increasing,
+        /// the first outer spacing the plate's, the outer spacings a geometric series.
+        #[test]
+        fn plate_face_radii_are_uniform_inside_and_geometric_outside(
+            r_inner in 0.1f64..10.0,
+            n_inner in 2usize..40,
+            ratio in 1.0f64..100.0,
+            n_outer in 0usize..40,
+        ) {
+            // the outer part longer than one plate spacing (a growth ratio above 0 exists),
+            // up to 100 times the uniform length
+            let h0 = r_inner / n_inner as f64;
+            let a = if n_outer == 0 { r_inner } else { r_inner + h0 * (1.01 + ratio * n_outer as f64) };
+            let r = plate_face_radii(r_inner, n_inner, a, n_outer);
+            prop_assert_eq!(r.len(), n_inner + n_outer + 1);
+            for (i, v) in r[..=n_inner].iter().enumerate() {
+                prop_assert!((v - r_inner * i as f64 / n_inner as f64).abs() <= 1e-12 * r_inner);
+            }
+            prop_assert_eq!(r[n_inner], r_inner);
+            prop_assert!((r[r.len() - 1] - a).abs() <= 1e-12 * a);
+            prop_assert!(r.windows(2).all(|w| w[1] > w[0]));
+            if n_outer >= 2 {
+                let h: Vec<f64> = r[n_inner..].windows(2).map(|w| w[1] - w[0]).collect();
+                let q = h[1] / h[0];
+                for w in h.windows(2) {
+                    prop_assert!((w[1] / w[0] - q).abs() <= 1e-9 * q);
+                }
+                prop_assert!((h[0] / (r_inner / n_inner as f64) - 1.0).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn disk_with_radii_runs_top_face_out_rim_down_bottom_face_in() {
+        let g = BodyGeometry::disk_with_radii(1.0, 0.5, &[0.0, 1.0, 3.0], 2);
+        assert_eq!(g.r, [0.0, 1.0, 3.0, 3.0, 3.0, 1.0, 0.0]);
+        assert_eq!(g.z, [1.5, 1.5, 1.5, 1.25, 1.0, 1.0, 1.0]);
+        assert_eq!(g.corners, [2, 4]);
+        assert_relative_eq!(
+            g.polygon_volume(),
+            std::f64::consts::PI * 9.0 * 0.5,
+            max_relative = 1e-12
+        );
+    }
+}
