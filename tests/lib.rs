@@ -1,5 +1,9 @@
 //! Cross-crate validation tests (in `tests/tests/`), with a few shared helpers.
 
+use coordinator::io::structure::{open_links, StructureMode};
+use fluid_bem::case::Resolved;
+use fluid_bem::driver::Observer;
+use fluid_bem::io::run::{run_coupled_to_dir, RunReport};
 use std::path::PathBuf;
 
 /// Path of a file under the repository's `cases/` directory.
@@ -89,4 +93,24 @@ pub fn fitted_omega(t: &[f64], w: &[f64], guess: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+/// Runs a resolved case as `bubblefsi run --structure in-process` does (every structure in
+/// this process, behind the protocol's in-process transport), into a temporary directory
+/// named by `tag` that is removed afterwards; `observer` sees every step.
+pub fn run_in_process(resolved: Resolved, tag: &str, observer: &mut dyn Observer) -> RunReport {
+    let dir = std::env::temp_dir().join(format!("bubblefsi-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let links = open_links(
+        &resolved.structures,
+        resolved.scales,
+        &StructureMode::InProcess,
+        &dir,
+        resolved.case.coupling.step_timeout_s,
+    )
+    .unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let report = run_coupled_to_dir(resolved, &dir, observer, links)
+        .unwrap_or_else(|e| panic!("{tag}: {e}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    report
 }

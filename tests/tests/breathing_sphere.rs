@@ -5,12 +5,10 @@
 //! from the case's structure file, the implicit coupling), its period measured from the
 //! sphere's volume history.
 
-use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings};
-use coordinator::io::structure::{open_links, StructureMode};
+use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_process};
 use fluid_bem::case::{resolve_str, Resolved, ShellMass, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
-use fluid_bem::io::run::run_coupled_to_dir;
 use std::f64::consts::PI;
 
 const CASE: &str = "breathing-sphere.toml";
@@ -129,16 +127,6 @@ fn submerged_hollow_sphere_breathes_at_the_thin_shell_frequency() {
     );
 
     // the coupled run, as `bubblefsi run --structure in-process` does it
-    let dir = std::env::temp_dir().join(format!("bubblefsi-breathing-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let links = open_links(
-        &resolved.structures,
-        scales,
-        &StructureMode::InProcess,
-        &dir,
-        resolved.case.coupling.step_timeout_s,
-    )
-    .unwrap();
     let mut rec = Breathing {
         body,
         time_s: scales.time_s,
@@ -149,14 +137,13 @@ fn submerged_hollow_sphere_breathes_at_the_thin_shell_frequency() {
         w: Vec::new(),
     };
     let started = std::time::Instant::now();
-    let report = run_coupled_to_dir(resolved, &dir, &mut rec, links).unwrap();
+    let report = run_in_process(resolved, "breathing", &mut rec);
     let wall = started.elapsed().as_secs_f64();
     assert!(
         matches!(report.outcome, Ok(Stop::EndTime)),
         "{:?}",
         report.outcome
     );
-    let _ = std::fs::remove_dir_all(&dir);
 
     let (measured, halves) = period_from_crossings(&rec.t, &rec.w);
     let fitted = period(fitted_omega(&rec.t, &rec.w, 2.0 * PI / measured));

@@ -7,26 +7,14 @@
 //! (hollow elastic FE sphere, no damping) with the structure in process, as `bubblefsi run
 //! --structure in-process` does, and asserts a drift under 0.5 % of the initial energy.
 
-use bubblefsi_tests::case_text;
-use coordinator::io::structure::{open_links, StructureMode};
+use bubblefsi_tests::{case_text, run_in_process};
 use fluid_bem::case::resolve_str;
 use fluid_bem::driver::{NoObserver, Stop};
-use fluid_bem::io::run::run_coupled_to_dir;
 
 fn energy_drift(case: &str) -> (f64, f64, u64) {
     let resolved = resolve_str(&case_text(&format!("{case}.toml"))).unwrap();
-    let dir = std::env::temp_dir().join(format!("bubblefsi-energy-{case}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let links = open_links(
-        &resolved.structures,
-        resolved.scales,
-        &StructureMode::InProcess,
-        &dir,
-        resolved.case.coupling.step_timeout_s,
-    )
-    .unwrap();
     let end_s = resolved.case.time.end_s;
-    let report = run_coupled_to_dir(resolved, &dir, &mut NoObserver, links).unwrap();
+    let report = run_in_process(resolved, &format!("energy-{case}"), &mut NoObserver);
     assert!(
         matches!(report.outcome, Ok(Stop::EndTime)),
         "{case}: {:?}",
@@ -41,7 +29,6 @@ fn energy_drift(case: &str) -> (f64, f64, u64) {
         t_min < end_s,
         "{case}: first minimum at {t_min} s, run to {end_s} s"
     );
-    let _ = std::fs::remove_dir_all(&dir);
     (drift, t_min, steps)
 }
 

@@ -17,13 +17,11 @@
 //!   the liquid's pressure, not the pressure itself (cases/README.md, the issue note). The
 //!   test states what the model gives, so that a change in it is seen.
 
-use bubblefsi_tests::case_text;
+use bubblefsi_tests::{case_text, run_in_process};
 use coordinator::io::figures::displacement_events;
-use coordinator::io::structure::{open_links, StructureMode};
 use fluid_bem::case::resolve_str;
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Event, Simulation};
-use fluid_bem::io::run::run_coupled_to_dir;
 use fluid_bem::scene::ProbeLocation;
 
 const CASE: &str = "plate-flexible.toml";
@@ -75,16 +73,6 @@ fn undamped_plate_runs_to_touchdown_keeps_energy_and_follows_the_bubble() {
     assert_eq!(fe.rayleigh_alpha_per_s.unwrap_or(0.0), 0.0);
     assert_eq!(fe.rayleigh_beta_s.unwrap_or(0.0), 0.0);
     let (time_s, length_m) = (resolved.scales.time_s, resolved.scales.length_m);
-    let dir = std::env::temp_dir().join(format!("bubblefsi-plate-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let links = open_links(
-        &resolved.structures,
-        resolved.scales,
-        &StructureMode::InProcess,
-        &dir,
-        resolved.case.coupling.step_timeout_s,
-    )
-    .unwrap();
     let mut rec = Record {
         uz: vec![Vec::new(); nodes.len()],
         nodes,
@@ -92,8 +80,7 @@ fn undamped_plate_runs_to_touchdown_keeps_energy_and_follows_the_bubble() {
         t: Vec::new(),
         volume: Vec::new(),
     };
-    let report = run_coupled_to_dir(resolved, &dir, &mut rec, links).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
+    let report = run_in_process(resolved, "plate-flexible", &mut rec);
     // touchdown, undamped
     let Ok(Stop::Event(Event::JetImpact { time, .. })) = report.outcome else {
         panic!("expected jet touchdown, got {:?}", report.outcome)

@@ -12,12 +12,11 @@
 //! 2. a run: the case run as `bubblefsi run --structure in-process` runs it, the plate ringing
 //!    in the water, its period from the plate's volume history, against the dry FE frequency.
 
-use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings};
-use coordinator::io::structure::{in_process_structure, open_links, StructureMode};
+use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_process};
+use coordinator::io::structure::in_process_structure;
 use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
-use fluid_bem::io::run::run_coupled_to_dir;
 use fluid_bem::scene::BodyGeometry;
 use std::f64::consts::PI;
 use struct_fe::config::Structure;
@@ -153,16 +152,6 @@ fn baffled_plate_rings_in_the_water_at_the_wet_frequency() {
     let (f_dry, _) = first_frequency(&resolved, None);
     let scales = resolved.scales;
     let body = resolved.structures[0].body;
-    let dir = std::env::temp_dir().join(format!("bubblefsi-wetted-plate-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    let links = open_links(
-        &resolved.structures,
-        scales,
-        &StructureMode::InProcess,
-        &dir,
-        resolved.case.coupling.step_timeout_s,
-    )
-    .unwrap();
     let mut rec = Swept {
         body,
         time_s: scales.time_s,
@@ -170,13 +159,12 @@ fn baffled_plate_rings_in_the_water_at_the_wet_frequency() {
         t: Vec::new(),
         v: Vec::new(),
     };
-    let report = run_coupled_to_dir(resolved, &dir, &mut rec, links).unwrap();
+    let report = run_in_process(resolved, "wetted-plate", &mut rec);
     assert!(
         matches!(report.outcome, Ok(Stop::EndTime)),
         "{:?}",
         report.outcome
     );
-    let _ = std::fs::remove_dir_all(&dir);
     let (measured, halves) = period_from_crossings(&rec.t, &rec.v);
     let fitted = 2.0 * PI / fitted_omega(&rec.t, &rec.v, 2.0 * PI / measured);
     let ratio = 1.0 / (measured * f_dry);
