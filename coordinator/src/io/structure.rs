@@ -68,6 +68,18 @@ pub fn structure_file(spec: &StructureSpec) -> Result<String, String> {
     }
 }
 
+/// struct-fe's `[fe.material]` table (`comment` follows the density on its line).
+fn material_table(e: f64, nu: f64, density: f64, comment: &str, ra: f64, rb: f64) -> String {
+    format!(
+        "[fe.material]\nyoungs_modulus_pa = {}\npoisson_ratio = {}\ndensity_kg_m3 = {}{comment}\nrayleigh_alpha_per_s = {}\nrayleigh_beta_s = {}\n",
+        num(e),
+        num(nu),
+        num(density),
+        num(ra),
+        num(rb)
+    )
+}
+
 /// struct-fe's `[fe] scheme` value.
 fn scheme_value(scheme: FeScheme) -> String {
     match scheme {
@@ -107,13 +119,7 @@ formulation = \"{formulation}\"
 scheme = {scheme}
 wetted_group = \"{wetted}\"
 {dry}supports = [{{ group = \"edge\", fix_r = true, fix_z = true }}]
-[fe.material]
-youngs_modulus_pa = {e}
-poisson_ratio = {nu}
-density_kg_m3 = {density}
-rayleigh_alpha_per_s = {ra}
-rayleigh_beta_s = {rb}
-[fe.plate]
+{material}[fe.plate]
 flexible_radius_m = {rf}
 thickness_m = {h}
 radial_elements = {nr}
@@ -123,11 +129,14 @@ z_bottom_m = {zb}
         name = spec.name,
         formulation = fe.formulation,
         scheme = scheme_value(fe.scheme),
-        e = num(fe.youngs_modulus_pa),
-        nu = num(fe.poisson_ratio),
-        density = num(fe.density_kg_m3),
-        ra = num(fe.rayleigh_alpha_per_s),
-        rb = num(fe.rayleigh_beta_s),
+        material = material_table(
+            fe.youngs_modulus_pa,
+            fe.poisson_ratio,
+            fe.density_kg_m3,
+            "",
+            fe.rayleigh_alpha_per_s,
+            fe.rayleigh_beta_s
+        ),
         rf = num(fe.flexible_radius_m),
         h = num(fe.thickness_m),
         nr = fe.radial_elements,
@@ -194,13 +203,7 @@ formulation = \"{formulation}\"
 scheme = {scheme}
 internal_pressure_pa = {pi}
 gravity_m_s2 = [0.0, 0.0, {g}]
-[fe.material]
-youngs_modulus_pa = {e}
-poisson_ratio = {nu}
-density_kg_m3 = {density}{origin}
-rayleigh_alpha_per_s = {ra}
-rayleigh_beta_s = {rb}
-[fe.sphere]
+{material}[fe.sphere]
 inner_radius_m = {ri}
 outer_radius_m = {ro}
 circumferential_elements = {nc}
@@ -211,11 +214,14 @@ centre_z_m = {zc}
         formulation = fe.formulation,
         pi = num(fe.internal_pressure_pa),
         g = num(-spec.gravity_m_s2),
-        e = num(fe.youngs_modulus_pa),
-        nu = num(fe.poisson_ratio),
-        density = num(density),
-        ra = num(fe.rayleigh_alpha_per_s),
-        rb = num(fe.rayleigh_beta_s),
+        material = material_table(
+            fe.youngs_modulus_pa,
+            fe.poisson_ratio,
+            density,
+            &origin,
+            fe.rayleigh_alpha_per_s,
+            fe.rayleigh_beta_s
+        ),
         ri = num(mesh.inner_radius_m),
         ro = num(mesh.outer_radius_m),
         nc = mesh.circumferential_elements,
