@@ -1,7 +1,7 @@
-//! Issue 5, first step: the seed paper's flexible sphere (`kind = "fe"` in the case file) from
-//! the command line, with the finite-element structure in the fluid process and in the
-//! `struct-fe` process (identical histories, bit for bit), and a structure program whose mesh
-//! does not match the body refused by name.
+//! Issue 5: the seed paper's flexible sphere and deforming plate (`kind = "fe"` in the case
+//! file) from the command line, with the finite-element structure in the fluid process and in
+//! the `struct-fe` process (identical histories, bit for bit), and a structure program whose
+//! mesh does not match the body refused by name.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -30,25 +30,21 @@ fn bubblefsi_run(case: &Path, args: &[&str], out: &Path) -> std::process::Output
         .unwrap()
 }
 
-/// cases/sphere-1.5-flexible.toml cut to its first 3 ms (the impulsive start and the first
-/// ringing of the shell: about 60 windows of about 8 iterations).
-fn short_flexible_case(dir: &Path) -> PathBuf {
-    let case = dir.join("case.toml");
-    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-flexible.toml"))
-        .unwrap()
-        .replace("end_s = 0.0365", "end_s = 0.003");
-    assert!(text.contains("end_s = 0.003"));
-    std::fs::write(&case, text).unwrap();
-    case
+/// A case of `cases/` cut short (`end` replaced by `short`), into `dir`.
+fn short_case(dir: &Path, case: &str, end: &str, short: &str) -> PathBuf {
+    let path = dir.join("case.toml");
+    let text = std::fs::read_to_string(root().join("cases").join(case)).unwrap();
+    assert!(text.contains(end), "{case}: no {end}");
+    std::fs::write(&path, text.replace(end, short)).unwrap();
+    path
 }
 
-#[test]
-fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
+/// Runs `case` with the structure in process and in the struct-fe process and asserts that
+/// both complete with identical histories (bit for bit); returns the histories' line count.
+fn in_process_and_process_agree(dir: &Path, case: &Path) -> usize {
     struct_fe();
-    let dir = temp("modes");
-    let case = short_flexible_case(&dir);
     for mode in ["in-process", "process"] {
-        let out = bubblefsi_run(&case, &["--structure", mode], &dir.join(mode));
+        let out = bubblefsi_run(case, &["--structure", mode], &dir.join(mode));
         assert!(
             out.status.success(),
             "{mode}: {}",
@@ -64,8 +60,24 @@ fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
     }
     let read = |m: &str| std::fs::read_to_string(dir.join(m).join("history.csv")).unwrap();
     let (a, b) = (read("in-process"), read("process"));
-    assert!(a.lines().count() > 30, "{a}");
     assert_eq!(a, b, "the two histories differ");
+    assert!(shm_entries()
+        .iter()
+        .all(|n| !n.contains(&format!("bfsi{}", std::process::id()))));
+    a.lines().count()
+}
+
+#[test]
+fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
+    let dir = temp("modes");
+    // the first 3 ms: the impulsive start and the first ringing of the shell
+    let case = short_case(
+        &dir,
+        "sphere-1.5-flexible.toml",
+        "end_s = 0.0365",
+        "end_s = 0.003",
+    );
+    assert!(in_process_and_process_agree(&dir, &case) > 30);
     // the structure file served by struct-fe: a free FE sphere with gravity, no damping
     let file = std::fs::read_to_string(dir.join("process/structure-sphere.toml")).unwrap();
     for needle in [
@@ -79,9 +91,51 @@ fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
         assert!(file.contains(needle), "{needle} not in\n{file}");
     }
     assert!(!file.contains("supports"), "{file}");
-    assert!(shm_entries()
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The seed paper's plate (`kind = "fe"` on a disk): struct-fe serves the plate's wetted face
+/// nodes only, the coordinator keeps the rigid part of the disk fixed; in process and in the
+/// struct-fe process alike, and the plate moves.
+#[test]
+fn fe_plate_in_process_and_in_struct_fe_agree_bit_for_bit() {
+    let dir = temp("plate");
+    let case = short_case(
+        &dir,
+        "plate-flexible.toml",
+        "end_s = 0.025 ",
+        "end_s = 0.0015 ",
+    );
+    assert!(in_process_and_process_agree(&dir, &case) > 20);
+    let file = std::fs::read_to_string(dir.join("process/structure-plate.toml")).unwrap();
+    for needle in [
+        "mesh = \"plate\"",
+        "wetted_group = \"faces\"",
+        "supports = [{ group = \"edge\", fix_r = true, fix_z = true }]",
+        "radial_elements = 20",
+        "flexible_radius_m = 4.7201225e-1",
+        "rayleigh_beta_s = 0.0",
+    ] {
+        assert!(file.contains(needle), "{needle} not in\n{file}");
+    }
+    assert!(!file.contains("gravity"), "{file}");
+    // the plate's centre has moved away from the bubble (up) by the end
+    let history = std::fs::read_to_string(dir.join("process/history.csv")).unwrap();
+    let names: Vec<&str> = history.lines().next().unwrap().split(',').collect();
+    let c = names
         .iter()
-        .all(|n| !n.contains(&format!("bfsi{}", std::process::id()))));
+        .position(|n| *n == "uz_plate-centre_m")
+        .unwrap();
+    let last: f64 = history
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(c)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(last > 1e-4, "plate centre displacement {last} m");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -89,7 +143,12 @@ fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
 fn a_structure_whose_nodes_are_not_the_body_nodes_is_refused() {
     let program = struct_fe();
     let dir = temp("mismatch");
-    let case = short_flexible_case(&dir);
+    let case = short_case(
+        &dir,
+        "sphere-1.5-flexible.toml",
+        "end_s = 0.0365",
+        "end_s = 0.003",
+    );
     // the case's sphere, 1 % larger: same node count, other coordinates
     let wrong = dir.join("wrong.toml");
     std::fs::write(
