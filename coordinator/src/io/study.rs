@@ -311,14 +311,6 @@ fn coupled_study(
     for p in &base.case.probes {
         names.push(format!("peak_pressure_pa:{}", p.name));
     }
-    // the quantities the recommendation and the plot look at
-    let period_k = names
-        .iter()
-        .position(|q| q == "time_of_min_volume_s")
-        .expect("period column");
-    let key: Vec<usize> = std::iter::once(period_k)
-        .chain(QUANTITIES.len()..names.len())
-        .collect();
     let r_max_m = base.scales.length_m;
     let base_segments = base.case.numerics.bubble_segments as f64;
     let base_tol = base.case.numerics.tolerance;
@@ -416,6 +408,17 @@ fn coupled_study(
         });
     }
     let reference = rows.last().expect("levels >= 2").values.clone();
+    // the quantities the recommendation and the plot look at: the peak pressures and the
+    // period, the time of the first volume minimum, or for a case that ends at jet touchdown
+    // before its minimum (a bubble collapsing onto a plate) the time of touchdown
+    let column = |q: &str| names.iter().position(|n| n == q).expect("quantity column");
+    let mut period_k = column("time_of_min_volume_s");
+    if reference[period_k].is_none() && reference[column("jet_impact_time_s")].is_some() {
+        period_k = column("jet_impact_time_s");
+    }
+    let key: Vec<usize> = std::iter::once(period_k)
+        .chain(QUANTITIES.len()..names.len())
+        .collect();
     let rel = |v: Option<f64>, r: Option<f64>| match (v, r) {
         (Some(v), Some(r)) if r != 0.0 => Some(((v - r) / r).abs()),
         _ => None,
@@ -556,6 +559,7 @@ fn coupled_markdown(
     out += "Ladder: level i multiplies the bubble segments and each sphere's or disk's segments (for an FE sphere also its circumferential elements) by sqrt(2)^(i-1), and divides the DP tolerance and the coupling tolerances (relative_tolerance, structure_tolerance_m) by 10^(i-1); level 1 is the case as it is.\n\n";
     let label = |q: &str| match q.strip_prefix("peak_pressure_pa:") {
         Some(p) => format!("peak {p} (Pa)"),
+        None if q == "jet_impact_time_s" => "touchdown (s)".to_string(),
         None => "period (s)".to_string(),
     };
     out += "| level | bubble segments | body segments | DP tolerance | coupling rel. tol. | structure tol. (m) | wall (s) | windows |";
