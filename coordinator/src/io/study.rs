@@ -275,6 +275,15 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
 /// Error threshold of the recommended level (relative, both peak pressure and period).
 const RECOMMEND_BELOW: f64 = 0.01;
 
+/// The recommended level of a ladder, from each level's largest error (None: a quantity is
+/// missing): the coarsest level from which every finer one is within [`RECOMMEND_BELOW`] too
+/// (a level that is within it by chance, below finer ones that are not, is no
+/// recommendation).
+fn recommended_level(worst: &[Option<f64>]) -> Option<usize> {
+    let within = |w: &Option<f64>| w.is_some_and(|w| w < RECOMMEND_BELOW);
+    (0..worst.len()).find(|&i| worst[i..].iter().all(within))
+}
+
 /// Segments of a body's meridian (sphere) or faces (disk) at a ladder factor; `None` for shapes
 /// without a `segments` key (meridian). Even, and at least 8.
 fn scaled_body_segments(b: &fluid_bem::case::BodyInput, f: f64) -> Option<usize> {
@@ -433,9 +442,7 @@ fn coupled_study(
                 .try_fold(0.0f64, |m, e| e.map(|e| m.max(e)))
         })
         .collect();
-    let recommended = worst
-        .iter()
-        .position(|w| w.is_some_and(|w| w < RECOMMEND_BELOW));
+    let recommended = recommended_level(&worst);
     // CSV: the fluid-only columns, then the coupled ones
     let mut csv = String::from("level,bubble_segments,tolerance,wall_s,steps,reference");
     for q in &names {
@@ -611,14 +618,14 @@ fn coupled_markdown(
         Some(i) if i + 1 < n => {
             let _ = writeln!(
                 out,
-                "Recommended resolution: level {i} ({} bubble segments, DP tolerance {:.0e}): the coarsest level whose errors in peak pressure and period are both under 1 %.",
+                "Recommended resolution: level {i} ({} bubble segments, DP tolerance {:.0e}): the coarsest level whose errors in peak pressure and period, and those of every finer level, are under 1 %.",
                 rows[i].bubble_segments, rows[i].tolerance
             );
         }
         Some(i) => {
             let _ = writeln!(
                 out,
-                "Recommended resolution: level {i}, the finest ({} bubble segments, DP tolerance {:.0e}): no coarser level has its errors in peak pressure and period both under 1 %; add levels to show convergence.",
+                "Recommended resolution: level {i}, the finest ({} bubble segments, DP tolerance {:.0e}): no coarser level has its errors in peak pressure and period, and those of every finer level, under 1 %; add levels to show convergence.",
                 rows[i].bubble_segments, rows[i].tolerance
             );
         }
@@ -627,4 +634,24 @@ fn coupled_markdown(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_recommended_level_has_every_finer_level_within_the_threshold() {
+        // level 1 is within 1 % by chance, level 2 is not: level 3 (the reference)
+        assert_eq!(
+            recommended_level(&[Some(0.013), Some(0.003), Some(0.019), Some(0.0)]),
+            Some(3)
+        );
+        assert_eq!(
+            recommended_level(&[Some(0.009), Some(0.004), Some(0.0)]),
+            Some(0)
+        );
+        assert_eq!(recommended_level(&[None, Some(0.004), Some(0.0)]), Some(1));
+        assert_eq!(recommended_level(&[Some(0.004), None]), None);
+    }
 }
