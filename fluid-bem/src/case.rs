@@ -1232,6 +1232,27 @@ fn fe_common(st: &StructureInput, key: &dyn Fn(&str) -> String) -> Result<FeComm
     })
 }
 
+/// Exactly one of two alternative positive keys: `Ok(a)` for the first, `Err(b)` for the
+/// second (`b.2` says what the second one is).
+fn one_positive_of(
+    key: &dyn Fn(&str) -> String,
+    a: (&str, Option<f64>),
+    b: (&str, Option<f64>, &str),
+) -> Result<Result<f64, f64>, CaseError> {
+    match (a.1, b.1) {
+        (Some(x), None) => Ok(Ok(positive(&key(a.0), x)?)),
+        (None, Some(y)) => Ok(Err(positive(&key(b.0), y)?)),
+        (Some(_), Some(_)) => Err(invalid(
+            &key(b.0),
+            format!("give either {} or {} ({}), not both", a.0, b.0, b.2),
+        )),
+        (None, None) => Err(invalid(
+            &key(a.0),
+            format!("missing (or give {}, {})", b.0, b.2),
+        )),
+    }
+}
+
 /// The plate keys of `[body.structure]` (those present).
 fn plate_only_keys(st: &StructureInput) -> Vec<&'static str> {
     [
@@ -1272,21 +1293,13 @@ fn fe_sphere(
         ));
     }
     let common = fe_common(st, key)?;
-    let shell = match (st.density_kg_m3, st.mass_kg) {
-        (Some(d), None) => ShellMass::DensityKgM3(positive(&key("density_kg_m3"), d)?),
-        (None, Some(m)) => ShellMass::TotalKg(positive(&key("mass_kg"), m)?),
-        (Some(_), Some(_)) => {
-            return Err(invalid(
-                &key("mass_kg"),
-                "give either density_kg_m3 or mass_kg (the shell's total mass), not both",
-            ))
-        }
-        (None, None) => {
-            return Err(invalid(
-                &key("density_kg_m3"),
-                "missing (or give mass_kg, the shell's total mass)",
-            ))
-        }
+    let shell = match one_positive_of(
+        key,
+        ("density_kg_m3", st.density_kg_m3),
+        ("mass_kg", st.mass_kg, "the shell's total mass"),
+    )? {
+        Ok(d) => ShellMass::DensityKgM3(d),
+        Err(m) => ShellMass::TotalKg(m),
     };
     let internal_pressure_pa = match st.internal_pressure_pa {
         Some(p) => non_negative(&key("internal_pressure_pa"), p)?,
@@ -1419,21 +1432,17 @@ fn fe_plate(
         WettedFaces::Top => z_bottom_m + disk_thickness_m - thickness_m,
         _ => z_bottom_m,
     };
-    let density_kg_m3 = match (st.density_kg_m3, st.mass_per_area_kg_m2) {
-        (Some(d), None) => positive(&key("density_kg_m3"), d)?,
-        (None, Some(m)) => positive(&key("mass_per_area_kg_m2"), m)? / thickness_m,
-        (Some(_), Some(_)) => {
-            return Err(invalid(
-                &key("mass_per_area_kg_m2"),
-                "give either density_kg_m3 or mass_per_area_kg_m2, not both",
-            ))
-        }
-        (None, None) => {
-            return Err(invalid(
-                &key("density_kg_m3"),
-                "missing (or give mass_per_area_kg_m2)",
-            ))
-        }
+    let density_kg_m3 = match one_positive_of(
+        key,
+        ("density_kg_m3", st.density_kg_m3),
+        (
+            "mass_per_area_kg_m2",
+            st.mass_per_area_kg_m2,
+            "the plate's mass per unit area",
+        ),
+    )? {
+        Ok(d) => d,
+        Err(m) => m / thickness_m,
     };
     let dry_z = match wetted_faces {
         WettedFaces::Both => {
