@@ -64,13 +64,11 @@ fn sphere_at_0_75_r_max_moving() {
     runs_undamped_through_the_first_cycle("sphere-0.75-moving");
 }
 
-/// Open (issue 5 note): the run reaches touchdown undamped, but its energy drift there is
-/// 1.3 %. It stays within 0.15 % until the re-entrant jet forms (34.9 ms) and grows during the
-/// jet's last 0.4 ms across the bubble at about 920 m/s (the fixed sphere's jet, 530 m/s, adds
-/// 0.4 % in the same phase, with no structure at all): the fluid's resolution of a thin fast
-/// jet, not the coupling. With 34 bubble segments the coupling stops converging in that phase.
+/// The sphere-0.75 cases use the paper's 30 bubble panels: the re-entrant jet crosses the
+/// bubble at about 930 m/s before touchdown, and with 24 segments the flexible sphere's energy
+/// drift grows to 1.3 % in that last 0.4 ms (0.44 % with 30; with 34 the coupling stops
+/// converging in that phase).
 #[test]
-#[ignore = "energy drift 1.3 % at touchdown, from the jet's traversal (see the doc comment)"]
 fn sphere_at_0_75_r_max_flexible() {
     runs_undamped_through_the_first_cycle("sphere-0.75-flexible");
 }
