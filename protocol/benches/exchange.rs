@@ -78,19 +78,28 @@ fn exchange(c: &mut Criterion) {
         bench_client(&mut g, "in-process", n, &mut local);
         local.shutdown().unwrap();
 
-        let mut cfg = unique_ipc_config("bench");
-        cfg.initial_max_values = 4 * n;
-        let mut child = Command::new(env!("CARGO_BIN_EXE_protocol-test-structure"))
-            .args(["--prefix", &cfg.prefix, "--service", &cfg.service_base])
-            .args(["--nodes", &n.to_string()])
-            .stdin(Stdio::null())
-            .spawn()
-            .unwrap();
-        let t = IpcClientTransport::connect(&cfg).unwrap();
-        let mut ipc = Client::connect(t, &ClientExpectations::default()).unwrap();
-        bench_client(&mut g, "iceoryx2", n, &mut ipc);
-        ipc.shutdown().unwrap();
-        child.wait().unwrap();
+        // blocking at once (the default), then a 50 us and a 200 us adaptive spin on both sides
+        for (name, spin_us) in [
+            ("iceoryx2", 0u64),
+            ("iceoryx2-spin50", 50),
+            ("iceoryx2-spin200", 200),
+        ] {
+            let mut cfg = unique_ipc_config("bench");
+            cfg.initial_max_values = 4 * n;
+            cfg.spin = Duration::from_micros(spin_us);
+            let mut child = Command::new(env!("CARGO_BIN_EXE_protocol-test-structure"))
+                .args(["--prefix", &cfg.prefix, "--service", &cfg.service_base])
+                .args(["--nodes", &n.to_string()])
+                .args(["--spin-us", &spin_us.to_string()])
+                .stdin(Stdio::null())
+                .spawn()
+                .unwrap();
+            let t = IpcClientTransport::connect(&cfg).unwrap();
+            let mut ipc = Client::connect(t, &ClientExpectations::default()).unwrap();
+            bench_client(&mut g, name, n, &mut ipc);
+            ipc.shutdown().unwrap();
+            child.wait().unwrap();
+        }
     }
     g.finish();
 }
