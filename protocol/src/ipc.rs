@@ -64,8 +64,10 @@ pub struct IpcConfig {
     /// the default: block at once). Adaptive (a spin that found nothing makes the next waits
     /// skip it, with exponential back-off) and bounded (at most 1 ms), so it never starves the
     /// peer or the solver for long. Off by default because it did not measurably help on the
-    /// project's 2-core VM: at 10^4 values the round trip was the same with a 50 us spin on
-    /// both sides, with a worse p99 (`BENCHMARKS.md`, "Coupling protocol").
+    /// project's 2-core VM under load: at 10^4 values the round trip was the same with a 50 us
+    /// spin on both sides, with a worse p99. On the same VM idle, where waking a halted vCPU
+    /// costs tens of microseconds, a 50 us spin on both sides cut it from 151 us to 42 us at
+    /// 10^4 values and from 70 us to 3 us at 100 (`BENCHMARKS.md`, "Coupling protocol").
     pub spin: Duration,
     /// Fluid side: how long a step may take before an alive structure counts as hung.
     pub step_timeout: Duration,
