@@ -742,6 +742,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                 format!("\"{}\" is empty, reserved or used twice", bi.name),
             ));
         }
+        // a disk's plate: its flexible radius (m) and segments, validated once
+        let mut plate_layout_m: Option<(f64, usize)> = None;
         let geometry = match bi.shape.as_str() {
             "sphere" => {
                 let (zc, a) = centre_and_radius(bi, &key)?;
@@ -770,13 +772,13 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         "a disk needs at least 4 face segments and 1 edge segment",
                     ));
                 }
-                let plate = match (bi.motion.as_str(), &bi.structure) {
+                plate_layout_m = match (bi.motion.as_str(), &bi.structure) {
                     ("structure", Some(st)) if st.kind == "fe" => {
                         Some(plate_layout(st, &|k| key(&format!("structure.{k}")), a, n)?)
                     }
                     _ => None,
                 };
-                match plate {
+                match plate_layout_m {
                     Some((flexible_m, n_flexible)) => {
                         if axis_spacing.is_some() {
                             return Err(invalid(
@@ -945,15 +947,14 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         }
                     }
                     "fe" if bi.shape == "disk" => {
-                        let (zc_disk, radius_m) = centre_and_radius(bi, &key)?;
+                        let (zc_disk, _) = centre_and_radius(bi, &key)?;
                         let h = bi.thickness_m.unwrap_or(0.0);
                         StructureKind::FePlate(fe_plate(
                             st,
                             &|k| key(&format!("structure.{k}")),
-                            radius_m,
+                            plate_layout_m.expect("a disk with kind = \"fe\" has its plate layout"),
                             h,
                             zc_disk - 0.5 * h,
-                            bi.segments.unwrap_or(40),
                             &|z| p0 + rho * g * (zc_m - z),
                         )?)
                     }
@@ -1371,15 +1372,14 @@ fn plate_layout(
     Ok((if whole { radius_m } else { flexible }, n_flexible))
 }
 
-/// Validates `[body.structure] kind = "fe"` of a disk (radius `radius_m`, thickness
-/// `thickness_m`, bottom face at `z_bottom_m`, `segments` face segments).
+/// Validates `[body.structure] kind = "fe"` of a disk (its plate's [`plate_layout`], the
+/// disk's thickness `thickness_m` and bottom face at `z_bottom_m`).
 fn fe_plate(
     st: &StructureInput,
     key: &dyn Fn(&str) -> String,
-    radius_m: f64,
+    (flexible_radius_m, radial_elements): (f64, usize),
     thickness_m: f64,
     z_bottom_m: f64,
-    segments: usize,
     ambient_at: &dyn Fn(f64) -> f64,
 ) -> Result<FePlate, CaseError> {
     if st.mass_kg.is_some() {
@@ -1388,7 +1388,6 @@ fn fe_plate(
             "give a plate's density_kg_m3 or mass_per_area_kg_m2",
         ));
     }
-    let (flexible_radius_m, radial_elements) = plate_layout(st, key, radius_m, segments)?;
     let common = fe_common(st, key)?;
     let wetted_faces = match st.wetted_faces.as_deref() {
         None | Some("both") => WettedFaces::Both,

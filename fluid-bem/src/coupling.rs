@@ -134,16 +134,12 @@ impl SubsetLink {
         let Some(op) = added_mass else {
             return false;
         };
-        let (n, m) = (self.body_node_count, self.body_nodes.len());
-        self.operator.clear();
-        self.operator.reserve(2 * m * m);
-        for &i in &self.body_nodes {
-            let row = &op[i * 2 * n..(i + 1) * 2 * n];
-            for &j in &self.body_nodes {
-                self.operator.push(row[2 * j]);
-                self.operator.push(row[2 * j + 1]);
-            }
-        }
+        restrict_operator(
+            op,
+            self.body_node_count,
+            &self.body_nodes,
+            &mut self.operator,
+        );
         true
     }
 
@@ -179,6 +175,21 @@ impl SubsetLink {
             ));
         }
         Ok(())
+    }
+}
+
+/// The added-mass operator of a body (`n` nodes: `n` rows by `2 n` columns, row-major, as
+/// [`Simulation::added_mass_operator`] forms it) restricted to the nodes `nodes`, in their
+/// order (`m` rows by `2 m` columns), into `out`.
+pub fn restrict_operator(op: &[f64], n: usize, nodes: &[usize], out: &mut Vec<f64>) {
+    out.clear();
+    out.reserve(2 * nodes.len() * nodes.len());
+    for &i in nodes {
+        let row = &op[i * 2 * n..(i + 1) * 2 * n];
+        for &j in nodes {
+            out.push(row[2 * j]);
+            out.push(row[2 * j + 1]);
+        }
     }
 }
 

@@ -9,19 +9,10 @@ use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_pro
 use fluid_bem::case::{resolve_str, Resolved, ShellMass, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
+use fluid_bem::scene::BodyGeometry;
 use std::f64::consts::PI;
 
 const CASE: &str = "breathing-sphere.toml";
-
-/// Volume inside a body meridian (top axis point to bottom one), revolved polygon.
-fn enclosed_volume(r: &[f64], z: &[f64]) -> f64 {
-    (1..r.len())
-        .map(|i| {
-            let (r0, r1) = (r[i - 1], r[i]);
-            PI / 3.0 * (r0 * r0 + r0 * r1 + r1 * r1) * (z[i - 1] - z[i])
-        })
-        .sum()
-}
 
 /// Records the sphere's mean radial displacement, its volume change over its area (m): only
 /// the breathing mode changes the volume (translation and the n >= 1 shape modes do not), so
@@ -39,7 +30,12 @@ struct Breathing {
 impl Observer for Breathing {
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
         let k = &sim.snapshot().bodies[self.body];
-        let v = enclosed_volume(&k.r, &k.z);
+        let v = BodyGeometry {
+            r: k.r.clone(),
+            z: k.z.clone(),
+            corners: Vec::new(),
+        }
+        .polygon_volume();
         let v0 = *self.v0.get_or_insert(v);
         self.t.push(d.t * self.time_s);
         self.w

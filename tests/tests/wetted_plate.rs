@@ -15,6 +15,7 @@
 use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_process};
 use coordinator::io::structure::in_process_structure;
 use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
+use fluid_bem::coupling::restrict_operator;
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::scene::BodyGeometry;
@@ -57,17 +58,11 @@ fn wetted_operator(text: &str) -> Vec<f64> {
     let scales = resolved.scales;
     let sim = Simulation::new(resolved.scene).unwrap();
     let full = sim.added_mass_operator(spec.body).unwrap();
-    let n = spec.body_node_count;
+    let mut s = Vec::new();
+    restrict_operator(&full, spec.body_node_count, &spec.body_nodes, &mut s);
     // nondimensional rho R_max: P_o T^2 / R_max
     let scale = scales.pressure_pa * scales.time_s * scales.time_s / scales.length_m;
-    let mut s = Vec::new();
-    for &i in &spec.body_nodes {
-        for &j in &spec.body_nodes {
-            s.push(full[i * 2 * n + 2 * j] * scale);
-            s.push(full[i * 2 * n + 2 * j + 1] * scale);
-        }
-    }
-    s
+    s.iter().map(|v| v * scale).collect()
 }
 
 /// First natural frequency of the plate (Hz) with the liquid's operator `s` (SI) in its mass

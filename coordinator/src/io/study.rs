@@ -12,7 +12,7 @@
 //! whose errors are all under 1 %.
 
 use super::load_case;
-use crate::plot::{write_svg, Figure, Series};
+use crate::plot::{Figure, Series};
 use crate::CommandError;
 use fluid_bem::bem::Wall;
 use fluid_bem::case::resolve;
@@ -257,19 +257,33 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
         "{}: error against run time (reference: {reference_name})",
         base.case.name
     );
-    write_svg(
-        &dir.join("study_error_vs_time.svg"),
-        &Figure {
-            title: &title,
-            x_label: "wall time (s)",
-            y_label: "relative error",
-            log_x: true,
-            log_y: true,
-            series: &plotted,
-        },
-    )
-    .map_err(|e| CommandError::Failed(format!("plot: {e}")))?;
+    error_vs_time_figure(&dir, &title, &plotted, &["svg"])?;
     Ok(dir)
+}
+
+/// `study_error_vs_time.<ext>` for each of `exts`: the relative errors against wall time,
+/// both axes logarithmic.
+fn error_vs_time_figure(
+    dir: &Path,
+    title: &str,
+    series: &[Series],
+    exts: &[&str],
+) -> Result<(), CommandError> {
+    for ext in exts {
+        crate::plot::write_plot(
+            &dir.join(format!("study_error_vs_time.{ext}")),
+            &Figure {
+                title,
+                x_label: "wall time (s)",
+                y_label: "relative error",
+                log_x: true,
+                log_y: true,
+                series,
+            },
+        )
+        .map_err(|e| CommandError::Failed(format!("plot: {e}")))?;
+    }
+    Ok(())
 }
 
 /// Error threshold of the recommended level (relative, both peak pressure and period).
@@ -519,20 +533,7 @@ fn coupled_study(
         "{}: error against run time (reference: finest level)",
         base.case.name
     );
-    for ext in ["svg", "png"] {
-        crate::plot::write_plot(
-            &dir.join(format!("study_error_vs_time.{ext}")),
-            &Figure {
-                title: &title,
-                x_label: "wall time (s)",
-                y_label: "relative error",
-                log_x: true,
-                log_y: true,
-                series: &plotted,
-            },
-        )
-        .map_err(|e| CommandError::Failed(format!("plot: {e}")))?;
-    }
+    error_vs_time_figure(dir, &title, &plotted, &["svg", "png"])?;
     let md = coupled_markdown(
         &base.case.name,
         &names,
