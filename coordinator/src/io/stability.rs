@@ -230,6 +230,31 @@ pub struct Row {
     pub message: String,
 }
 
+impl Row {
+    /// A row without run figures (yet): `status`, the shortened end time and a message.
+    fn without_run(
+        variant: &str,
+        scheme: &str,
+        status: &str,
+        end_time_s: f64,
+        message: &str,
+    ) -> Row {
+        Row {
+            variant: variant.into(),
+            scheme: scheme.into(),
+            status: status.into(),
+            reason: String::new(),
+            windows: None,
+            mean_iterations: None,
+            max_iterations: None,
+            wall_s: None,
+            time_reached_s: None,
+            end_time_s,
+            message: message.into(),
+        }
+    }
+}
+
 /// Stops every run at once on Ctrl-C.
 struct Interrupt;
 
@@ -271,19 +296,7 @@ fn classify(outcome: &Result<fluid_bem::driver::Stop, RunError>, completed: bool
 
 fn one_run(case: CaseFile, variant: &str, scheme: &str, dir: &Path, mode: &StructureMode) -> Row {
     let end_time_s = case.time.end_s;
-    let mut row = Row {
-        variant: variant.into(),
-        scheme: scheme.into(),
-        status: "failed".into(),
-        reason: String::new(),
-        windows: None,
-        mean_iterations: None,
-        max_iterations: None,
-        wall_s: None,
-        time_reached_s: None,
-        end_time_s,
-        message: String::new(),
-    };
+    let mut row = Row::without_run(variant, scheme, "failed", end_time_s, "");
     let resolved = match resolve(case) {
         Ok(r) => r,
         Err(e) => {
@@ -453,19 +466,13 @@ pub fn stability(
         notes.push((v.clone(), note.clone()));
         let Some(vcase) = vcase else {
             for s in &opts.schemes {
-                rows.push(Row {
-                    variant: v.clone(),
-                    scheme: s.clone(),
-                    status: "skipped".into(),
-                    reason: String::new(),
-                    windows: None,
-                    mean_iterations: None,
-                    max_iterations: None,
-                    wall_s: None,
-                    time_reached_s: None,
-                    end_time_s: case_file.time.end_s,
-                    message: note.clone(),
-                });
+                rows.push(Row::without_run(
+                    v,
+                    s,
+                    "skipped",
+                    case_file.time.end_s,
+                    &note,
+                ));
             }
             continue;
         };
