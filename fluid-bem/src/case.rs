@@ -192,6 +192,8 @@ pub struct CouplingInput {
     pub relative_tolerance: f64,
     pub absolute_tolerance: f64,
     pub max_iterations: u32,
+    /// Times a window that does not converge is tried again with half the step.
+    pub non_convergence_retries: u32,
     /// How long one exchange with a structure process may take before the structure counts as
     /// hung and the run stops, s.
     pub step_timeout_s: f64,
@@ -212,6 +214,7 @@ impl Default for CouplingInput {
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-10,
             max_iterations: 50,
+            non_convergence_retries: 2,
             step_timeout_s: 600.0,
             added_mass: false,
             structure_tolerance_m: None,
@@ -1547,6 +1550,7 @@ fn coupling_options(c: &CouplingInput, length_m: f64) -> Result<CouplingOptions,
         relative_tolerance: positive("coupling.relative_tolerance", c.relative_tolerance)?,
         absolute_tolerance: non_negative("coupling.absolute_tolerance", c.absolute_tolerance)?,
         max_iterations: c.max_iterations,
+        non_convergence_retries: c.non_convergence_retries,
         added_mass: c.added_mass,
         structure_tolerance: match c.structure_tolerance_m {
             Some(v) => positive("coupling.structure_tolerance_m", v)? / length_m,

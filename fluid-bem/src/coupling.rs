@@ -282,6 +282,13 @@ pub struct CouplingOptions {
     pub relative_tolerance: f64,
     pub absolute_tolerance: f64,
     pub max_iterations: u32,
+    /// A window that has not converged after `max_iterations` is tried again from its start
+    /// with half the step, up to this many times, before the run stops with
+    /// [`CouplingError::NotConverged`]: a fast event (a re-entrant jet crossing the bubble)
+    /// can make one window's fixed point too hard to find at the step the fluid proposed. An
+    /// unstable scheme is not rescued by a shorter window (the added-mass instability does not
+    /// depend on the step), so the count is small.
+    pub non_convergence_retries: u32,
     /// Added-mass-aware coupling: the fluid hands each structure its added-mass operator on
     /// the wetted surface with the pressures that exclude it, and the structure solves with
     /// it implicitly (stable with a light structure even with one exchange per window).
@@ -306,6 +313,7 @@ impl Default for CouplingOptions {
             relative_tolerance: 1e-6,
             absolute_tolerance: 1e-10,
             max_iterations: 50,
+            non_convergence_retries: 2,
             added_mass: false,
             structure_tolerance: 1e-5,
         }
@@ -319,21 +327,22 @@ pub enum CouplingError {
     Fluid(#[from] SimError),
     #[error("structure {name}: {message}")]
     Structure { name: String, message: String },
-    #[error("coupled window {step} at t = {t:.6}: the step fell to {dt:.3e} without an acceptable window; last problem: {reason} (an unphysical structure response, e.g. wrong units or mass, or an unstable bubble surface)")]
+    #[error("coupled window {step} at t = {t:.6} T: the step fell to {dt:.3e} T without an acceptable window; last problem: {reason} (an unphysical structure response, e.g. wrong units or mass, or an unstable bubble surface)")]
     WindowUnderflow {
         step: u64,
         t: f64,
         dt: f64,
         reason: String,
     },
-    #[error("coupling did not converge in window {step} at t = {t:.6}: residual {residual:.3e} after {iterations} iterations")]
+    #[error("coupling did not converge in window {step} at t = {t:.6} T: residual {residual:.3e} after {iterations} iterations, also with the window halved {retries} times ([coupling] max_iterations, non_convergence_retries)")]
     NotConverged {
         step: u64,
         t: f64,
         iterations: u32,
         residual: f64,
+        retries: u32,
     },
-    #[error("explicit coupling diverges at t = {t:.6} (window {step}): the interface mismatch flipped sign without decaying for {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling ([coupling] scheme = \"implicit\"), or hand the structure the added-mass operator ([coupling] added_mass = true)")]
+    #[error("explicit coupling diverges at t = {t:.6} T (window {step}): the interface mismatch flipped sign without decaying for {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling ([coupling] scheme = \"implicit\"), or hand the structure the added-mass operator ([coupling] added_mass = true)")]
     Diverged {
         step: u64,
         t: f64,
@@ -341,6 +350,19 @@ pub enum CouplingError {
         share: f64,
         steps: usize,
     },
+}
+
+impl CouplingError {
+    /// The (nondimensional) time the error names, if it names one.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            CouplingError::Fluid(e) => Some(e.time()),
+            CouplingError::Structure { .. } => None,
+            CouplingError::WindowUnderflow { t, .. }
+            | CouplingError::NotConverged { t, .. }
+            | CouplingError::Diverged { t, .. } => Some(*t),
+        }
+    }
 }
 
 /// Motion of a coupled body over one window: cubic Hermite interpolation of the nodal
@@ -597,6 +619,7 @@ pub fn coupled_step(
     // structure sees one sequence of iterations per window, restarting from its checkpoint)
     let mut exchanges: u32 = 0;
     let mut last_problem = String::from("none recorded");
+    let mut non_convergence_retries: u32 = 0;
     'window: loop {
         if dt < 1e-12 {
             return Err(CouplingError::WindowUnderflow {
@@ -871,11 +894,26 @@ pub fn coupled_step(
                 inputs[bi] = InterfaceState::from_flat(&next, b.state.acceleration.is_some());
             }
             if iteration + 1 == opts.max_iterations.max(1) {
+                if non_convergence_retries < opts.non_convergence_retries {
+                    tracing::debug!(
+                        "window {step} at t = {t:.6e}, dt = {dt:.3e}: no convergence in {} iterations (residual {worst:.3e}); trying half the step",
+                        iteration + 1
+                    );
+                    non_convergence_retries += 1;
+                    last_problem = format!(
+                        "the coupling did not converge in {} iterations (residual {worst:.3e})",
+                        iteration + 1
+                    );
+                    sim.rejected_steps += 1;
+                    dt *= 0.5;
+                    continue 'window;
+                }
                 return Err(CouplingError::NotConverged {
                     step,
                     t,
                     iterations: iteration + 1,
                     residual: worst,
+                    retries: non_convergence_retries,
                 });
             }
         }

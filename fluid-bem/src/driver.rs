@@ -44,6 +44,29 @@ pub enum RunError {
     Stopped(String),
 }
 
+impl RunError {
+    /// The (nondimensional) time the error names, if it names one.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            RunError::Simulation(e) => Some(e.time()),
+            RunError::Coupling(e) => e.time(),
+            RunError::Output(_) | RunError::Stopped(_) => None,
+        }
+    }
+
+    /// The message for a user: the kernel's times are in units of the case's time scale `T`
+    /// (`time_scale_s`, R_max sqrt(rho / P_o)); this adds the time in seconds and the scale.
+    pub fn describe(&self, time_scale_s: f64) -> String {
+        match self.time() {
+            Some(t) => format!(
+                "{self} [t = {:.6e} s; times here are in units of T = {time_scale_s:.6e} s]",
+                t * time_scale_s
+            ),
+            None => self.to_string(),
+        }
+    }
+}
+
 /// Nondimensional summary numbers of a run (scaled to SI by the caller).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tracker {
@@ -190,6 +213,32 @@ impl Tracker {
         self.last = d.clone();
     }
 
+    /// Closes the collapse peaks at a jet impact declared at `t_impact`, past the last step:
+    /// the run stops while the jet is still `numerics.jet_gap` or less from the far side of the
+    /// bubble, where the pressure under it is still rising, so the last step's pressure
+    /// depends on how far short of the impact the step happened to end (up to a few per cent
+    /// on `plate-flexible`). A probe whose pressure rises over the last two steps is therefore
+    /// extrapolated, linearly in time, to the impact time the event itself extrapolates to;
+    /// that value is the probe's peak when it exceeds the one recorded.
+    fn close_at_jet_impact(&mut self, t_impact: f64) {
+        let n = self.recent.len();
+        if self.max_volume.is_none() || n < 2 {
+            return;
+        }
+        let (a, b) = (&self.recent[n - 2], &self.recent[n - 1]);
+        let (dt_steps, dt_ahead) = (b.t - a.t, t_impact - b.t);
+        if !(dt_steps > 0.0 && dt_ahead > 0.0) {
+            return;
+        }
+        for (i, peak) in self.probe_peaks.iter_mut().enumerate() {
+            let (pa, pb) = (a.probe_pressures[i], b.probe_pressures[i]);
+            let at_impact = pb + (pb - pa) / dt_steps * dt_ahead;
+            if pb > pa && peak.is_none_or(|(v, _)| at_impact > v) {
+                *peak = Some((at_impact, t_impact));
+            }
+        }
+    }
+
     /// Equivalent radius at a volume.
     pub fn radius_of(volume: f64) -> f64 {
         (3.0 * volume / (4.0 * PI)).cbrt()
@@ -272,6 +321,10 @@ fn drive_with(
             return (Err(RunError::Stopped(reason)), tracker);
         }
         if let Some(ev) = ev {
+            if let Event::JetImpact { time, .. } = &ev {
+                let time = *time;
+                tracker.close_at_jet_impact(time);
+            }
             tracker.stop = Some(Stop::Event(ev.clone()));
             return (Ok(Stop::Event(ev)), tracker);
         }
@@ -282,6 +335,42 @@ fn drive_with(
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    fn sample(t: f64, pressures: [f64; 2]) -> Diagnostics {
+        Diagnostics {
+            t,
+            probe_pressures: pressures.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_rising_probe_pressure_is_extrapolated_to_the_jet_impact() {
+        // probe 0 rises 1 per unit time, probe 1 falls; the impact is declared half a step on
+        let mut tr = Tracker {
+            max_volume: Some((0.5, 1.0)),
+            probe_peaks: vec![Some((2.0, 2.0)), Some((5.0, 0.5))],
+            recent: vec![sample(1.0, [1.0, 4.0]), sample(2.0, [2.0, 3.0])],
+            ..Default::default()
+        };
+        tr.close_at_jet_impact(2.5);
+        let (p, t) = tr.probe_peaks[0].unwrap();
+        assert_relative_eq!(p, 2.5, epsilon = 1e-12);
+        assert_relative_eq!(t, 2.5);
+        assert_eq!(
+            tr.probe_peaks[1],
+            Some((5.0, 0.5)),
+            "a falling probe keeps its peak"
+        );
+        // before the first volume maximum there is no collapse peak to close
+        let mut growing = Tracker {
+            probe_peaks: vec![None, None],
+            recent: vec![sample(1.0, [1.0, 4.0]), sample(2.0, [2.0, 3.0])],
+            ..Default::default()
+        };
+        growing.close_at_jet_impact(2.5);
+        assert_eq!(growing.probe_peaks, vec![None, None]);
+    }
 
     #[test]
     fn hermite_extremum_of_a_cubic_is_exact() {

@@ -13,18 +13,32 @@ use std::f64::consts::PI;
 /// Why a run cannot go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
-    #[error("at t = {t:.6}: {source}")]
+    #[error("at t = {t:.6} T: {source}")]
     Geometry { t: f64, source: GeometryError },
-    #[error("at t = {t:.6}: {source}")]
+    #[error("at t = {t:.6} T: {source}")]
     Solve { t: f64, source: SolveError },
-    #[error("non-finite value (NaN or infinity) in the solution at t = {t:.6}, node {node}")]
+    #[error("non-finite value (NaN or infinity) in the solution at t = {t:.6} T, node {node}")]
     NotFinite { t: f64, node: usize },
-    #[error("time step underflow at t = {t:.6} (dt = {dt:.3e}): the bubble surface is unstable or folding; last problem: {reason}")]
+    #[error("time step underflow at t = {t:.6} T (dt = {dt:.3e} T): the bubble surface is unstable or folding; last problem: {reason}")]
     StepUnderflow { t: f64, dt: f64, reason: String },
-    #[error("maximum number of steps ({steps}) reached at t = {t:.6}")]
+    #[error("maximum number of steps ({steps}) reached at t = {t:.6} T")]
     MaxSteps { steps: usize, t: f64 },
-    #[error("the bubble volume became non-positive at t = {t:.6}")]
+    #[error("the bubble volume became non-positive at t = {t:.6} T")]
     Volume { t: f64 },
+}
+
+impl SimError {
+    /// The (nondimensional) time the error names.
+    pub fn time(&self) -> f64 {
+        match self {
+            SimError::Geometry { t, .. }
+            | SimError::Solve { t, .. }
+            | SimError::NotFinite { t, .. }
+            | SimError::StepUnderflow { t, .. }
+            | SimError::MaxSteps { t, .. }
+            | SimError::Volume { t } => *t,
+        }
+    }
 }
 
 /// A discrete event that ends the first-cycle simulation.

@@ -124,7 +124,7 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
     let s = f.scales;
     let (status, error) = match outcome {
         Ok(_) => ("completed".to_string(), None),
-        Err(e) => ("failed".to_string(), Some(e.to_string())),
+        Err(e) => ("failed".to_string(), Some(e.describe(f.scales.time_s))),
     };
     let stop_reason = match outcome {
         Ok(Stop::EndTime) => Some("end-time"),

@@ -339,3 +339,115 @@ fn added_mass_coupling_is_stable_for_light_spheres() {
         }
     }
 }
+
+/// A structure that cannot be brought to a fixed point in a window longer than `dt_limit`:
+/// there it adds to the inner structure's answer a displacement that grows with every
+/// exchange (no fixed point), below it it is the inner structure.
+struct StubbornAboveLimit {
+    inner: Box<dyn StructureLink>,
+    dt_limit: f64,
+}
+
+impl StructureLink for StubbornAboveLimit {
+    fn initialize(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+        self.inner.initialize(p, s)
+    }
+    fn advance(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        exchange: u32,
+        p: &[f64],
+        s: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        let mut out = self.inner.advance(step, t, dt, exchange, p, s)?;
+        if dt > self.dt_limit {
+            for u in &mut out.displacement {
+                *u += 1e-3 * f64::from(exchange + 1);
+            }
+        }
+        Ok(out)
+    }
+    fn accepts_added_mass(&self) -> bool {
+        true
+    }
+    fn accept(&mut self, step: u64) -> Result<(), String> {
+        self.inner.accept(step)
+    }
+    fn name(&self) -> String {
+        "stubborn rigid sphere".into()
+    }
+}
+
+/// A window whose coupling does not converge is tried again with half the step
+/// (`non_convergence_retries` times) before the run stops with `NotConverged`.
+#[test]
+fn a_window_that_does_not_converge_is_retried_with_half_the_step() {
+    let opts = |retries: u32| CouplingOptions {
+        max_iterations: 5,
+        non_convergence_retries: retries,
+        ..implicit_iqn()
+    };
+    for retries in [1, 2] {
+        let (mut sim, mut bodies) = setup(2.0);
+        let dt0 = sim.proposed_dt();
+        // converges at a quarter of the proposed step: two halvings
+        let inner = std::mem::replace(&mut bodies[0].link, Box::new(NeverCalled));
+        bodies[0].link = Box::new(StubbornAboveLimit {
+            inner,
+            dt_limit: 0.3 * dt0,
+        });
+        let mut stats = CouplingStats::default();
+        let outcome = coupled_step(&mut sim, &mut bodies, &opts(retries), &mut stats);
+        println!(
+            "retries {retries}: {outcome:?}, t = {:.4e} (dt0 {dt0:.4e}), rejected {}",
+            sim.time(),
+            sim.rejected_steps
+        );
+        if retries == 1 {
+            match outcome {
+                Err(CouplingError::NotConverged {
+                    iterations: 5,
+                    retries: 1,
+                    ..
+                }) => {}
+                other => panic!("one retry is not enough: {other:?}"),
+            }
+            assert_eq!(sim.time(), 0.0, "nothing was committed");
+        } else {
+            assert!(outcome.is_ok(), "{outcome:?}");
+            approx::assert_relative_eq!(sim.time(), 0.25 * dt0, max_relative = 1e-12);
+            assert_eq!(sim.rejected_steps, 2);
+        }
+    }
+}
+
+/// A placeholder link for [`std::mem::replace`]; never called.
+struct NeverCalled;
+
+impl StructureLink for NeverCalled {
+    fn initialize(&mut self, _: &[f64], _: Option<&[f64]>) -> Result<InterfaceState, String> {
+        unreachable!()
+    }
+    fn advance(
+        &mut self,
+        _: u64,
+        _: f64,
+        _: f64,
+        _: u32,
+        _: &[f64],
+        _: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        unreachable!()
+    }
+    fn accepts_added_mass(&self) -> bool {
+        false
+    }
+    fn accept(&mut self, _: u64) -> Result<(), String> {
+        unreachable!()
+    }
+    fn name(&self) -> String {
+        "placeholder".into()
+    }
+}
