@@ -3,46 +3,36 @@
 //! explicit coupling is reported unstable (the added-mass instability) and IQN-ILS stable; the
 //! command still exits 0 (the instability is the result). A rigid body has no `stiff` variant.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+
+use common::{bubblefsi, bubblefsi_ok, path_str, Table};
 
 #[test]
 fn light_sphere_is_unstable_explicitly_and_stable_with_iqn_ils() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let out = std::env::temp_dir().join(format!("bubblefsi-stability-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let output = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-        .args([
-            "stability",
-            "cases/sphere-1.5-moving.toml",
-            "--end-fraction",
-            "0.04",
-            "--variants",
-            "stiff,light",
-            "--schemes",
-            "explicit,iqn-ils",
-            "--structure",
-            "in-process",
-            "--out",
-        ])
-        .arg(&out)
-        .current_dir(&root)
-        .output()
-        .unwrap();
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let output = bubblefsi_ok(&[
+        "stability",
+        "cases/sphere-1.5-moving.toml",
+        "--end-fraction",
+        "0.04",
+        "--variants",
+        "stiff,light",
+        "--schemes",
+        "explicit,iqn-ils",
+        "--structure",
+        "in-process",
+        "--out",
+        path_str(&out),
+    ]);
     let stdout = String::from_utf8_lossy(&output.stdout);
     assert!(stdout.contains("| variant | scheme | status |"), "{stdout}");
     let csv = std::fs::read_to_string(out.join("stability.csv")).unwrap();
     assert!(out.join("stability.md").is_file());
     assert!(!csv.to_lowercase().contains("nan"), "{csv}");
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let table = Table::read(&out.join("stability.csv"));
     assert_eq!(
-        header,
+        table.header,
         [
             "variant",
             "scheme",
@@ -57,9 +47,7 @@ fn light_sphere_is_unstable_explicitly_and_stable_with_iqn_ils() {
             "message"
         ]
     );
-    let rows: Vec<Vec<String>> = lines
-        .map(|l| l.splitn(header.len(), ',').map(String::from).collect())
-        .collect();
+    let rows = &table.rows;
     let keys: Vec<(&str, &str, &str)> = rows
         .iter()
         .map(|r| (r[0].as_str(), r[1].as_str(), r[2].as_str()))
@@ -74,15 +62,16 @@ fn light_sphere_is_unstable_explicitly_and_stable_with_iqn_ils() {
         ],
         "{csv}"
     );
-    let explicit = &rows[2];
-    assert_eq!(explicit[3], "diverged", "{csv}");
-    assert!(explicit[10].contains("explicit coupling diverges"), "{csv}");
-    let iqn = &rows[3];
-    let windows: u64 = iqn[4].parse().unwrap();
-    let mean: f64 = iqn[5].parse().unwrap();
-    let reached: f64 = iqn[8].parse().unwrap();
-    let end: f64 = iqn[9].parse().unwrap();
-    assert!(windows > 0 && mean >= 1.0, "{csv}");
+    assert_eq!(table.text(2, "reason"), "diverged", "{csv}");
+    assert!(
+        table
+            .text(2, "message")
+            .contains("explicit coupling diverges"),
+        "{csv}"
+    );
+    let (windows, mean) = (table.num(3, "windows"), table.num(3, "mean_iterations"));
+    let (reached, end) = (table.num(3, "time_reached_s"), table.num(3, "end_time_s"));
+    assert!(windows > 0.0 && mean >= 1.0, "{csv}");
     assert!((end - 0.04 * 0.0365).abs() < 1e-12, "{csv}");
     assert!((reached - end).abs() < 1e-9 * end.max(1.0), "{csv}");
     let _ = std::fs::remove_dir_all(&out);
@@ -90,19 +79,19 @@ fn light_sphere_is_unstable_explicitly_and_stable_with_iqn_ils() {
 
 #[test]
 fn bad_input_exits_with_status_2() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     for args in [
         vec!["cases/sphere-1.5-moving.toml", "--end-fraction", "0"],
         vec!["cases/sphere-1.5-moving.toml", "--variants", "heavy"],
         vec!["cases/sphere-1.5-fixed.toml"],
     ] {
-        let output = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-            .arg("stability")
-            .args(&args)
-            .args(["--out", "/nonexistent/never-written"])
-            .current_dir(&root)
-            .output()
-            .unwrap();
+        let output = bubblefsi(
+            &[
+                &["stability"][..],
+                &args,
+                &["--out", "/nonexistent/never-written"],
+            ]
+            .concat(),
+        );
         assert_eq!(output.status.code(), Some(2), "{args:?}");
     }
 }

@@ -3,12 +3,13 @@
 //! tolerances together, writes study.csv with the coupled columns, the plot and study.md naming
 //! the recommended level.
 
-use std::path::PathBuf;
-use std::process::Command;
+mod common;
+
+use common::{bubblefsi_ok, path_str, root, Table};
 
 #[test]
 fn coupled_study_writes_the_table_and_names_a_level() {
-    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = root();
     let out = std::env::temp_dir().join(format!("bubblefsi-study-coupled-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
@@ -23,30 +24,19 @@ fn coupled_study_writes_the_table_and_names_a_level() {
     let case = out.join("short-moving.toml");
     std::fs::write(&case, text).unwrap();
     let dir = out.join("study");
-    let run = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-        .args(["study"])
-        .arg(&case)
-        .args(["--levels", "2", "--out"])
-        .arg(&dir)
-        .current_dir(&root)
-        .output()
-        .unwrap();
+    let run = bubblefsi_ok(&[
+        "study",
+        path_str(&case),
+        "--levels",
+        "2",
+        "--out",
+        path_str(&dir),
+    ]);
     let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
     let csv = std::fs::read_to_string(dir.join("study.csv")).unwrap();
     println!("{csv}");
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| {
-        header
-            .iter()
-            .position(|h| *h == name)
-            .unwrap_or_else(|| panic!("no column {name}"))
-    };
+    let table = Table::read(&dir.join("study.csv"));
+    let header = &table.header;
     // the fluid-only columns come first, unchanged
     assert_eq!(
         header[..6],
@@ -59,21 +49,14 @@ fn coupled_study_writes_the_table_and_names_a_level() {
             "reference"
         ]
     );
-    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let rows = &table.rows;
     assert_eq!(rows.len(), 2);
-    for r in &rows {
+    for r in rows {
         assert_eq!(r.len(), header.len());
     }
-    let num = |r: &[&str], name: &str| -> f64 {
-        let v: f64 = r[col(name)]
-            .parse()
-            .unwrap_or_else(|_| panic!("{name}: {:?}", r[col(name)]));
-        assert!(v.is_finite(), "{name} = {v}");
-        v
-    };
-    for (i, r) in rows.iter().enumerate() {
-        assert_eq!(num(r, "level"), i as f64);
-        assert_eq!(r[col("reference")], "finest-level");
+    for i in 0..rows.len() {
+        assert_eq!(table.num(i, "level"), i as f64);
+        assert_eq!(table.text(i, "reference"), "finest-level");
         for name in [
             "wall_s",
             "peak_pressure_pa:sphere-top",
@@ -85,13 +68,14 @@ fn coupled_study_writes_the_table_and_names_a_level() {
             "coupling_windows",
             "max_rel_error_peak_period",
         ] {
-            let v = num(r, name);
+            let v = table.num(i, name);
             assert!(v >= 0.0, "{name} = {v}");
         }
-        assert!(num(r, "peak_pressure_pa:sphere-top") > 1e5);
+        assert!(table.num(i, "peak_pressure_pa:sphere-top") > 1e5);
     }
     // the ladder refines everything together
-    let (a, b) = (&rows[0], &rows[1]);
+    let num = |row: usize, name: &str| table.num(row, name);
+    let (a, b) = (0, 1);
     assert!(num(a, "bubble_segments") < num(b, "bubble_segments"));
     assert_eq!(num(b, "bubble_segments"), 16.0);
     assert!(num(a, "body_segments:sphere") < num(b, "body_segments:sphere"));
@@ -103,7 +87,7 @@ fn coupled_study_writes_the_table_and_names_a_level() {
     let recommended: Vec<usize> = rows
         .iter()
         .enumerate()
-        .filter(|(_, r)| r[col("recommended")] == "true")
+        .filter(|(i, _)| table.text(*i, "recommended") == "true")
         .map(|(i, _)| i)
         .collect();
     assert_eq!(recommended.len(), 1, "{csv}");

@@ -84,6 +84,15 @@ fn setup(density: f64) -> (Simulation, Vec<CoupledBody>) {
 /// [`setup`]; with `added_mass` the initial acceleration comes from the initial loads with the
 /// liquid's added-mass operator (no coupling iteration needed to make it consistent).
 fn setup_with(density: f64, added_mass: bool) -> (Simulation, Vec<CoupledBody>) {
+    setup_linked(density, added_mass, |link| link)
+}
+
+/// [`setup_with`], the rigid body's link handed to the coupling through `wrap`.
+fn setup_linked(
+    density: f64,
+    added_mass: bool,
+    wrap: impl FnOnce(Box<dyn StructureLink>) -> Box<dyn StructureLink>,
+) -> (Simulation, Vec<CoupledBody>) {
     let geometry = BodyGeometry::sphere(0.0, 1.0, 32);
     let rest = InterfaceState {
         displacement: vec![0.0; 2 * geometry.len()],
@@ -156,7 +165,7 @@ fn setup_with(density: f64, added_mass: bool) -> (Simulation, Vec<CoupledBody>) 
         .unwrap();
     let link = RigidLink { body };
     let a0 = link.state().acceleration;
-    let coupled = CoupledBody::new(0, geometry.len(), Box::new(link), a0);
+    let coupled = CoupledBody::new(0, geometry.len(), wrap(Box::new(link)), a0);
     (sim, vec![coupled])
 }
 
@@ -390,13 +399,13 @@ fn a_window_that_does_not_converge_is_retried_with_half_the_step() {
         ..implicit_iqn()
     };
     for retries in [1, 2] {
-        let (mut sim, mut bodies) = setup(2.0);
-        let dt0 = sim.proposed_dt();
+        let dt0 = setup(2.0).0.proposed_dt();
         // converges at a quarter of the proposed step: two halvings
-        let inner = std::mem::replace(&mut bodies[0].link, Box::new(NeverCalled));
-        bodies[0].link = Box::new(StubbornAboveLimit {
-            inner,
-            dt_limit: 0.3 * dt0,
+        let (mut sim, mut bodies) = setup_linked(2.0, false, |inner| {
+            Box::new(StubbornAboveLimit {
+                inner,
+                dt_limit: 0.3 * dt0,
+            })
         });
         let mut stats = CouplingStats::default();
         let outcome = coupled_step(&mut sim, &mut bodies, &opts(retries), &mut stats);
@@ -420,34 +429,5 @@ fn a_window_that_does_not_converge_is_retried_with_half_the_step() {
             approx::assert_relative_eq!(sim.time(), 0.25 * dt0, max_relative = 1e-12);
             assert_eq!(sim.rejected_steps, 2);
         }
-    }
-}
-
-/// A placeholder link for [`std::mem::replace`]; never called.
-struct NeverCalled;
-
-impl StructureLink for NeverCalled {
-    fn initialize(&mut self, _: &[f64], _: Option<&[f64]>) -> Result<InterfaceState, String> {
-        unreachable!()
-    }
-    fn advance(
-        &mut self,
-        _: u64,
-        _: f64,
-        _: f64,
-        _: u32,
-        _: &[f64],
-        _: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
-        unreachable!()
-    }
-    fn accepts_added_mass(&self) -> bool {
-        false
-    }
-    fn accept(&mut self, _: u64) -> Result<(), String> {
-        unreachable!()
-    }
-    fn name(&self) -> String {
-        "placeholder".into()
     }
 }

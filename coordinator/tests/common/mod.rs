@@ -53,3 +53,78 @@ pub fn shm_entries() -> Vec<String> {
         })
         .unwrap_or_default()
 }
+
+/// Runs `bubblefsi ARGS` in the workspace root and returns its output, asserting that it
+/// exited 0 (stderr in the message). Paths go as text (`path_str`).
+pub fn bubblefsi_ok(args: &[&str]) -> std::process::Output {
+    let out = bubblefsi(args);
+    assert!(
+        out.status.success(),
+        "bubblefsi {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// Runs `bubblefsi ARGS` in the workspace root and returns its output, whatever its status.
+pub fn bubblefsi(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap()
+}
+
+/// A CSV file the commands write: its header and rows of text (a row has at most as many
+/// fields as the header; the last field keeps any commas, as in the stability table's
+/// messages).
+pub struct Table {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Table {
+    pub fn read(path: &std::path::Path) -> Table {
+        let text =
+            std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let mut lines = text.lines();
+        let header: Vec<String> = lines
+            .next()
+            .unwrap_or_else(|| panic!("{} is empty", path.display()))
+            .split(',')
+            .map(String::from)
+            .collect();
+        let rows = lines
+            .map(|l| l.splitn(header.len(), ',').map(String::from).collect())
+            .collect();
+        Table { header, rows }
+    }
+
+    /// Index of column `name`.
+    pub fn col(&self, name: &str) -> usize {
+        self.header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header))
+    }
+
+    /// Row `row`'s field in column `name`.
+    pub fn text(&self, row: usize, name: &str) -> &str {
+        &self.rows[row][self.col(name)]
+    }
+
+    /// Row `row`'s field in column `name` as a finite number.
+    pub fn num(&self, row: usize, name: &str) -> f64 {
+        let field = self.text(row, name);
+        let v: f64 = field
+            .parse()
+            .unwrap_or_else(|_| panic!("row {row}, {name}: {field:?}"));
+        assert!(v.is_finite(), "row {row}, {name} = {v}");
+        v
+    }
+}
+
+/// A path as an argument (the tests' temporary paths are UTF-8).
+pub fn path_str(p: &std::path::Path) -> &str {
+    p.to_str().expect("a UTF-8 path")
+}
