@@ -154,28 +154,7 @@ fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
     // wait for the structure process to start serving, then kill it
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
     std::thread::sleep(Duration::from_millis(300));
-    Command::new("kill")
-        .args(["-9", &structure_pid])
-        .status()
-        .unwrap();
-    let killed = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            killed.elapsed() < Duration::from_secs(10),
-            "bubblefsi did not stop after the structure died"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let elapsed = killed.elapsed();
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
-    println!(
-        "stopped {elapsed:?} after the kill: {}",
-        stderr.lines().last().unwrap_or("")
-    );
+    let (status, elapsed, stderr) = signal_and_wait(&mut child, "-9", &structure_pid);
     assert!(!status.success());
     assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
     assert!(
@@ -189,6 +168,36 @@ fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
     assert_eq!(summary["status"], "failed");
     assert!(!history(&dir.join("run")).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Sends `signal` (a `kill` flag) to process `pid` and waits, at most 10 s, for the
+/// coordinator `child` to end: its exit status, the time it took after the signal, and its
+/// stderr.
+fn signal_and_wait(
+    child: &mut std::process::Child,
+    signal: &str,
+    pid: &str,
+) -> (std::process::ExitStatus, Duration, String) {
+    Command::new("kill").args([signal, pid]).status().unwrap();
+    let sent = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            sent.elapsed() < Duration::from_secs(10),
+            "bubblefsi did not stop after kill {signal} {pid}"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let elapsed = sent.elapsed();
+    let mut stderr = String::new();
+    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
+    println!(
+        "stopped {elapsed:?} after kill {signal}: {}",
+        stderr.lines().last().unwrap_or("")
+    );
+    (status, elapsed, stderr)
 }
 
 fn short_moving_case(dir: &Path, end_s: f64) -> PathBuf {
@@ -247,28 +256,8 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     let run_prefix = format!("bfsi{}x", child.id());
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
     std::thread::sleep(Duration::from_millis(300));
-    Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let sent = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            sent.elapsed() < Duration::from_secs(10),
-            "bubblefsi did not stop on SIGINT"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let mut stderr = String::new();
-    std::io::Read::read_to_string(child.stderr.as_mut().unwrap(), &mut stderr).unwrap();
-    println!(
-        "stopped {:?} after SIGINT: {}",
-        sent.elapsed(),
-        stderr.lines().last().unwrap_or("")
-    );
+    let coordinator_pid = child.id().to_string();
+    let (status, _, stderr) = signal_and_wait(&mut child, "-INT", &coordinator_pid);
     assert!(!status.success());
     assert!(stderr.contains("interrupted"), "{stderr}");
     // the structure process has ended too
