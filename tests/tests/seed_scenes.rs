@@ -4,7 +4,8 @@
 //! --structure in-process` runs it: `sphere-0.75-{fixed,moving,flexible}` (Figure 8) and
 //! `tnt-sphere-{fixed,moving,flexible}` (Figure 9). (`sphere-1.5-*` are run by
 //! tests/tests/sphere_trends.rs and coupled_energy.rs, `plate-flexible` by plate_flexible.rs.)
-//! Each run's energy drift is printed and bounded (see `ENERGY_BOUND`).
+//! Each run's energy drift is printed and bounded (see `ENERGY_BOUND`), and the order of the
+//! three structures' periods is the paper's (Figures 8 and 9).
 
 use bubblefsi_tests::{case_text, run_in_process};
 use fluid_bem::case::resolve_str;
@@ -14,7 +15,9 @@ use fluid_bem::dynamics::Event;
 /// Largest energy drift allowed up to the end of the first cycle or touchdown.
 const ENERGY_BOUND: f64 = 5e-3;
 
-fn runs_undamped_through_the_first_cycle(case: &str) {
+/// Runs `case` and checks it; returns the time its first cycle ended (touchdown, or the first
+/// volume minimum), s.
+fn runs_undamped_through_the_first_cycle(case: &str) -> f64 {
     let resolved = resolve_str(&case_text(&format!("{case}.toml"))).unwrap();
     for b in &resolved.case.bodies {
         if let Some(st) = &b.structure {
@@ -52,38 +55,53 @@ fn runs_undamped_through_the_first_cycle(case: &str) {
         "{case}: energy drift {}",
         s.energy.max_relative_drift
     );
+    match stop {
+        "jet touchdown" => t_end,
+        _ => first_minimum.expect("a first minimum"),
+    }
 }
 
-#[test]
-fn sphere_at_0_75_r_max_fixed() {
-    runs_undamped_through_the_first_cycle("sphere-0.75-fixed");
+/// The three structures of one scene: (fixed, moving, flexible) end-of-cycle times, s.
+fn three_structures(scene: &str) -> [f64; 3] {
+    ["fixed", "moving", "flexible"]
+        .map(|structure| runs_undamped_through_the_first_cycle(&format!("{scene}-{structure}")))
 }
 
-#[test]
-fn sphere_at_0_75_r_max_moving() {
-    runs_undamped_through_the_first_cycle("sphere-0.75-moving");
-}
-
+/// Figure 8 (0.75 R_max): "Little difference was observed between the fixed and the rigidly
+/// moving cases. However, the deformable case again showed a small shortening of the period."
+/// The runs end at jet touchdown, before the volume minimum, so the touchdown time stands for
+/// the period: moving within 0.5 % of fixed, flexible shorter than both (35.51, 35.41 and
+/// 35.32 ms here).
+///
 /// The sphere-0.75 cases use the paper's 30 bubble panels: the re-entrant jet crosses the
 /// bubble at about 930 m/s before touchdown, and with 24 segments the flexible sphere's energy
-/// drift grows to 1.3 % in that last 0.4 ms (0.44 % with 30; with 34 the coupling stops
-/// converging in that phase).
+/// drift grows to 1.3 % in that last 0.4 ms (0.44 % with 30). With 34 the flexible sphere's
+/// jet tip goes unstable in that phase (its velocity saw-toothing between -500 and -3000 m/s
+/// from step to step; the fixed sphere's 540 m/s jet stays smooth at 34).
 #[test]
-fn sphere_at_0_75_r_max_flexible() {
-    runs_undamped_through_the_first_cycle("sphere-0.75-flexible");
+fn sphere_at_0_75_r_max_fixed_moving_flexible() {
+    let [fixed, moving, flexible] = three_structures("sphere-0.75");
+    println!(
+        "touchdown: fixed {:.3} ms, moving {:+.3} %, flexible {:+.3} %",
+        fixed * 1e3,
+        100.0 * (moving / fixed - 1.0),
+        100.0 * (flexible / fixed - 1.0)
+    );
+    assert!((moving / fixed - 1.0).abs() < 5e-3);
+    assert!(flexible < fixed && flexible < moving);
 }
 
+/// Figure 9 (0.5 lb TNT): "rigid body motion is seen to shorten the bubble period while
+/// structural flexibility shortens the period even more relative to the rigid immovable case"
+/// (touchdown here too: 30.89, 30.74 and 30.41 ms).
 #[test]
-fn tnt_sphere_fixed() {
-    runs_undamped_through_the_first_cycle("tnt-sphere-fixed");
-}
-
-#[test]
-fn tnt_sphere_moving() {
-    runs_undamped_through_the_first_cycle("tnt-sphere-moving");
-}
-
-#[test]
-fn tnt_sphere_flexible() {
-    runs_undamped_through_the_first_cycle("tnt-sphere-flexible");
+fn tnt_sphere_fixed_moving_flexible() {
+    let [fixed, moving, flexible] = three_structures("tnt-sphere");
+    println!(
+        "touchdown: fixed {:.3} ms, moving {:+.3} %, flexible {:+.3} %",
+        fixed * 1e3,
+        100.0 * (moving / fixed - 1.0),
+        100.0 * (flexible / fixed - 1.0)
+    );
+    assert!(moving < fixed && flexible < moving);
 }
