@@ -247,45 +247,44 @@ fn create_node(
         })
 }
 
+/// The quality of service of both request-response services: one client (the fluid), one
+/// server (the structure), one request in flight, one reply buffered; then opened or created.
+macro_rules! one_client_one_server {
+    ($builder:expr) => {
+        $builder
+            .max_servers(1)
+            .max_clients(1)
+            .max_nodes(2)
+            .max_active_requests_per_client(1)
+            .max_response_buffer_size(1)
+            .max_loaned_requests(1)
+            .max_borrowed_responses_per_pending_response(1)
+            .enable_safe_overflow_for_requests(true)
+            .enable_safe_overflow_for_responses(true)
+            .enable_fire_and_forget_requests(false)
+            .open_or_create()
+    };
+}
+
 fn open_step_service(node: &Node<ipc::Service>, name: &str) -> Result<StepService, ProtocolError> {
-    node.service_builder(&service_name(name)?)
+    one_client_one_server!(node
+        .service_builder(&service_name(name)?)
         .request_response::<[f64], [f64]>()
         .request_user_header::<StepRequestHeader>()
-        .response_user_header::<StepReplyHeader>()
-        .max_servers(1)
-        .max_clients(1)
-        .max_nodes(2)
-        .max_active_requests_per_client(1)
-        .max_response_buffer_size(1)
-        .max_loaned_requests(1)
-        .max_borrowed_responses_per_pending_response(1)
-        .enable_safe_overflow_for_requests(true)
-        .enable_safe_overflow_for_responses(true)
-        .enable_fire_and_forget_requests(false)
-        .open_or_create()
-        .map_err(|e| ProtocolError::ipc(format!("open or create service '{name}'"), e))
+        .response_user_header::<StepReplyHeader>())
+    .map_err(|e| ProtocolError::ipc(format!("open or create service '{name}'"), e))
 }
 
 fn open_handshake_service(
     node: &Node<ipc::Service>,
     name: &str,
 ) -> Result<HandshakeService, ProtocolError> {
-    node.service_builder(&service_name(name)?)
+    one_client_one_server!(node
+        .service_builder(&service_name(name)?)
         .request_response::<[u8], [u8]>()
         .request_user_header::<HandshakeHeader>()
-        .response_user_header::<HandshakeHeader>()
-        .max_servers(1)
-        .max_clients(1)
-        .max_nodes(2)
-        .max_active_requests_per_client(1)
-        .max_response_buffer_size(1)
-        .max_loaned_requests(1)
-        .max_borrowed_responses_per_pending_response(1)
-        .enable_safe_overflow_for_requests(true)
-        .enable_safe_overflow_for_responses(true)
-        .enable_fire_and_forget_requests(false)
-        .open_or_create()
-        .map_err(|e| ProtocolError::ipc(format!("open or create service '{name}'"), e))
+        .response_user_header::<HandshakeHeader>())
+    .map_err(|e| ProtocolError::ipc(format!("open or create service '{name}'"), e))
 }
 
 fn open_event_service(
