@@ -4,6 +4,7 @@ use super::load_case;
 use crate::CommandError;
 use fluid_bem::bem::Wall;
 use fluid_bem::case::StructureKind;
+use fluid_bem::coupling::{Acceleration, CouplingOptions, Scheme};
 use fluid_bem::scene::ProbeLocation;
 use std::fmt::Write;
 use std::path::Path;
@@ -87,6 +88,13 @@ pub fn check(path: &Path) -> Result<String, CommandError> {
         "numerics: tolerance {:e}, dphi_max {}, dt_max {} T, quadrature {}+{} points, redistribute above ratio {}, jet gap {} R_max",
         n.tolerance, n.dphi_max, n.dt_max, n.quadrature.regular_points, n.quadrature.singular_points, n.redistribute_ratio, n.jet_gap
     );
+    if !r.structures.is_empty() {
+        let _ = writeln!(
+            o,
+            "coupling: {}",
+            describe_coupling(&r.coupling, s.length_m)
+        );
+    }
     let _ = writeln!(
         o,
         "end time: {:.6e} s = {:.6} T",
@@ -94,6 +102,37 @@ pub fn check(path: &Path) -> Result<String, CommandError> {
         sc.end_time
     );
     Ok(o)
+}
+
+/// One line on the coupling options, SI (`length_m` the length scale).
+fn describe_coupling(c: &CouplingOptions, length_m: f64) -> String {
+    let scheme = match c.scheme {
+        Scheme::Explicit => "explicit".to_string(),
+        Scheme::Implicit(Acceleration::Constant { omega }) => {
+            format!("implicit, constant relaxation {omega}")
+        }
+        Scheme::Implicit(Acceleration::Aitken { initial_omega }) => {
+            format!("implicit, Aitken (first relaxation {initial_omega})")
+        }
+        Scheme::Implicit(Acceleration::IqnIls {
+            initial_omega,
+            reuse,
+        }) => format!(
+            "implicit, IQN-ILS (first relaxation {initial_omega}, columns of {reuse} past windows)"
+        ),
+    };
+    let implicit = match c.scheme {
+        Scheme::Explicit => String::new(),
+        Scheme::Implicit(_) => format!(
+            ", tolerance {:e} relative + {:e}, at most {} iterations, {} retries with half the window",
+            c.relative_tolerance, c.absolute_tolerance, c.max_iterations, c.non_convergence_retries
+        ),
+    };
+    format!(
+        "{scheme}{}{implicit}, structure tolerance {:.4e} m",
+        if c.added_mass { " + added mass" } else { "" },
+        c.structure_tolerance * length_m
+    )
 }
 
 /// One line on a structure, SI.
@@ -118,5 +157,38 @@ fn describe_structure(kind: &StructureKind) -> String {
             fe.thickness_elements,
             fe.wetted_faces
         ),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn case(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../cases/{name}.toml"))
+    }
+
+    #[test]
+    fn a_coupled_case_is_described_with_its_structure_and_coupling() {
+        let text = check(&case("sphere-1.5-flexible")).unwrap();
+        assert!(
+            text.contains(
+                "motion moved by a structure (FE hollow sphere, outer radius 1.774289e0 m"
+            ) && text.contains("65 of its 65 nodes wetted"),
+            "{text}"
+        );
+        let coupling = text
+            .lines()
+            .find(|l| l.starts_with("coupling: "))
+            .unwrap_or_else(|| panic!("no coupling line: {text}"));
+        assert!(
+            coupling.contains("implicit, IQN-ILS")
+                && coupling.contains("+ added mass")
+                && coupling.contains("at most 50 iterations, 2 retries"),
+            "{coupling}"
+        );
+        // a fixed body needs no coupling: none is described
+        let fixed = check(&case("sphere-1.5-fixed")).unwrap();
+        assert!(!fixed.contains("coupling:"), "{fixed}");
     }
 }
