@@ -634,12 +634,76 @@ fn coupled_markdown(
             out += "Recommended resolution: none: the finest level lacks a peak pressure or the period (the run ended before the collapse).\n";
         }
     }
+    // the same rule for each quantity alone: a user who needs only the period (or one probe's
+    // peak) can read off a cheaper level
+    let alone: Vec<String> = key
+        .iter()
+        .map(|&k| {
+            let errors: Vec<Option<f64>> = rows
+                .iter()
+                .map(|r| match (r.values[k], reference[k]) {
+                    (Some(v), Some(rf)) if rf != 0.0 => Some(((v - rf) / rf).abs()),
+                    _ => None,
+                })
+                .collect();
+            let level = match recommended_level(&errors) {
+                Some(i) if i + 1 < n => format!("level {i} ({:.1} s)", rows[i].wall_s),
+                Some(_) => "none coarser than the finest".to_string(),
+                None => "none (missing at the finest level)".to_string(),
+            };
+            format!("{}: {level}", label(&names[k]))
+        })
+        .collect();
+    let _ = writeln!(
+        out,
+        "\nEach quantity alone, by the same rule: {}.",
+        alone.join("; ")
+    );
     out
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_markdown_names_a_level_for_each_quantity_alone() {
+        // the period converges from level 0, the peak pressure scatters by 2-3 %
+        let level = |wall_s: f64, period: f64, peak: f64| CoupledLevel {
+            bubble_segments: 16,
+            body_segments: vec![Some(40)],
+            tolerance: 1e-7,
+            relative_tolerance: 1e-6,
+            structure_tolerance_m: 1e-6,
+            wall_s,
+            steps: 100,
+            windows: Some(100),
+            mean_iterations: Some(3.0),
+            values: vec![Some(period), Some(peak)],
+        };
+        let rows = [
+            level(1.0, 1.0001, 2.06),
+            level(4.0, 1.0002, 1.98),
+            level(16.0, 1.0, 2.03),
+        ];
+        let names = [
+            "time_of_min_volume_s".to_string(),
+            "peak_pressure_pa:top".to_string(),
+        ];
+        let md = coupled_markdown(
+            "demo",
+            &names,
+            &[0, 1],
+            &["plate".to_string()],
+            &rows,
+            &[Some(1.0), Some(2.03)],
+            Some(2),
+        );
+        assert!(
+            md.contains("Each quantity alone, by the same rule: period (s): level 0 (1.0 s); peak top (Pa): none coarser than the finest."),
+            "{md}"
+        );
+    }
 
     #[test]
     fn the_recommended_level_has_every_finer_level_within_the_threshold() {
