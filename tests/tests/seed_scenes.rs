@@ -63,8 +63,15 @@ fn runs_undamped_through_the_first_cycle(case: &str) -> f64 {
 
 /// The three structures of one scene: (fixed, moving, flexible) end-of-cycle times, s.
 fn three_structures(scene: &str) -> [f64; 3] {
-    ["fixed", "moving", "flexible"]
-        .map(|structure| runs_undamped_through_the_first_cycle(&format!("{scene}-{structure}")))
+    let [fixed, moving, flexible] = ["fixed", "moving", "flexible"]
+        .map(|structure| runs_undamped_through_the_first_cycle(&format!("{scene}-{structure}")));
+    println!(
+        "{scene}: end of the first cycle: fixed {:.3} ms, moving {:+.3} %, flexible {:+.3} %",
+        fixed * 1e3,
+        100.0 * (moving / fixed - 1.0),
+        100.0 * (flexible / fixed - 1.0)
+    );
+    [fixed, moving, flexible]
 }
 
 /// Figure 8 (0.75 R_max): "Little difference was observed between the fixed and the rigidly
@@ -81,12 +88,6 @@ fn three_structures(scene: &str) -> [f64; 3] {
 #[test]
 fn sphere_at_0_75_r_max_fixed_moving_flexible() {
     let [fixed, moving, flexible] = three_structures("sphere-0.75");
-    println!(
-        "touchdown: fixed {:.3} ms, moving {:+.3} %, flexible {:+.3} %",
-        fixed * 1e3,
-        100.0 * (moving / fixed - 1.0),
-        100.0 * (flexible / fixed - 1.0)
-    );
     assert!((moving / fixed - 1.0).abs() < 5e-3);
     assert!(flexible < fixed && flexible < moving);
 }
@@ -97,11 +98,5 @@ fn sphere_at_0_75_r_max_fixed_moving_flexible() {
 #[test]
 fn tnt_sphere_fixed_moving_flexible() {
     let [fixed, moving, flexible] = three_structures("tnt-sphere");
-    println!(
-        "touchdown: fixed {:.3} ms, moving {:+.3} %, flexible {:+.3} %",
-        fixed * 1e3,
-        100.0 * (moving / fixed - 1.0),
-        100.0 * (flexible / fixed - 1.0)
-    );
     assert!(moving < fixed && flexible < moving);
 }
