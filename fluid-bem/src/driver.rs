@@ -322,8 +322,7 @@ fn drive_with(
         }
         if let Some(ev) = ev {
             if let Event::JetImpact { time, .. } = &ev {
-                let time = *time;
-                tracker.close_at_jet_impact(time);
+                tracker.close_at_jet_impact(*time);
             }
             tracker.stop = Some(Stop::Event(ev.clone()));
             return (Ok(Stop::Event(ev)), tracker);
