@@ -12,7 +12,7 @@
 //!   displacement in the collapse is largest at touchdown. The paper then finds the plate
 //!   pushed away again during the collapse, its largest displacement at touchdown away from
 //!   the bubble; this plate (97 lbm/ft^2 over R_max / 32: about ten times steel's density,
-//!   its wet period about 4.4 bubble periods) is drawn toward the collapsing bubble up to
+//!   its wet period about five bubble periods) is drawn toward the collapsing bubble up to
 //!   touchdown instead, because its displacement follows the time integral of the impulse of
 //!   the liquid's pressure, not the pressure itself (cases/README.md, the issue note). The
 //!   test states what the model gives, so that a change in it is seen.
