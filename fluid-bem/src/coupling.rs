@@ -738,6 +738,10 @@ pub fn coupled_step(
                     let ratio = gap / opts.structure_tolerance;
                     factor = factor.min((0.9 * ratio.max(1e-10).powf(-1.0 / 3.0)).clamp(0.2, 5.0));
                 }
+                if non_convergence_retries > 0 {
+                    // the proposed step was too long for the coupling: do not go straight back
+                    factor = factor.min(1.0);
+                }
                 sim.limit_next_dt(dt * factor);
                 for (bi, (b, out)) in bodies.iter_mut().zip(outputs).enumerate() {
                     b.link
