@@ -11,33 +11,18 @@ use std::f64::consts::PI;
 /// mean (quadratic convergence; about 5 iterations at moderate m, 7-8 as m1 -> 1e-12).
 #[inline]
 pub fn complete_k_e_from_m1(m1: f64) -> (f64, f64) {
-    debug_assert!((0.0..=1.0).contains(&m1), "m1 = {m1} outside [0, 1]");
-    let mut a = 1.0_f64;
-    let mut b = m1.sqrt();
-    // E = K (1 - sum_{n>=0} 2^(n-1) c_n^2), c_0^2 = m.
-    let mut sum = 0.5 * (1.0 - m1);
-    let mut pow2 = 0.5_f64;
-    for _ in 0..40 {
-        let c = 0.5 * (a - b);
-        pow2 *= 2.0;
-        sum += pow2 * c * c;
-        let a_next = 0.5 * (a + b);
-        b = (a * b).sqrt();
-        a = a_next;
-        if c.abs() <= 1e-16 * a {
-            break;
-        }
-    }
-    let k = PI / (2.0 * a);
-    (k, k * (1.0 - sum))
+    let (k, e, _) = complete_k_e_diff_from_m1(m1);
+    (k, e)
 }
 
 /// K(m), E(m) and K(m) - E(m) from `m1 = 1 - m`; the difference is formed from the AGM sum
 /// itself, so it keeps full relative precision as m -> 0 (where K - E ~ pi m / 4).
 #[inline]
 pub fn complete_k_e_diff_from_m1(m1: f64) -> (f64, f64, f64) {
+    debug_assert!((0.0..=1.0).contains(&m1), "m1 = {m1} outside [0, 1]");
     let mut a = 1.0_f64;
     let mut b = m1.sqrt();
+    // E = K (1 - sum_{n>=0} 2^(n-1) c_n^2), c_0^2 = m.
     let mut sum = 0.5 * (1.0 - m1);
     let mut pow2 = 0.5_f64;
     for _ in 0..40 {
