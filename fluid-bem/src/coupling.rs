@@ -533,6 +533,8 @@ pub struct CouplingStats {
     pub windows: u64,
     pub iterations: u64,
     pub max_iterations: u32,
+    /// Windows tried again with half the step because the coupling did not converge.
+    pub non_convergence_retries: u64,
 }
 
 impl CouplingStats {
@@ -904,6 +906,7 @@ pub fn coupled_step(
                         iteration + 1
                     );
                     non_convergence_retries += 1;
+                    stats.non_convergence_retries += 1;
                     last_problem = format!(
                         "the coupling did not converge in {} iterations (residual {worst:.3e})",
                         iteration + 1

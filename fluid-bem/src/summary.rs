@@ -81,6 +81,10 @@ pub struct RunOut {
     pub coupling_iterations: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_coupling_iterations: Option<u32>,
+    /// Coupled runs: windows tried again with half the step because their coupling did not
+    /// converge (`[coupling] non_convergence_retries`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coupling_retries: Option<u64>,
     /// Wall time the fluid waited for its structures (their solves and the exchange), s.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub structure_round_trip_s: Option<f64>,
@@ -203,6 +207,7 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
             coupling_windows: None,
             coupling_iterations: None,
             max_coupling_iterations: None,
+            coupling_retries: None,
             structure_round_trip_s: None,
             fluid_s: None,
             structure_s: None,

@@ -428,6 +428,7 @@ fn a_window_that_does_not_converge_is_retried_with_half_the_step() {
             assert!(outcome.is_ok(), "{outcome:?}");
             approx::assert_relative_eq!(sim.time(), 0.25 * dt0, max_relative = 1e-12);
             assert_eq!(sim.rejected_steps, 2);
+            assert_eq!(stats.non_convergence_retries, 2);
             // the next window starts no longer than the one that converged
             assert!(sim.proposed_dt() <= 0.25 * dt0 * (1.0 + 1e-12));
         }

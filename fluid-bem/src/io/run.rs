@@ -152,6 +152,7 @@ pub fn run_coupled_to_dir(
         summary.run.coupling_windows = Some(stats.windows);
         summary.run.coupling_iterations = Some(stats.mean_iterations());
         summary.run.max_coupling_iterations = Some(stats.max_iterations);
+        summary.run.coupling_retries = Some(stats.non_convergence_retries);
         summary.run.structure_round_trip_s = Some(round_trip_s);
         summary.run.fluid_s = Some(facts.wall_s - round_trip_s);
         summary.run.structure_s = solve_s;
