@@ -256,6 +256,9 @@ pub struct NumericsInput {
     pub near_ratio: f64,
     pub redistribute_ratio: f64,
     pub curvature_refinement: f64,
+    /// Cap on the curvature-refined node density, relative to equal arc length (none: no cap).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_node_density: Option<f64>,
     pub smoothing_interval: usize,
     pub jet_gap: f64,
     pub max_steps: usize,
@@ -274,6 +277,7 @@ impl Default for NumericsInput {
             near_ratio: n.quadrature.near_ratio,
             redistribute_ratio: n.redistribute_ratio,
             curvature_refinement: n.curvature_refinement,
+            max_node_density: None,
             smoothing_interval: n.smoothing_interval,
             jet_gap: n.jet_gap,
             max_steps: n.max_steps,
@@ -729,6 +733,16 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
             "numerics.curvature_refinement",
             n_in.curvature_refinement,
         )?,
+        max_node_density: match n_in.max_node_density {
+            None => f64::INFINITY,
+            Some(v) if v >= 1.0 => v,
+            Some(_) => {
+                return Err(invalid(
+                    "numerics.max_node_density",
+                    "must be at least 1 (the density of equal arc length)",
+                ))
+            }
+        },
         smoothing_interval: n_in.smoothing_interval,
         jet_gap: n_in.jet_gap,
         max_steps: n_in.max_steps,
@@ -1625,6 +1639,17 @@ end_s = 0.02
         let bad = MINIMAL.replace("initial_radius_m = 0.1485", "initial_radius_m = -0.1");
         let e = resolve_str(&bad).unwrap_err().to_string();
         assert!(e.starts_with("bubble.initial_radius_m"), "{e}");
+        let capped = |v: &str| format!("{MINIMAL}\n[numerics]\nmax_node_density = {v}\n");
+        let e = resolve_str(&capped("0.5")).unwrap_err().to_string();
+        assert!(e.starts_with("numerics.max_node_density"), "{e}");
+        let r = resolve_str(&capped("6.0")).unwrap();
+        assert_eq!(r.scene.numerics.max_node_density, 6.0);
+        assert!(resolve_str(MINIMAL)
+            .unwrap()
+            .scene
+            .numerics
+            .max_node_density
+            .is_infinite());
         let wall = format!("{MINIMAL}\n[wall]\nkind = \"rigid-plane\"\n");
         let e = resolve_str(&wall).unwrap_err().to_string();
         assert!(e.contains("overlaps the wall"), "{e}");

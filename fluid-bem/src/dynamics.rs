@@ -857,11 +857,12 @@ impl Simulation {
 
     /// Node density wanted along the bubble meridian at (segment k, t): uniform in arc
     /// length, raised where the meridional curvature exceeds that of the equivalent sphere
-    /// (jet tips, necks): w = sqrt(1 + (c kappa L / pi)^2) with L the meridian length.
+    /// (jet tips, necks): w = sqrt(1 + (c kappa L / pi)^2) with L the meridian length, at most
+    /// `numerics.max_node_density`.
     fn node_density(&self, piece: &Piece, k: usize, t: f64, length: f64) -> f64 {
-        let c = self.model.scene.numerics.curvature_refinement;
-        let q = c * piece.curvature_at(k, t) * length / PI;
-        (1.0 + q * q).sqrt()
+        let num = &self.model.scene.numerics;
+        let q = num.curvature_refinement * piece.curvature_at(k, t) * length / PI;
+        (1.0 + q * q).sqrt().min(num.max_node_density)
     }
 
     fn maybe_redistribute(&mut self) -> Result<(), SimError> {

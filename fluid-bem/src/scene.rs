@@ -328,6 +328,10 @@ pub struct Numerics {
     pub redistribute_ratio: f64,
     /// Strength c of the curvature refinement of the node distribution (0: equal arc length).
     pub curvature_refinement: f64,
+    /// Largest node density the curvature refinement may ask for, relative to equal arc
+    /// length (infinity: no cap). A cap keeps a thin, fast jet's tip from crowding nodes
+    /// until the tip goes unstable.
+    pub max_node_density: f64,
     /// Apply 5-point smoothing (Longuet-Higgins & Cokelet) every this many steps (0: never).
     pub smoothing_interval: usize,
     /// Jet impact is declared when the axial gap between the poles falls below this.
@@ -345,6 +349,7 @@ impl Default for Numerics {
             dt_initial: 1e-6,
             redistribute_ratio: 2.0,
             curvature_refinement: 0.5,
+            max_node_density: f64::INFINITY,
             smoothing_interval: 0,
             jet_gap: 0.02,
             max_steps: 200_000,

@@ -18,7 +18,12 @@ const ENERGY_BOUND: f64 = 5e-3;
 /// Runs `case` and checks it; returns the time its first cycle ended (touchdown, or the first
 /// volume minimum), s.
 fn runs_undamped_through_the_first_cycle(case: &str) -> f64 {
-    let resolved = resolve_str(&case_text(&format!("{case}.toml"))).unwrap();
+    runs_undamped_from_text(case, &case_text(&format!("{case}.toml")))
+}
+
+/// [`runs_undamped_through_the_first_cycle`] for the case text `text`, named `case`.
+fn runs_undamped_from_text(case: &str, text: &str) -> f64 {
+    let resolved = resolve_str(text).unwrap();
     for b in &resolved.case.bodies {
         if let Some(st) = &b.structure {
             assert_eq!(st.rayleigh_alpha_per_s.unwrap_or(0.0), 0.0, "{case}");
@@ -99,4 +104,22 @@ fn sphere_at_0_75_r_max_fixed_moving_flexible() {
 fn tnt_sphere_fixed_moving_flexible() {
     let [fixed, moving, flexible] = three_structures("tnt-sphere");
     assert!(moving < fixed && flexible < moving);
+}
+
+/// `numerics.max_node_density`: at 34 bubble segments the flexible sphere's jet tip goes
+/// unstable 0.4 ms before touchdown (the fluid stops with a non-positive volume after the
+/// coupling halves its windows to nothing); with the node density capped at 6 the run reaches
+/// touchdown with its energy kept (drift 2.8e-3 on this machine).
+#[test]
+fn sphere_at_0_75_r_max_flexible_with_34_segments_and_a_node_density_cap() {
+    let text = case_text("sphere-0.75-flexible.toml");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("bubble_segments = 30"))
+        .expect("the case's bubble_segments line");
+    let text = text.replace(line, "bubble_segments = 34\nmax_node_density = 6.0");
+    let resolved = resolve_str(&text).unwrap();
+    assert_eq!(resolved.scene.bubble.segments, 34);
+    assert_eq!(resolved.scene.numerics.max_node_density, 6.0);
+    runs_undamped_from_text("sphere-0.75-flexible-34-capped", &text);
 }

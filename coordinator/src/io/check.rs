@@ -83,10 +83,15 @@ pub fn check(path: &Path) -> Result<String, CommandError> {
         };
     }
     let n = &sc.numerics;
+    let cap = if n.max_node_density.is_finite() {
+        format!(" (node density at most {})", n.max_node_density)
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         o,
-        "numerics: tolerance {:e}, dphi_max {}, dt_max {} T, quadrature {}+{} points, redistribute above ratio {}, jet gap {} R_max",
-        n.tolerance, n.dphi_max, n.dt_max, n.quadrature.regular_points, n.quadrature.singular_points, n.redistribute_ratio, n.jet_gap
+        "numerics: tolerance {:e}, dphi_max {}, dt_max {} T, quadrature {}+{} points, redistribute above ratio {}, curvature refinement {}{cap}, jet gap {} R_max",
+        n.tolerance, n.dphi_max, n.dt_max, n.quadrature.regular_points, n.quadrature.singular_points, n.redistribute_ratio, n.curvature_refinement, n.jet_gap
     );
     if !r.structures.is_empty() {
         let _ = writeln!(
