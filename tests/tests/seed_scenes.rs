@@ -109,7 +109,9 @@ fn tnt_sphere_fixed_moving_flexible() {
 /// `numerics.max_node_density`: at 34 bubble segments the flexible sphere's jet tip goes
 /// unstable 0.4 ms before touchdown (the fluid stops with a non-positive volume after the
 /// coupling halves its windows to nothing); with the node density capped at 6 the run reaches
-/// touchdown with its energy kept (drift 2.8e-3 on this machine).
+/// touchdown with its energy kept (drift 2.8e-3 on this machine). (Its jet is faster than at
+/// 30 segments, 1295 against 933 m/s, and faster still when refined further: cases/README.md,
+/// "The spheres against the seed paper".)
 #[test]
 fn sphere_at_0_75_r_max_flexible_with_34_segments_and_a_node_density_cap() {
     let text = case_text("sphere-0.75-flexible.toml");
