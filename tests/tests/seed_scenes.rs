@@ -125,3 +125,41 @@ fn sphere_at_0_75_r_max_flexible_with_34_segments_and_a_node_density_cap() {
     assert_eq!(resolved.scene.numerics.max_node_density, 6.0);
     runs_undamped_from_text("sphere-0.75-flexible-34-capped", &text);
 }
+
+/// The fixed sphere's re-entrant jet at 0.75 R_max is resolved by the case's 30 bubble
+/// segments: at 40 its speed at touchdown and the touchdown time agree within 1 % and 0.1 %
+/// (536 and 536 m/s, 35.511 and 35.510 ms here). The flexible sphere's does not converge
+/// (cases/README.md, "The spheres against the seed paper").
+#[test]
+fn fixed_sphere_jet_at_0_75_r_max_is_resolved() {
+    let text = case_text("sphere-0.75-fixed.toml");
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("bubble_segments = 30"))
+        .expect("the case's bubble_segments line");
+    let jet = |text: &str, label: &str| {
+        let report = run_in_process(resolve_str(text).unwrap(), label, &mut NoObserver);
+        assert!(
+            matches!(report.outcome, Ok(Stop::Event(Event::JetImpact { .. }))),
+            "{label}: {:?}",
+            report.outcome
+        );
+        let b = &report.summary.bubble;
+        (
+            b.jet_impact_time_s.expect("touchdown"),
+            b.jet_velocity_m_s.expect("jet speed"),
+        )
+    };
+    let (t30, v30) = jet(&text, "sphere-0.75-fixed");
+    let (t40, v40) = jet(
+        &text.replace(line, "bubble_segments = 40"),
+        "sphere-0.75-fixed-40",
+    );
+    println!(
+        "fixed sphere, 30 / 40 segments: touchdown {:.3} / {:.3} ms, jet {v30:.1} / {v40:.1} m/s",
+        t30 * 1e3,
+        t40 * 1e3
+    );
+    approx::assert_relative_eq!(v40, v30, max_relative = 0.01);
+    approx::assert_relative_eq!(t40, t30, max_relative = 1e-3);
+}
