@@ -4,8 +4,11 @@
 //! Every test works in its own temporary directory (process id + test name), which is also the
 //! binary's current directory, so a stray `results/` would land there and be detected.
 
+mod common;
+
+use common::bubblefsi_in;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 /// The sample case shipped with the repository.
 const SAMPLE: &str = concat!(
@@ -44,17 +47,6 @@ impl Drop for TempDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
     }
-}
-
-/// Runs the binary in `cwd` with the given arguments.
-fn bubblefsi(cwd: &Path, args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-        .args(args)
-        .current_dir(cwd)
-        .env_remove("BUBBLEFSI_LOG")
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("the binary starts")
 }
 
 fn text(bytes: &[u8]) -> String {
@@ -112,7 +104,7 @@ fn reject(tmp: &TempDir, case: &Path) -> Vec<String> {
         ),
     ];
     for (what, args) in runs {
-        let out = bubblefsi(tmp.path(), &args);
+        let out = bubblefsi_in(tmp.path(), &args);
         messages.push(assert_bad_input(what, &out));
         assert!(
             out.stdout.is_empty(),
@@ -276,7 +268,7 @@ fn missing_case_file_names_the_path() {
     }
     // a relative path is named as given
     let rel: &std::ffi::OsStr = "nowhere/missing.toml".as_ref();
-    let out = bubblefsi(tmp.path(), &["check".as_ref(), rel]);
+    let out = bubblefsi_in(tmp.path(), &["check".as_ref(), rel]);
     let msg = assert_bad_input("check (relative)", &out);
     assert!(msg.contains("nowhere/missing.toml"), "{msg}");
 }
@@ -301,7 +293,7 @@ fn bad_input_run_creates_no_output() {
             None => tmp.path().join("no-such-case.toml"),
         };
         let out_dir = tmp.path().join(format!("out-{name}"));
-        let out = bubblefsi(
+        let out = bubblefsi_in(
             tmp.path(),
             &[
                 "run".as_ref(),
@@ -330,7 +322,7 @@ fn bad_input_run_creates_no_output() {
 #[test]
 fn check_prints_the_scales() {
     let tmp = TempDir::new("check_valid");
-    let out = bubblefsi(tmp.path(), &["check".as_ref(), SAMPLE.as_ref()]);
+    let out = bubblefsi_in(tmp.path(), &["check", SAMPLE]);
     let stdout = text(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "stderr:\n{}", text(&out.stderr));
     assert!(
@@ -361,7 +353,7 @@ fn run_writes_the_run_directory() {
     let tmp = TempDir::new("run_valid");
     let case = tmp.write("short.toml", &short_case());
     let dir = tmp.path().join("out");
-    let out = bubblefsi(
+    let out = bubblefsi_in(
         tmp.path(),
         &[
             "run".as_ref(),

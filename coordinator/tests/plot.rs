@@ -4,8 +4,10 @@
 //! The runs are short, coarse copies of `cases/sphere-1.5-fixed.toml` (a fixed body: no
 //! structure process), through the first collapse so that every table column has a value.
 
+mod common;
+
+use common::{bubblefsi_in, Table};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 const CASE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -29,14 +31,6 @@ impl Drop for TempDir {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
     }
-}
-
-fn bubblefsi(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("bubblefsi runs")
 }
 
 fn text(b: &[u8]) -> String {
@@ -97,7 +91,8 @@ fn run_plot_and_compare_two_runs() {
         let case = tmp.0.join(format!("{name}.toml"));
         std::fs::write(&case, coarse_case(name, z, end)).unwrap();
         let dir = tmp.0.join(name);
-        let out = bubblefsi(
+        let out = bubblefsi_in(
+            &tmp.0,
             &[
                 "run",
                 case.to_str().unwrap(),
@@ -105,7 +100,6 @@ fn run_plot_and_compare_two_runs() {
                 "--out",
                 dir.to_str().unwrap(),
             ],
-            &tmp.0,
         );
         assert!(out.status.success(), "{}", text(&out.stderr));
         // the end of the run wrote the figures (today's SVG names and their PNGs)
@@ -121,9 +115,9 @@ fn run_plot_and_compare_two_runs() {
 
     // one run: its figures again, nothing else
     std::fs::remove_file(dirs[0].join("contours.png")).unwrap();
-    let out = bubblefsi(
-        &["plot", dirs[0].to_str().unwrap(), "--exaggeration", "25"],
+    let out = bubblefsi_in(
         &tmp.0,
+        &["plot", dirs[0].to_str().unwrap(), "--exaggeration", "25"],
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_png(&dirs[0].join("contours.png"));
@@ -131,9 +125,9 @@ fn run_plot_and_compare_two_runs() {
     assert!(!tmp.0.join("results").exists(), "one run: no comparison");
 
     // two runs: comparison in the default directory results/compare (relative to the cwd)
-    let out = bubblefsi(
-        &["plot", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap()],
+    let out = bubblefsi_in(
         &tmp.0,
+        &["plot", dirs[0].to_str().unwrap(), dirs[1].to_str().unwrap()],
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
     let cmp = tmp.0.join("results/compare");
@@ -141,10 +135,14 @@ fn run_plot_and_compare_two_runs() {
         assert_svg(&cmp.join(format!("{stem}.svg")));
         assert_png(&cmp.join(format!("{stem}.png")));
     }
-    let csv = std::fs::read_to_string(cmp.join("comparison.csv")).unwrap();
-    let lines: Vec<&str> = csv.lines().collect();
-    assert_eq!(lines.len(), 3, "a header and one line per run:\n{csv}");
-    let header: Vec<&str> = lines[0].split(',').collect();
+    let table = Table::read(&cmp.join("comparison.csv"));
+    let header = &table.header;
+    assert_eq!(
+        table.rows.len(),
+        2,
+        "a header and one line per run: {:?}",
+        table.rows
+    );
     for col in [
         "run",
         "case",
@@ -157,28 +155,25 @@ fn run_plot_and_compare_two_runs() {
         "rel_period",
         "rel_r_max",
     ] {
-        assert!(header.contains(&col), "{col} not in {header:?}");
+        assert!(header.iter().any(|h| h == col), "{col} not in {header:?}");
     }
-    for (line, case) in lines[1..].iter().zip(["near", "far"]) {
-        let row: Vec<&str> = line.split(',').collect();
-        assert_eq!(row.len(), header.len(), "{line}");
+    for (i, case) in ["near", "far"].into_iter().enumerate() {
+        let row = &table.rows[i];
+        assert_eq!(row.len(), header.len(), "{row:?}");
         assert_eq!(row[1], case);
-        for (h, v) in header.iter().zip(&row).skip(3) {
-            let x: f64 = v
-                .parse()
-                .unwrap_or_else(|_| panic!("{h} = {v:?} in {line}"));
-            assert!(x.is_finite(), "{h} = {v}");
+        for h in &header[3..] {
+            table.num(i, h); // a finite number
         }
     }
-    let get = |row: usize, col: &str| -> f64 {
-        let i = header.iter().position(|h| *h == col).unwrap();
-        lines[row].split(',').nth(i).unwrap().parse().unwrap()
-    };
-    assert_eq!(get(1, "rel_period"), 0.0, "the first run is the reference");
-    assert!(get(1, "peak_sphere-top_pa") > 1e6);
-    assert!((get(1, "r_max_m") - 0.4436).abs() < 0.01);
+    assert_eq!(
+        table.num(0, "rel_period"),
+        0.0,
+        "the first run is the reference"
+    );
+    assert!(table.num(0, "peak_sphere-top_pa") > 1e6);
+    assert!((table.num(0, "r_max_m") - 0.4436).abs() < 0.01);
     assert!(
-        get(2, "rel_peak_sphere-top") < 0.0,
+        table.num(1, "rel_peak_sphere-top") < 0.0,
         "farther away, a lower peak"
     );
     let md = std::fs::read_to_string(cmp.join("comparison.md")).unwrap();
@@ -189,7 +184,8 @@ fn run_plot_and_compare_two_runs() {
 
     // --out
     let other = tmp.0.join("elsewhere");
-    let out = bubblefsi(
+    let out = bubblefsi_in(
+        &tmp.0,
         &[
             "plot",
             dirs[0].to_str().unwrap(),
@@ -197,7 +193,6 @@ fn run_plot_and_compare_two_runs() {
             "--out",
             other.to_str().unwrap(),
         ],
-        &tmp.0,
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert!(other.join("comparison.csv").is_file());
@@ -211,9 +206,9 @@ fn run_plot_and_compare_two_runs() {
     let contours = std::fs::read_to_string(dirs[0].join("contours.csv")).unwrap();
     let part: String = contours.lines().take(300).collect::<Vec<_>>().join("\n");
     std::fs::write(partial.join("contours.csv"), part).unwrap();
-    let out = bubblefsi(
-        &["plot", partial.to_str().unwrap(), dirs[0].to_str().unwrap()],
+    let out = bubblefsi_in(
         &tmp.0,
+        &["plot", partial.to_str().unwrap(), dirs[0].to_str().unwrap()],
     );
     assert!(out.status.success(), "{}", text(&out.stderr));
     assert_png(&partial.join("contours.png"));
@@ -223,7 +218,7 @@ fn run_plot_and_compare_two_runs() {
 #[test]
 fn missing_run_directory_is_exit_2_naming_it() {
     let tmp = TempDir::new("missing");
-    let out = bubblefsi(&["plot", "no-such-run"], &tmp.0);
+    let out = bubblefsi_in(&tmp.0, &["plot", "no-such-run"]);
     assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
     let err = text(&out.stderr);
     assert!(err.contains("no-such-run"), "{err}");
@@ -232,7 +227,7 @@ fn missing_run_directory_is_exit_2_naming_it() {
     // a directory without history.csv
     let empty = tmp.0.join("empty-run");
     std::fs::create_dir_all(&empty).unwrap();
-    let out = bubblefsi(&["plot", empty.to_str().unwrap()], &tmp.0);
+    let out = bubblefsi_in(&tmp.0, &["plot", empty.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(2));
     let err = text(&out.stderr);
     assert!(
@@ -241,7 +236,7 @@ fn missing_run_directory_is_exit_2_naming_it() {
     );
     assert_eq!(err.lines().count(), 1, "{err}");
 
-    let out = bubblefsi(&["plot"], &tmp.0);
+    let out = bubblefsi_in(&tmp.0, &["plot"]);
     assert_eq!(
         out.status.code(),
         Some(2),

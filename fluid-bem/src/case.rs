@@ -1250,16 +1250,21 @@ fn fe_common(st: &StructureInput, key: &dyn Fn(&str) -> String) -> Result<FeComm
     })
 }
 
-/// Exactly one of two alternative positive keys: `Ok(a)` for the first, `Err(b)` for the
-/// second (`b.2` says what the second one is).
+/// Which of two alternative keys was given, with its value.
+enum OneOf {
+    First(f64),
+    Second(f64),
+}
+
+/// Exactly one of two alternative positive keys (`b.2` says what the second one is).
 fn one_positive_of(
     key: &dyn Fn(&str) -> String,
     a: (&str, Option<f64>),
     b: (&str, Option<f64>, &str),
-) -> Result<Result<f64, f64>, CaseError> {
+) -> Result<OneOf, CaseError> {
     match (a.1, b.1) {
-        (Some(x), None) => Ok(Ok(positive(&key(a.0), x)?)),
-        (None, Some(y)) => Ok(Err(positive(&key(b.0), y)?)),
+        (Some(x), None) => Ok(OneOf::First(positive(&key(a.0), x)?)),
+        (None, Some(y)) => Ok(OneOf::Second(positive(&key(b.0), y)?)),
         (Some(_), Some(_)) => Err(invalid(
             &key(b.0),
             format!("give either {} or {} ({}), not both", a.0, b.0, b.2),
@@ -1316,8 +1321,8 @@ fn fe_sphere(
         ("density_kg_m3", st.density_kg_m3),
         ("mass_kg", st.mass_kg, "the shell's total mass"),
     )? {
-        Ok(d) => ShellMass::DensityKgM3(d),
-        Err(m) => ShellMass::TotalKg(m),
+        OneOf::First(d) => ShellMass::DensityKgM3(d),
+        OneOf::Second(m) => ShellMass::TotalKg(m),
     };
     let internal_pressure_pa = match st.internal_pressure_pa {
         Some(p) => non_negative(&key("internal_pressure_pa"), p)?,
@@ -1457,8 +1462,8 @@ fn fe_plate(
             "the plate's mass per unit area",
         ),
     )? {
-        Ok(d) => d,
-        Err(m) => m / thickness_m,
+        OneOf::First(d) => d,
+        OneOf::Second(m) => m / thickness_m,
     };
     let dry_z = match wetted_faces {
         WettedFaces::Both => {

@@ -66,6 +66,16 @@ fn runs_undamped_from_text(case: &str, text: &str) -> f64 {
     }
 }
 
+/// The case `case` with its `bubble_segments = 30` line replaced by `lines`.
+fn with_numerics(case: &str, lines: &str) -> String {
+    let text = case_text(&format!("{case}.toml"));
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("bubble_segments = 30"))
+        .unwrap_or_else(|| panic!("{case}: no bubble_segments = 30 line"));
+    text.replace(line, lines)
+}
+
 /// The three structures of one scene: (fixed, moving, flexible) end-of-cycle times, s.
 fn three_structures(scene: &str) -> [f64; 3] {
     let [fixed, moving, flexible] = ["fixed", "moving", "flexible"]
@@ -107,19 +117,17 @@ fn tnt_sphere_fixed_moving_flexible() {
 }
 
 /// `numerics.max_node_density`: at 34 bubble segments the flexible sphere's jet tip goes
-/// unstable 0.4 ms before touchdown (the fluid stops with a non-positive volume after the
+/// unstable 0.15 ms before touchdown (at 35.20 ms) (the fluid stops with a non-positive volume after the
 /// coupling halves its windows to nothing); with the node density capped at 6 the run reaches
 /// touchdown with its energy kept (drift 2.8e-3 on this machine). (Its jet is faster than at
 /// 30 segments, 1295 against 933 m/s, and faster still when refined further: cases/README.md,
 /// "The spheres against the seed paper".)
 #[test]
 fn sphere_at_0_75_r_max_flexible_with_34_segments_and_a_node_density_cap() {
-    let text = case_text("sphere-0.75-flexible.toml");
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("bubble_segments = 30"))
-        .expect("the case's bubble_segments line");
-    let text = text.replace(line, "bubble_segments = 34\nmax_node_density = 6.0");
+    let text = with_numerics(
+        "sphere-0.75-flexible",
+        "bubble_segments = 34\nmax_node_density = 6.0",
+    );
     let resolved = resolve_str(&text).unwrap();
     assert_eq!(resolved.scene.bubble.segments, 34);
     assert_eq!(resolved.scene.numerics.max_node_density, 6.0);
@@ -132,11 +140,6 @@ fn sphere_at_0_75_r_max_flexible_with_34_segments_and_a_node_density_cap() {
 /// (cases/README.md, "The spheres against the seed paper").
 #[test]
 fn fixed_sphere_jet_at_0_75_r_max_is_resolved() {
-    let text = case_text("sphere-0.75-fixed.toml");
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("bubble_segments = 30"))
-        .expect("the case's bubble_segments line");
     let jet = |text: &str, label: &str| {
         let report = run_in_process(resolve_str(text).unwrap(), label, &mut NoObserver);
         assert!(
@@ -150,9 +153,9 @@ fn fixed_sphere_jet_at_0_75_r_max_is_resolved() {
             b.jet_velocity_m_s.expect("jet speed"),
         )
     };
-    let (t30, v30) = jet(&text, "sphere-0.75-fixed");
+    let (t30, v30) = jet(&case_text("sphere-0.75-fixed.toml"), "sphere-0.75-fixed");
     let (t40, v40) = jet(
-        &text.replace(line, "bubble_segments = 40"),
+        &with_numerics("sphere-0.75-fixed", "bubble_segments = 40"),
         "sphere-0.75-fixed-40",
     );
     println!(

@@ -167,10 +167,6 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
     } else {
         "finest-level"
     };
-    let rel = |v: Option<f64>, r: Option<f64>| match (v, r) {
-        (Some(v), Some(r)) if r != 0.0 => Some(((v - r) / r).abs()),
-        _ => None,
-    };
     let mut csv = String::from("level,bubble_segments,tolerance,wall_s,steps,reference");
     for q in &names {
         let _ = write!(csv, ",{q},rel_error_{q},order_{q}");
@@ -196,10 +192,10 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
             row.segments, row.tolerance, row.wall_s, row.steps
         );
         for k in 0..names.len() {
-            let e = rel(row.values[k], reference[k]);
+            let e = rel_error(row.values[k], reference[k]);
             let order = if i > 0 {
                 let prev = &rows[i - 1];
-                match (rel(prev.values[k], reference[k]), e) {
+                match (rel_error(prev.values[k], reference[k]), e) {
                     (Some(a), Some(b)) if a > 0.0 && b > 0.0 => {
                         Some((a / b).ln() / (row.segments as f64 / prev.segments as f64).ln())
                     }
@@ -288,6 +284,14 @@ fn error_vs_time_figure(
 
 /// Error threshold of the recommended level (relative, both peak pressure and period).
 const RECOMMEND_BELOW: f64 = 0.01;
+
+/// |v - r| / |r| when both are known and r is not zero.
+fn rel_error(v: Option<f64>, r: Option<f64>) -> Option<f64> {
+    match (v, r) {
+        (Some(v), Some(r)) if r != 0.0 => Some(((v - r) / r).abs()),
+        _ => None,
+    }
+}
 
 /// The recommended level of a ladder, from each level's largest error (None: a quantity is
 /// missing): the coarsest level from which every finer one is within [`RECOMMEND_BELOW`] too
@@ -442,17 +446,13 @@ fn coupled_study(
     let key: Vec<usize> = std::iter::once(period_k)
         .chain(QUANTITIES.len()..names.len())
         .collect();
-    let rel = |v: Option<f64>, r: Option<f64>| match (v, r) {
-        (Some(v), Some(r)) if r != 0.0 => Some(((v - r) / r).abs()),
-        _ => None,
-    };
     let fmt = |x: Option<f64>| x.map(|v| format!("{v:e}")).unwrap_or_default();
     // the largest error over peak pressures and period, per level (None: a quantity is missing)
     let worst: Vec<Option<f64>> = rows
         .iter()
         .map(|row| {
             key.iter()
-                .map(|&k| rel(row.values[k], reference[k]))
+                .map(|&k| rel_error(row.values[k], reference[k]))
                 .try_fold(0.0f64, |m, e| e.map(|e| m.max(e)))
         })
         .collect();
@@ -482,10 +482,10 @@ fn coupled_study(
             row.bubble_segments, row.tolerance, row.wall_s, row.steps
         );
         for (k, (&value, &r)) in row.values.iter().zip(&reference).enumerate() {
-            let e = rel(value, r);
+            let e = rel_error(value, r);
             let order = i
                 .checked_sub(1)
-                .and_then(|p| match (rel(rows[p].values[k], r), e) {
+                .and_then(|p| match (rel_error(rows[p].values[k], r), e) {
                     (Some(a), Some(b)) if a > 0.0 && b > 0.0 => Some(
                         (a / b).ln()
                             / (row.bubble_segments as f64 / rows[p].bubble_segments as f64).ln(),
@@ -604,12 +604,9 @@ fn coupled_markdown(
         );
         for &k in key {
             let v = r.values[k].map(|v| format!("{v:.5e}")).unwrap_or_default();
-            let e = match (r.values[k], reference[k]) {
-                (Some(v), Some(rf)) if rf != 0.0 => {
-                    format!("{:.3} %", 100.0 * ((v - rf) / rf).abs())
-                }
-                _ => String::new(),
-            };
+            let e = rel_error(r.values[k], reference[k])
+                .map(|e| format!("{:.3} %", 100.0 * e))
+                .unwrap_or_default();
             let _ = write!(out, " {v} | {e} |");
         }
         out += "\n";
@@ -641,10 +638,7 @@ fn coupled_markdown(
         .map(|&k| {
             let errors: Vec<Option<f64>> = rows
                 .iter()
-                .map(|r| match (r.values[k], reference[k]) {
-                    (Some(v), Some(rf)) if rf != 0.0 => Some(((v - rf) / rf).abs()),
-                    _ => None,
-                })
+                .map(|r| rel_error(r.values[k], reference[k]))
                 .collect();
             let level = match recommended_level(&errors) {
                 Some(i) if i + 1 < n => format!("level {i} ({:.1} s)", rows[i].wall_s),

@@ -68,11 +68,22 @@ pub fn bubblefsi_ok(args: &[&str]) -> std::process::Output {
 
 /// Runs `bubblefsi ARGS` in the workspace root and returns its output, whatever its status.
 pub fn bubblefsi(args: &[&str]) -> std::process::Output {
+    bubblefsi_in(&root(), args)
+}
+
+/// Runs `bubblefsi ARGS` in `cwd` (without the caller's log and backtrace settings) and
+/// returns its output, whatever its status.
+pub fn bubblefsi_in<S: AsRef<std::ffi::OsStr>>(
+    cwd: &std::path::Path,
+    args: &[S],
+) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
         .args(args)
-        .current_dir(root())
+        .current_dir(cwd)
+        .env_remove("BUBBLEFSI_LOG")
+        .env_remove("RUST_BACKTRACE")
         .output()
-        .unwrap()
+        .expect("the binary starts")
 }
 
 /// A CSV file the commands write: its header and rows of text (a row has at most as many
