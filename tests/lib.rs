@@ -97,9 +97,12 @@ pub fn fitted_omega(t: &[f64], w: &[f64], guess: f64) -> f64 {
 
 /// Runs a resolved case as `bubblefsi run --structure in-process` does (every structure in
 /// this process, behind the protocol's in-process transport), into a temporary directory
-/// named by `tag` that is removed afterwards; `observer` sees every step.
+/// named by `tag` that is removed afterwards; `observer` sees every step. The directory is
+/// this call's own (a counter in its name), so tests running in parallel may share a tag.
 pub fn run_in_process(resolved: Resolved, tag: &str, observer: &mut dyn Observer) -> RunReport {
-    let dir = std::env::temp_dir().join(format!("bubblefsi-{tag}-{}", std::process::id()));
+    static RUNS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = RUNS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let dir = std::env::temp_dir().join(format!("bubblefsi-{tag}-{}-{n}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let links = open_links(
         &resolved.structures,
