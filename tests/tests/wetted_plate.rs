@@ -12,16 +12,16 @@
 //! 2. a run: the case run as `bubblefsi run --structure in-process` runs it, the plate ringing
 //!    in the water, its period from the plate's volume history, against the dry FE frequency.
 
-use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_process};
-use coordinator::io::structure::in_process_structure;
+use bubblefsi_tests::{
+    add_liquid_mass, case_text, fe_model, fitted_omega, period_from_crossings, run_in_process,
+    wetted_added_mass_operator,
+};
 use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
-use fluid_bem::coupling::restrict_operator;
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::scene::BodyGeometry;
 use std::f64::consts::PI;
-use struct_fe::config::Structure;
-use struct_fe::{natural_modes, Model};
+use struct_fe::natural_modes;
 
 const CASE: &str = "wetted-plate.toml";
 /// The added-virtual-mass factor of the first axisymmetric mode of a clamped plate in a rigid
@@ -35,14 +35,6 @@ fn plate(resolved: &Resolved) -> FePlate {
     }
 }
 
-/// The plate's FE model, built from the case's structure file as the runs build it.
-fn plate_model(resolved: &Resolved) -> Model {
-    match in_process_structure(&resolved.structures[0]).unwrap() {
-        Structure::Fe(server) => server.into_solver().into_model(),
-        Structure::Rigid(_) => panic!("{CASE}: not a finite-element structure"),
-    }
-}
-
 /// f_wet / f_dry of the formula.
 fn formula_ratio(resolved: &Resolved) -> f64 {
     let p = plate(resolved);
@@ -50,37 +42,11 @@ fn formula_ratio(resolved: &Resolved) -> f64 {
     1.0 / (1.0 + GAMMA * rho_f * p.flexible_radius_m / (p.density_kg_m3 * p.thickness_m)).sqrt()
 }
 
-/// The liquid's added-mass operator on the plate's wetted nodes, SI (Pa per m/s^2, wetted
-/// rows by 2 x wetted columns), from the BEM of the case's scene.
-fn wetted_operator(text: &str) -> Vec<f64> {
-    let resolved = resolve_str(text).unwrap();
-    let spec = resolved.structures[0].clone();
-    let scales = resolved.scales;
-    let sim = Simulation::new(resolved.scene).unwrap();
-    let full = sim.added_mass_operator(spec.body).unwrap();
-    let mut s = Vec::new();
-    restrict_operator(&full, spec.body_node_count, &spec.body_nodes, &mut s);
-    // nondimensional rho R_max: P_o T^2 / R_max
-    let scale = scales.pressure_pa * scales.time_s * scales.time_s / scales.length_m;
-    s.iter().map(|v| v * scale).collect()
-}
-
 /// First natural frequency of the plate (Hz) with the liquid's operator `s` (SI) in its mass
 /// matrix (None: dry); also the operator's largest relative asymmetry.
 fn first_frequency(resolved: &Resolved, s: Option<&[f64]>) -> (f64, f64) {
-    let mut model = plate_model(resolved);
-    let mut asymmetry = 0.0;
-    if let Some(s) = s {
-        let mut added = model.added_mass(s).unwrap();
-        // the collocation BEM's added mass is symmetric only to discretisation error: its
-        // symmetric part (the same kinetic energy, x' M_a x) goes into the mass matrix
-        let b = &added.block;
-        let scale = b.amax();
-        let sym = (b + b.transpose()) * 0.5;
-        asymmetry = (b - &sym).amax() / scale;
-        added.block = sym;
-        model.augment_mass(&added).unwrap();
-    }
+    let mut model = fe_model(resolved, 0);
+    let asymmetry = s.map_or(0.0, |s| add_liquid_mass(&mut model, s));
     let modes = natural_modes(&model, 1).unwrap();
     (modes[0].frequency_hz, asymmetry)
 }
@@ -99,7 +65,7 @@ fn baffled_plate_first_mode_wet_over_dry_matches_the_added_virtual_mass_factor()
     println!("dry: FE {f_dry:.4} Hz, Kirchhoff {f_kirchhoff:.4} Hz");
     assert!((f_dry / f_kirchhoff - 1.0).abs() < 5e-3);
 
-    let op = wetted_operator(&text);
+    let op = wetted_added_mass_operator(&text, 0);
     let (f_wet, asymmetry) = first_frequency(&resolved, Some(&op));
     let ratio = f_wet / f_dry;
     println!(
