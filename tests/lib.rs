@@ -1,14 +1,11 @@
 //! Cross-crate validation tests (in `tests/tests/`), with a few shared helpers.
 
-use coordinator::io::structure::{in_process_structure, open_links, StructureMode};
+use coordinator::io::structure::{open_links, StructureMode};
 use fluid_bem::case::{resolve_str, Resolved};
-use fluid_bem::coupling::restrict_operator;
 use fluid_bem::driver::Observer;
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::io::run::{run_coupled_to_dir, RunReport};
 use std::path::PathBuf;
-use struct_fe::config::Structure;
-use struct_fe::Model;
 
 /// Path of a file under the repository's `cases/` directory.
 pub fn case_path(name: &str) -> PathBuf {
@@ -163,44 +160,13 @@ impl Observer for NodeTracks {
     }
 }
 
-/// The finite-element model of structure `index` of a resolved case, built from its structure
-/// file as the runs build it.
-pub fn fe_model(resolved: &Resolved, index: usize) -> Model {
-    let spec = &resolved.structures[index];
-    match in_process_structure(spec).unwrap_or_else(|e| panic!("{e}")) {
-        Structure::Fe(server) => server.into_solver().into_model(),
-        Structure::Rigid(_) => panic!("body '{}' is not a finite-element structure", spec.name),
-    }
-}
-
 /// The liquid's added-mass operator on the wetted nodes of structure `index` of the case
-/// `text`, at its initial state, in SI (Pa per m/s^2; wetted rows by 2 x wetted columns, the
-/// operator the coupled runs hand the structure with `[coupling] added_mass = true`).
+/// `text`, at its initial state, in SI (`coordinator::io::modes`, the operator the coupled runs
+/// hand the structure with `[coupling] added_mass = true`).
 pub fn wetted_added_mass_operator(text: &str, index: usize) -> Vec<f64> {
     let resolved = resolve_str(text).unwrap();
     let spec = resolved.structures[index].clone();
     let scales = resolved.scales;
     let sim = Simulation::new(resolved.scene).unwrap();
-    let full = sim.added_mass_operator(spec.body).unwrap();
-    let mut s = Vec::new();
-    restrict_operator(&full, spec.body_node_count, &spec.body_nodes, &mut s);
-    // nondimensional rho R_max: P_o T^2 / R_max
-    let scale = scales.pressure_pa * scales.time_s * scales.time_s / scales.length_m;
-    s.iter().map(|v| v * scale).collect()
-}
-
-/// Puts the liquid's added mass of the operator `s` (SI, as
-/// [`wetted_added_mass_operator`] gives it) into the model's mass matrix, for its wet modes;
-/// returns the operator's largest relative asymmetry. The collocation BEM's added mass is
-/// symmetric only to discretisation error: its symmetric part (the same kinetic energy,
-/// `x' M_a x`) is what goes in.
-pub fn add_liquid_mass(model: &mut Model, s: &[f64]) -> f64 {
-    let mut added = model.added_mass(s).unwrap();
-    let b = &added.block;
-    let scale = b.amax();
-    let sym = (b + b.transpose()) * 0.5;
-    let asymmetry = (b - &sym).amax() / scale;
-    added.block = sym;
-    model.augment_mass(&added).unwrap();
-    asymmetry
+    coordinator::io::modes::wetted_added_mass_operator(&sim, &spec, scales).unwrap()
 }

@@ -68,6 +68,17 @@ enum Command {
         #[arg(long)]
         schemes: Option<String>,
     },
+    /// Natural modes of the case's finite-element structures, dry and in the liquid (the BEM's
+    /// added mass at the initial state), against the bubble's period; writes modes.csv and
+    /// modes.md into --out [default: results/<name>-modes].
+    Modes {
+        case: PathBuf,
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Number of modes per structure (the lowest).
+        #[arg(long, default_value_t = 8)]
+        count: usize,
+    },
     /// Figures (SVG and PNG) of run directories: bubble contours with the bodies, pressures,
     /// poles, radius, displacements; with several runs, comparison figures and tables too.
     Plot {
@@ -196,6 +207,13 @@ fn main() -> ExitCode {
                     print!("{md}");
                     println!("\n{}", dir.join("stability.csv").display());
                 })
+        }
+        Command::Modes { case, out, count } => {
+            init_logging(None);
+            coordinator::io::modes::modes(&case, out.as_deref(), count).map(|(dir, md)| {
+                print!("{md}");
+                println!("{}", dir.join("modes.csv").display());
+            })
         }
         Command::Plot {
             run_dirs,

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{bubblefsi_in, TempDir};
+use common::{bubblefsi_in, path_str, Table, TempDir};
 use std::path::Path;
 use std::process::Output;
 
@@ -393,4 +393,62 @@ fn run_writes_the_run_directory() {
     let table: toml::Table = toml::from_str(&resolved).expect("case.resolved.toml is TOML");
     assert_eq!(table["output"]["vtk_interval"].as_integer(), Some(5));
     assert!(dir.join("run.log").is_file());
+}
+
+/// A case file of the repository's `cases/`.
+fn repo_case(name: &str) -> String {
+    format!("{}/../cases/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn modes_tabulates_dry_and_wet_frequencies_against_the_bubble_period() {
+    // the steel plate of the seed paper's mass: its first wet period is about 2.2 ms
+    // (cases/README.md, from the run's turning points) against the bubble's 15 ms
+    let tmp = TempDir::new("cli", "modes");
+    let dir = tmp.path().join("modes");
+    let out = bubblefsi_in(
+        tmp.path(),
+        &[
+            "modes",
+            &repo_case("plate-steel-damped.toml"),
+            "--count",
+            "3",
+            "--out",
+            path_str(&dir),
+        ],
+    );
+    assert_eq!(out.status.code(), Some(0), "stderr:\n{}", text(&out.stderr));
+    assert!(text(&out.stdout).contains("| mode | dry (Hz) | wet (Hz) |"));
+    let table = Table::read(&dir.join("modes.csv"));
+    assert_eq!(table.rows.len(), 3);
+    for row in 0..3 {
+        assert_eq!(table.text(row, "body"), "plate");
+        // the liquid only adds mass
+        assert!(
+            table.num(row, "wet_hz") < table.num(row, "dry_hz"),
+            "mode {row}"
+        );
+    }
+    let first = table.num(0, "wet_period_s");
+    assert!(
+        (first / 2.2e-3 - 1.0).abs() < 0.05,
+        "first wet period {first} s"
+    );
+    assert!(table.num(0, "wet_period_over_bubble_period") < 0.2);
+    assert!(dir.join("modes.md").is_file());
+    assert!(absent_or_empty(&tmp.path().join("results")));
+}
+
+#[test]
+fn modes_of_a_case_without_finite_elements_is_bad_input() {
+    let tmp = TempDir::new("cli", "modes_rigid");
+    let out = bubblefsi_in(tmp.path(), &["modes", &repo_case("sphere-1.5-moving.toml")]);
+    let line = assert_bad_input("modes of a rigid sphere", &out);
+    assert!(line.contains("no finite-element structure"), "{line}");
+    let out = bubblefsi_in(
+        tmp.path(),
+        &["modes", &repo_case("wetted-plate.toml"), "--count", "0"],
+    );
+    assert_bad_input("modes --count 0", &out);
+    assert!(absent_or_empty(&tmp.path().join("results")));
 }

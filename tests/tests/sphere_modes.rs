@@ -21,9 +21,9 @@
 //! and Their Interaction, section 7); the liquid adds rho_f a / (n + 1) per unit area to the
 //! radial motion of mode n (references/structures.md, section 2).
 
-use bubblefsi_tests::{add_liquid_mass, case_text, fe_model, wetted_added_mass_operator};
+use bubblefsi_tests::{case_text, wetted_added_mass_operator};
+use coordinator::io::modes::{add_liquid_mass, bubble_period_s, fe_model};
 use fluid_bem::case::{resolve_str, ShellMass, StructureKind};
-use fluid_bem::rayleigh_plesset::RayleighPlesset;
 use std::f64::consts::PI;
 use struct_fe::{natural_modes, Model};
 
@@ -213,9 +213,9 @@ struct ShellModes {
 /// The modes of the case's shell of mass `mass_kg` with the liquid's operator `operator`.
 fn fe_modes(mass_kg: f64, operator: &[f64]) -> ShellModes {
     let resolved = resolve_str(&isolated_sphere_case(mass_kg)).unwrap();
-    let mut model = fe_model(&resolved, 0);
+    let mut model = fe_model(&resolved.structures[0]).unwrap();
     let dry = lowest_modes_by_order(&model);
-    let asymmetry = add_liquid_mass(&mut model, operator);
+    let asymmetry = add_liquid_mass(&mut model, operator).unwrap();
     ShellModes {
         dry,
         wet: lowest_modes_by_order(&model),
@@ -273,17 +273,8 @@ fn flexible_sphere_modes_dry_and_wet_match_thin_shell_theory() {
 fn flexible_sphere_wet_modes_straddle_the_bubble_period_at_the_papers_mass() {
     // The bubble's time scale: its free-field Rayleigh-Plesset period (first volume minimum)
     // with the case's gas; next to the fixed sphere the period is 35.00 ms (cases/README.md).
-    let resolved = resolve_str(&case_text(CASE)).unwrap();
-    let b = &resolved.scene.bubble;
-    let rp = RayleighPlesset {
-        strength: b.strength,
-        polytropic_index: b.polytropic_index,
-        initial_radius: b.initial_radius,
-        vapour_pressure: b.vapour_pressure,
-        surface_tension: b.surface_tension,
-    };
     let bubble_period_s =
-        rp.solve(3.0, 1e-10).min.expect("a volume minimum").0 * resolved.scales.time_s;
+        bubble_period_s(&resolve_str(&case_text(CASE)).unwrap()).expect("a volume minimum");
     let operator = wetted_added_mass_operator(&isolated_sphere_case(PAPER_MASS_KG), 0);
     // the ratios of cases/sphere-mass-sweep.sh: mass over the water the bubble displaces at
     // R_max (225 is the paper's)

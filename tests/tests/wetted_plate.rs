@@ -13,9 +13,9 @@
 //!    in the water, its period from the plate's volume history, against the dry FE frequency.
 
 use bubblefsi_tests::{
-    add_liquid_mass, case_text, fe_model, fitted_omega, period_from_crossings, run_in_process,
-    wetted_added_mass_operator,
+    case_text, fitted_omega, period_from_crossings, run_in_process, wetted_added_mass_operator,
 };
+use coordinator::io::modes::{add_liquid_mass, fe_model};
 use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
@@ -45,8 +45,8 @@ fn formula_ratio(resolved: &Resolved) -> f64 {
 /// First natural frequency of the plate (Hz) with the liquid's operator `s` (SI) in its mass
 /// matrix (None: dry); also the operator's largest relative asymmetry.
 fn first_frequency(resolved: &Resolved, s: Option<&[f64]>) -> (f64, f64) {
-    let mut model = fe_model(resolved, 0);
-    let asymmetry = s.map_or(0.0, |s| add_liquid_mass(&mut model, s));
+    let mut model = fe_model(&resolved.structures[0]).unwrap();
+    let asymmetry = s.map_or(0.0, |s| add_liquid_mass(&mut model, s).unwrap());
     let modes = natural_modes(&model, 1).unwrap();
     (modes[0].frequency_hz, asymmetry)
 }

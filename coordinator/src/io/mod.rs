@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod figures;
+pub mod modes;
 pub mod run;
 pub mod stability;
 pub mod structure;

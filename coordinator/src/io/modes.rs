@@ -1,0 +1,270 @@
+//! `bubblefsi modes`: the natural modes of a case's finite-element structures, dry and in the
+//! liquid, against the bubble's period. In the liquid means with the BEM's added-mass operator
+//! on the structure's wetted nodes, at the case's initial state, in its mass matrix: the
+//! operator the coupled runs hand the structure (`[coupling] added_mass = true`). Where a
+//! structure's wet modes lie against the bubble's period says how it answers the bubble: much
+//! faster, it follows the bubble's pressure (quasi-static); much slower, only its impulse; near
+//! it, resonantly, and then its response (and what it does to the bubble) is sensitive to its
+//! parameters (cases/README.md, "The spheres against the seed paper").
+//!
+//! The eigenproblem is dense (struct-fe's `natural_modes`, up to 4000 free DOFs).
+
+use super::load_case;
+use super::structure::in_process_structure;
+use crate::CommandError;
+use fluid_bem::case::{Resolved, Scales, StructureKind, StructureSpec};
+use fluid_bem::coupling::restrict_operator;
+use fluid_bem::dynamics::Simulation;
+use fluid_bem::rayleigh_plesset::RayleighPlesset;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use struct_fe::config::Structure;
+use struct_fe::{natural_modes, Model};
+
+/// The modes of one structure.
+#[derive(Clone, Debug)]
+pub struct StructureModes {
+    /// The body the structure moves.
+    pub body: String,
+    /// Free degrees of freedom of its model.
+    pub dofs: usize,
+    /// Natural frequencies in vacuum, ascending (Hz; rigid modes of a free structure near 0).
+    pub dry_hz: Vec<f64>,
+    /// Natural frequencies in the liquid, ascending (Hz).
+    pub wet_hz: Vec<f64>,
+    /// The added-mass operator's largest asymmetry relative to its largest entry (the
+    /// collocation BEM's is symmetric to discretisation error; its symmetric part is used).
+    pub asymmetry: f64,
+}
+
+/// What `bubblefsi modes` finds.
+#[derive(Clone, Debug)]
+pub struct ModesReport {
+    pub case: String,
+    /// The bubble's free-field period (Rayleigh-Plesset, first volume minimum), s; None for a
+    /// bubble that does not collapse from its initial state (one in equilibrium).
+    pub bubble_period_s: Option<f64>,
+    pub structures: Vec<StructureModes>,
+}
+
+/// The finite-element model of a case's structure `spec`, built from its structure file as
+/// the runs build it.
+pub fn fe_model(spec: &StructureSpec) -> Result<Model, CommandError> {
+    match in_process_structure(spec).map_err(CommandError::Input)? {
+        Structure::Fe(server) => Ok(server.into_solver().into_model()),
+        Structure::Rigid(_) => Err(CommandError::Input(format!(
+            "body '{}' is a rigid body, not a finite-element structure",
+            spec.name
+        ))),
+    }
+}
+
+/// The liquid's added-mass operator on the wetted nodes of the structure `spec`, at the
+/// state of `sim`, in SI (Pa per m/s^2; wetted rows by 2 x wetted columns, (r, z) per node).
+pub fn wetted_added_mass_operator(
+    sim: &Simulation,
+    spec: &StructureSpec,
+    scales: Scales,
+) -> Result<Vec<f64>, CommandError> {
+    let full = sim
+        .added_mass_operator(spec.body)
+        .map_err(|e| CommandError::Failed(format!("added mass of body '{}': {e}", spec.name)))?;
+    let mut s = Vec::new();
+    restrict_operator(&full, spec.body_node_count, &spec.body_nodes, &mut s);
+    // nondimensional rho R_max: P_o T^2 / R_max
+    let scale = scales.pressure_pa * scales.time_s * scales.time_s / scales.length_m;
+    Ok(s.iter().map(|v| v * scale).collect())
+}
+
+/// Puts the liquid's added mass of the operator `s` (SI, as [`wetted_added_mass_operator`]
+/// gives it) into the model's mass matrix; returns the operator's largest relative
+/// asymmetry. Its symmetric part (the same kinetic energy `x' M_a x`) is what goes in.
+pub fn add_liquid_mass(model: &mut Model, s: &[f64]) -> Result<f64, CommandError> {
+    let fail = |e: struct_fe::StructError| CommandError::Failed(format!("added mass: {e}"));
+    let mut added = model.added_mass(s).map_err(fail)?;
+    let b = &added.block;
+    let scale = b.amax();
+    let sym = (b + b.transpose()) * 0.5;
+    let asymmetry = (b - &sym).amax() / scale;
+    added.block = sym;
+    model.augment_mass(&added).map_err(fail)?;
+    Ok(asymmetry)
+}
+
+/// The bubble's free-field period (s): Rayleigh-Plesset from the case's initial state to the
+/// first volume minimum (None if it has none within ten Rayleigh times, e.g. a bubble in
+/// equilibrium).
+pub fn bubble_period_s(resolved: &Resolved) -> Option<f64> {
+    let b = &resolved.scene.bubble;
+    RayleighPlesset {
+        strength: b.strength,
+        polytropic_index: b.polytropic_index,
+        initial_radius: b.initial_radius,
+        vapour_pressure: b.vapour_pressure,
+        surface_tension: b.surface_tension,
+    }
+    .solve(10.0, 1e-10)
+    .min
+    .map(|(t, _)| t * resolved.scales.time_s)
+}
+
+/// The lowest `count` modes of every finite-element structure of the case, dry and wet (the
+/// liquid's added mass at the case's initial state).
+pub fn structure_modes(resolved: Resolved, count: usize) -> Result<ModesReport, CommandError> {
+    let case = resolved.case.name.clone();
+    let fe: Vec<StructureSpec> = resolved
+        .structures
+        .iter()
+        .filter(|s| !matches!(s.kind, StructureKind::Rigid { .. }))
+        .cloned()
+        .collect();
+    if fe.is_empty() {
+        return Err(CommandError::Input(format!(
+            "case {case}: no finite-element structure (a rigid or fixed body has no natural modes)"
+        )));
+    }
+    let bubble_period_s = bubble_period_s(&resolved);
+    let scales = resolved.scales;
+    let sim = Simulation::new(resolved.scene)
+        .map_err(|e| CommandError::Failed(format!("the liquid's initial state: {e}")))?;
+    let failed = |e: struct_fe::StructError| CommandError::Failed(format!("modes: {e}"));
+    let mut structures = Vec::new();
+    for spec in fe {
+        let mut model = fe_model(&spec)?;
+        let dofs = model.equations();
+        let dry_hz = natural_modes(&model, count)
+            .map_err(failed)?
+            .iter()
+            .map(|m| m.frequency_hz)
+            .collect();
+        let operator = wetted_added_mass_operator(&sim, &spec, scales)?;
+        let asymmetry = add_liquid_mass(&mut model, &operator)?;
+        let wet_hz = natural_modes(&model, count)
+            .map_err(failed)?
+            .iter()
+            .map(|m| m.frequency_hz)
+            .collect();
+        structures.push(StructureModes {
+            body: spec.name.clone(),
+            dofs,
+            dry_hz,
+            wet_hz,
+            asymmetry,
+        });
+    }
+    Ok(ModesReport {
+        case,
+        bubble_period_s,
+        structures,
+    })
+}
+
+/// A frequency's period (s), None for a zero-frequency mode of a free structure (below 1e-6
+/// of the highest listed).
+fn period_s(f_hz: f64, highest_hz: f64) -> Option<f64> {
+    (f_hz > 1e-6 * highest_hz).then(|| 1.0 / f_hz)
+}
+
+/// Per mode of `s`: (dry Hz, wet Hz, wet period in s, over the bubble's period).
+fn rows(
+    s: &StructureModes,
+    bubble_period_s: Option<f64>,
+) -> Vec<(f64, f64, Option<f64>, Option<f64>)> {
+    let highest = s.wet_hz.iter().copied().fold(0.0, f64::max);
+    s.dry_hz
+        .iter()
+        .zip(&s.wet_hz)
+        .map(|(&dry, &wet)| {
+            let period = period_s(wet, highest);
+            (
+                dry,
+                wet,
+                period,
+                period.zip(bubble_period_s).map(|(p, b)| p / b),
+            )
+        })
+        .collect()
+}
+
+/// `modes.csv`: `body`, `mode`, `dry_hz`, `wet_hz`, `wet_period_s`,
+/// `wet_period_over_bubble_period` (empty for a rigid mode, or without a bubble period).
+pub fn csv(report: &ModesReport) -> String {
+    let mut o =
+        String::from("body,mode,dry_hz,wet_hz,wet_period_s,wet_period_over_bubble_period\n");
+    let cell = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or(String::new(), f);
+    for s in &report.structures {
+        for (k, (dry, wet, period, ratio)) in
+            rows(s, report.bubble_period_s).into_iter().enumerate()
+        {
+            let _ = writeln!(
+                o,
+                "{},{},{dry:.6e},{wet:.6e},{},{}",
+                s.body,
+                k + 1,
+                cell(period, &|p| format!("{p:.6e}")),
+                cell(ratio, &|r| format!("{r:.6}"))
+            );
+        }
+    }
+    o
+}
+
+/// `modes.md` (also printed): a table per structure.
+pub fn markdown(report: &ModesReport) -> String {
+    let mut o = String::new();
+    let bubble = match report.bubble_period_s {
+        Some(t) => format!("{:.3} ms", 1e3 * t),
+        None => "none (the bubble does not collapse from its initial state)".into(),
+    };
+    let _ = writeln!(
+        o,
+        "# Natural modes of {}\n\nDry: in vacuum. Wet: with the liquid's added mass at the case's initial state (the BEM operator the coupled runs use). Each column ascending on its own. Bubble period (free field, Rayleigh-Plesset): {bubble}.\n",
+        report.case
+    );
+    for s in &report.structures {
+        let _ = writeln!(
+            o,
+            "## {} ({} free DOFs; operator asymmetry {:.1e})\n\n| mode | dry (Hz) | wet (Hz) | wet period (ms) | wet period / bubble period |\n|---|---|---|---|---|",
+            s.body, s.dofs, s.asymmetry
+        );
+        for (k, (dry, wet, period, ratio)) in
+            rows(s, report.bubble_period_s).into_iter().enumerate()
+        {
+            let _ = writeln!(
+                o,
+                "| {} | {dry:.4} | {wet:.4} | {} | {} |",
+                k + 1,
+                period.map_or("rigid".into(), |p| format!("{:.3}", 1e3 * p)),
+                ratio.map_or("-".into(), |r| format!("{r:.3}"))
+            );
+        }
+        o.push('\n');
+    }
+    o
+}
+
+/// The command: writes `modes.csv` and `modes.md` into `out` [default:
+/// `results/<name>-modes/`]; returns the directory and the markdown.
+pub fn modes(
+    case: &Path,
+    out: Option<&Path>,
+    count: usize,
+) -> Result<(PathBuf, String), CommandError> {
+    if count == 0 {
+        return Err(CommandError::Input("--count must be at least 1".into()));
+    }
+    let resolved = load_case(case)?;
+    let report = structure_modes(resolved, count)?;
+    let dir = out
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| PathBuf::from("results").join(format!("{}-modes", report.case)));
+    std::fs::create_dir_all(&dir)
+        .map_err(|e| CommandError::Failed(format!("{}: {e}", dir.display())))?;
+    let md = markdown(&report);
+    for (name, text) in [("modes.csv", csv(&report)), ("modes.md", md.clone())] {
+        let path = dir.join(name);
+        std::fs::write(&path, text)
+            .map_err(|e| CommandError::Failed(format!("{}: {e}", path.display())))?;
+    }
+    Ok((dir, md))
+}
