@@ -3,11 +3,7 @@
 # variants of cases/seneca-shot1.toml through `bubblefsi run` and prints a table.
 # Usage: bash cases/seneca-sensitivity.sh   (from the repository root; about a minute)
 set -euo pipefail
-cd "$(dirname "$0")/.."
-cargo build --release -q -p coordinator
-bin=target/release/bubblefsi
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/sweep-lib.sh"
 base=cases/seneca-shot1.toml
 echo "| variant | jet touchdown (ms) | change vs base | jet speed (m/s) |"
 echo "|---|---|---|---|"

@@ -7,11 +7,7 @@
 # against the fixed sphere's, as a table.
 # Usage: bash cases/sphere-mass-sweep.sh   (from the repository root; a few minutes)
 set -euo pipefail
-cd "$(dirname "$0")/.."
-cargo build --release -q -p coordinator
-bin=target/release/bubblefsi
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/sweep-lib.sh"
 # run CASE MASS_KG OUT: the case with its mass_kg line set to MASS_KG (none: unchanged)
 run() {
   local f="$work/case.toml"

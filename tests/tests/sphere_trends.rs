@@ -17,8 +17,14 @@
 //! - the bubble period (first volume minimum) is shorter for the moving sphere and for the
 //!   flexible one than for the fixed sphere, as the paper says ("shortened by both rigid body
 //!   motion and by structural flexibility"). The issue reads the paper as "shorter still for
-//!   flexible"; here the flexible sphere's period lies between the two (-0.10 % against -0.24 %
-//!   for the moving one), which the test states so that a change is seen;
+//!   flexible". Undamped (`sphere-1.5-flexible`), the flexible sphere's period lies between the
+//!   two (-0.10 % against -0.24 % for the moving one), which the test states so that a change
+//!   is seen: the shell's n = 2-4 wet modes straddle the bubble's period
+//!   (tests/tests/sphere_modes.rs) and it answers resonantly. The paper ran its flexible
+//!   sphere damped; with a structure's usual few per cent of critical damping in those modes
+//!   (`sphere-1.5-flexible-damped-5pct`: 5 % at n = 3) the period is the shortest of the three
+//!   (-0.36 %), the paper's order, and its peak overpressure about a quarter below the fixed
+//!   sphere's (27.6 %; `cases/sphere-damping-sweep.sh`: the order turns at 2-3 %);
 //! - the paper's Figure 7: the flexible sphere's top is pushed away from the bubble during the
 //!   early growth (7.8 mm, turning at 8.3 ms), drawn toward it between (to +7.6 mm at 24.3 ms)
 //!   and pushed away again at the collapse (-12.7 mm at the end), as `displacements.md` of the
@@ -102,9 +108,31 @@ fn flexible_sphere_lowers_the_peak_and_structure_motion_shortens_the_period() {
         "moving peak {:+.3}",
         rel(moving, 0)
     );
-    // period: both shorter than fixed; the flexible one between moving and fixed here
+    // period: both shorter than fixed; the undamped flexible one between moving and fixed
     assert!(rel(moving, 1) < 0.0 && rel(flexible, 1) < 0.0);
     assert!(rel(moving, 1) < rel(flexible, 1));
+    // with 5 % structural damping at the shell's n = 3 wet mode, the paper's order of the
+    // periods (fixed > moving > flexible) and its peak overpressure about a quarter lower
+    let damped = peak_and_period(&run(
+        "sphere-1.5-flexible-damped-5pct",
+        &mut NodeTracks::new(vec![(0, 0)]),
+    ));
+    println!(
+        "flexible, 5 % damping: peak overpressure {:+.2} %, period {:+.3} %",
+        100.0 * rel(damped, 2),
+        100.0 * rel(damped, 1)
+    );
+    assert!(
+        rel(damped, 1) < rel(moving, 1),
+        "damped flexible period {:+.4} %, moving {:+.4} %",
+        100.0 * rel(damped, 1),
+        100.0 * rel(moving, 1)
+    );
+    assert!(
+        (-0.28..-0.22).contains(&rel(damped, 2)),
+        "damped flexible peak overpressure {:+.3}",
+        rel(damped, 2)
+    );
     // the paper's Figure 7: the flexible sphere's top (the structure nearest the bubble, which
     // is above it: down, -1, is away) is pushed away during the early growth and at the
     // collapse, and drawn toward the bubble between
