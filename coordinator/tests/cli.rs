@@ -418,7 +418,7 @@ fn modes_tabulates_dry_and_wet_frequencies_against_the_bubble_period() {
         ],
     );
     assert_eq!(out.status.code(), Some(0), "stderr:\n{}", text(&out.stderr));
-    assert!(text(&out.stdout).contains("| mode | dry (Hz) | wet (Hz) |"));
+    assert!(text(&out.stdout).contains("| mode | dry (Hz) | dry shape | wet (Hz) | wet shape |"));
     let table = Table::read(&dir.join("modes.csv"));
     assert_eq!(table.rows.len(), 3);
     for row in 0..3 {
@@ -429,6 +429,9 @@ fn modes_tabulates_dry_and_wet_frequencies_against_the_bubble_period() {
             "mode {row}"
         );
     }
+    // the plate's first two flexural modes, as their shapes say
+    assert_eq!(table.text(0, "wet_shape"), "0 nodal circles");
+    assert_eq!(table.text(1, "wet_shape"), "1 nodal circle");
     let first = table.num(0, "wet_period_s");
     assert!(
         (first / 2.2e-3 - 1.0).abs() < 0.05,

@@ -22,7 +22,7 @@
 //! radial motion of mode n (references/structures.md, section 2).
 
 use bubblefsi_tests::{case_text, wetted_added_mass_operator};
-use coordinator::io::modes::{add_liquid_mass, bubble_period_s, fe_model};
+use coordinator::io::modes::{add_liquid_mass, bubble_period_s, dominant_order, fe_model};
 use fluid_bem::case::{resolve_str, ShellMass, StructureKind};
 use std::f64::consts::PI;
 use struct_fe::{natural_modes, Model};
@@ -54,55 +54,6 @@ fn isolated_sphere_case(mass_kg: f64) -> String {
     )
 }
 
-/// Legendre polynomials P_0..P_nmax at x.
-fn legendre(nmax: usize, x: f64) -> Vec<f64> {
-    let mut p = vec![1.0, x];
-    for n in 1..nmax {
-        let nf = n as f64;
-        p.push(((2.0 * nf + 1.0) * x * p[n] - nf * p[n - 1]) / (nf + 1.0));
-    }
-    p.truncate(nmax + 1);
-    p
-}
-
-/// Shares of the Legendre orders 0..=nmax in the radial displacement of the mode `shape` on
-/// the shell's outer (wetted) surface: c_n^2 2 / (2 n + 1) over the integral of w^2, both
-/// over sin(theta) d theta (trapezoidal rule over the nodes' polar angles).
-fn legendre_shares(model: &Model, shape: &[f64], nmax: usize) -> Vec<f64> {
-    let d = model.expand(shape);
-    let mut samples: Vec<(f64, f64)> = model
-        .wetted
-        .structure_nodes
-        .iter()
-        .map(|&n| {
-            let x = model.mesh.nodes_rz_m[n];
-            let r = x[0].hypot(x[1]);
-            (
-                (x[1] / r).clamp(-1.0, 1.0).acos(),
-                (d[n][0] * x[0] + d[n][1] * x[1]) / r,
-            )
-        })
-        .collect();
-    samples.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let integrand = |f: &dyn Fn(f64, f64) -> f64| {
-        samples
-            .windows(2)
-            .map(|w| {
-                let (t0, w0) = w[0];
-                let (t1, w1) = w[1];
-                0.5 * (t1 - t0) * (f(t0, w0) * t0.sin() + f(t1, w1) * t1.sin())
-            })
-            .sum::<f64>()
-    };
-    let total = integrand(&|_, w| w * w);
-    (0..=nmax)
-        .map(|n| {
-            let c = (2 * n + 1) as f64 / 2.0 * integrand(&|t, w| w * legendre(nmax, t.cos())[n]);
-            c * c * 2.0 / (2 * n + 1) as f64 / total
-        })
-        .collect()
-}
-
 /// The lowest mode of one Legendre order.
 #[derive(Clone, Copy, Debug)]
 struct OrderMode {
@@ -114,16 +65,10 @@ struct OrderMode {
 /// Per order of `ORDERS`, the lowest mode whose radial displacement is mostly that order.
 fn lowest_modes_by_order(model: &Model) -> Vec<OrderMode> {
     let modes = natural_modes(model, model.equations()).unwrap();
-    let nmax = 8;
     let mut found = vec![None; ORDERS.len()];
     for m in &modes {
-        let shares = legendre_shares(model, &m.shape, nmax);
-        let (order, share) = shares
-            .iter()
-            .copied()
-            .enumerate()
-            .max_by(|a, b| a.1.total_cmp(&b.1))
-            .unwrap();
+        // the case's sphere is centred at the origin
+        let (order, share) = dominant_order(model, &m.shape, 0.0);
         if let Some(k) = ORDERS.iter().position(|&n| n == order) {
             found[k].get_or_insert(OrderMode {
                 omega_rad_s: m.omega_rad_s,

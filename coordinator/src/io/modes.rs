@@ -30,8 +30,11 @@ pub struct StructureModes {
     pub dofs: usize,
     /// Natural frequencies in vacuum, ascending (Hz; rigid modes of a free structure near 0).
     pub dry_hz: Vec<f64>,
+    /// Each dry mode's shape in the structure's terms ([`ShapeKind::describe`]).
+    pub dry_shapes: Vec<String>,
     /// Natural frequencies in the liquid, ascending (Hz).
     pub wet_hz: Vec<f64>,
+    pub wet_shapes: Vec<String>,
     /// The added-mass operator's largest asymmetry relative to its largest entry (the
     /// collocation BEM's is symmetric to discretisation error; its symmetric part is used).
     pub asymmetry: f64,
@@ -91,6 +94,140 @@ pub fn add_liquid_mass(model: &mut Model, s: &[f64]) -> Result<f64, CommandError
     Ok(asymmetry)
 }
 
+/// Legendre polynomials P_0..P_nmax at x.
+pub fn legendre(nmax: usize, x: f64) -> Vec<f64> {
+    let mut p = vec![1.0, x];
+    for n in 1..nmax {
+        let nf = n as f64;
+        p.push(((2.0 * nf + 1.0) * x * p[n] - nf * p[n - 1]) / (nf + 1.0));
+    }
+    p.truncate(nmax + 1);
+    p
+}
+
+/// Shares of the Legendre orders 0..=nmax in the radial displacement of the mode `shape`
+/// (equation space) on a sphere's wetted (outer) surface, about the centre `centre_z_m` on the
+/// axis: c_n^2 2 / (2 n + 1) over the integral of w^2, both over sin(theta) d theta
+/// (trapezoidal rule over the nodes' polar angles). They sum to 1 for a field the orders
+/// resolve; n = 1 is the rigid translation along the axis.
+pub fn legendre_shares(model: &Model, shape: &[f64], centre_z_m: f64, nmax: usize) -> Vec<f64> {
+    let d = model.expand(shape);
+    let mut samples: Vec<(f64, f64)> = model
+        .wetted
+        .structure_nodes
+        .iter()
+        .map(|&n| {
+            let x = model.mesh.nodes_rz_m[n];
+            let (r, z) = (x[0], x[1] - centre_z_m);
+            let radius = r.hypot(z);
+            (
+                (z / radius).clamp(-1.0, 1.0).acos(),
+                (d[n][0] * r + d[n][1] * z) / radius,
+            )
+        })
+        .collect();
+    samples.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let integral = |f: &dyn Fn(f64, f64) -> f64| {
+        samples
+            .windows(2)
+            .map(|w| {
+                let ((t0, w0), (t1, w1)) = (w[0], w[1]);
+                0.5 * (t1 - t0) * (f(t0, w0) * t0.sin() + f(t1, w1) * t1.sin())
+            })
+            .sum::<f64>()
+    };
+    let total = integral(&|_, w| w * w);
+    (0..=nmax)
+        .map(|n| {
+            let c = (2 * n + 1) as f64 / 2.0 * integral(&|t, w| w * legendre(nmax, t.cos())[n]);
+            c * c * 2.0 / (2 * n + 1) as f64 / total
+        })
+        .collect()
+}
+
+/// The dominant Legendre order of a sphere mode's radial displacement and its share.
+pub fn dominant_order(model: &Model, shape: &[f64], centre_z_m: f64) -> (usize, f64) {
+    legendre_shares(model, shape, centre_z_m, 12)
+        .into_iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("orders")
+}
+
+/// A plate mode's shape on its lowest wetted face (the bottom one when both are wetted):
+/// `None` for a mode that moves mostly in the plate's plane, else its nodal circles, the sign
+/// changes of the axial displacement from the axis outwards (values below 1e-3 of the largest,
+/// as at the clamp, skipped).
+pub fn nodal_circles(model: &Model, shape: &[f64]) -> Option<usize> {
+    let d = model.expand(shape);
+    let nodes = &model.wetted.structure_nodes;
+    let z = |n: usize| model.mesh.nodes_rz_m[n][1];
+    let lowest = nodes.iter().map(|&n| z(n)).fold(f64::MAX, f64::min);
+    let span = nodes.iter().map(|&n| z(n)).fold(f64::MIN, f64::max) - lowest;
+    let mut face: Vec<(f64, [f64; 2])> = nodes
+        .iter()
+        .filter(|&&n| z(n) - lowest <= 1e-6 * span.max(f64::MIN_POSITIVE))
+        .map(|&n| (model.mesh.nodes_rz_m[n][0], d[n]))
+        .collect();
+    face.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (axial, radial) = face.iter().fold((0.0, 0.0), |(a, r), s| {
+        (a + s.1[1] * s.1[1], r + s.1[0] * s.1[0])
+    });
+    if radial > axial {
+        return None;
+    }
+    let largest = face.iter().fold(0.0_f64, |m, s| m.max(s.1[1].abs()));
+    let signs: Vec<bool> = face
+        .iter()
+        .filter(|s| s.1[1].abs() > 1e-3 * largest)
+        .map(|s| s.1[1] > 0.0)
+        .collect();
+    Some(signs.windows(2).filter(|w| w[0] != w[1]).count())
+}
+
+/// How a structure's mode shapes are described.
+#[derive(Clone, Copy, Debug)]
+pub enum ShapeKind {
+    /// A hollow sphere centred at this height (m): the Legendre order of the radial motion.
+    Sphere { centre_z_m: f64 },
+    /// A plate: its nodal circles.
+    Plate,
+}
+
+impl ShapeKind {
+    pub fn of(spec: &StructureSpec, model: &Model) -> ShapeKind {
+        match spec.kind {
+            StructureKind::FeSphere(_) => {
+                let z = model.wetted.nodes_rz_m.iter().map(|x| x[1]);
+                let (lo, hi) = z.fold((f64::MAX, f64::MIN), |(l, h), v| (l.min(v), h.max(v)));
+                ShapeKind::Sphere {
+                    centre_z_m: 0.5 * (lo + hi),
+                }
+            }
+            _ => ShapeKind::Plate,
+        }
+    }
+
+    /// "n = 2" (with the order's share when under 0.9); "1 nodal circle", "in-plane".
+    pub fn describe(&self, model: &Model, shape: &[f64]) -> String {
+        match *self {
+            ShapeKind::Sphere { centre_z_m } => {
+                let (n, share) = dominant_order(model, shape, centre_z_m);
+                if share < 0.9 {
+                    format!("n = {n} (share {share:.2})")
+                } else {
+                    format!("n = {n}")
+                }
+            }
+            ShapeKind::Plate => match nodal_circles(model, shape) {
+                None => "in-plane".into(),
+                Some(1) => "1 nodal circle".into(),
+                Some(k) => format!("{k} nodal circles"),
+            },
+        }
+    }
+}
+
 /// The bubble's free-field period (s): Rayleigh-Plesset from the case's initial state to the
 /// first volume minimum (None if it has none within ten Rayleigh times, e.g. a bubble in
 /// equilibrium).
@@ -132,23 +269,28 @@ pub fn structure_modes(resolved: Resolved, count: usize) -> Result<ModesReport, 
     for spec in fe {
         let mut model = fe_model(&spec)?;
         let dofs = model.equations();
-        let dry_hz = natural_modes(&model, count)
-            .map_err(failed)?
-            .iter()
-            .map(|m| m.frequency_hz)
-            .collect();
+        let kind = ShapeKind::of(&spec, &model);
+        let described = |model: &Model| -> Result<(Vec<f64>, Vec<String>), CommandError> {
+            let modes = natural_modes(model, count).map_err(failed)?;
+            Ok((
+                modes.iter().map(|m| m.frequency_hz).collect(),
+                modes
+                    .iter()
+                    .map(|m| kind.describe(model, &m.shape))
+                    .collect(),
+            ))
+        };
+        let (dry_hz, dry_shapes) = described(&model)?;
         let operator = wetted_added_mass_operator(&sim, &spec, scales)?;
         let asymmetry = add_liquid_mass(&mut model, &operator)?;
-        let wet_hz = natural_modes(&model, count)
-            .map_err(failed)?
-            .iter()
-            .map(|m| m.frequency_hz)
-            .collect();
+        let (wet_hz, wet_shapes) = described(&model)?;
         structures.push(StructureModes {
             body: spec.name.clone(),
             dofs,
             dry_hz,
+            dry_shapes,
             wet_hz,
+            wet_shapes,
             asymmetry,
         });
     }
@@ -165,44 +307,56 @@ fn period_s(f_hz: f64, highest_hz: f64) -> Option<f64> {
     (f_hz > 1e-6 * highest_hz).then(|| 1.0 / f_hz)
 }
 
-/// Per mode of `s`: (dry Hz, wet Hz, wet period in s, over the bubble's period).
-fn rows(
-    s: &StructureModes,
-    bubble_period_s: Option<f64>,
-) -> Vec<(f64, f64, Option<f64>, Option<f64>)> {
+/// One line of the tables.
+struct Row<'a> {
+    dry_hz: f64,
+    dry_shape: &'a str,
+    wet_hz: f64,
+    wet_shape: &'a str,
+    /// The wet period (s), None for a rigid mode.
+    period_s: Option<f64>,
+    /// Over the bubble's period.
+    ratio: Option<f64>,
+}
+
+fn rows(s: &StructureModes, bubble_period_s: Option<f64>) -> Vec<Row<'_>> {
     let highest = s.wet_hz.iter().copied().fold(0.0, f64::max);
-    s.dry_hz
-        .iter()
-        .zip(&s.wet_hz)
-        .map(|(&dry, &wet)| {
-            let period = period_s(wet, highest);
-            (
-                dry,
-                wet,
-                period,
-                period.zip(bubble_period_s).map(|(p, b)| p / b),
-            )
+    (0..s.dry_hz.len().min(s.wet_hz.len()))
+        .map(|k| {
+            let period_s = period_s(s.wet_hz[k], highest);
+            Row {
+                dry_hz: s.dry_hz[k],
+                dry_shape: &s.dry_shapes[k],
+                wet_hz: s.wet_hz[k],
+                wet_shape: &s.wet_shapes[k],
+                period_s,
+                ratio: period_s.zip(bubble_period_s).map(|(p, b)| p / b),
+            }
         })
         .collect()
 }
 
-/// `modes.csv`: `body`, `mode`, `dry_hz`, `wet_hz`, `wet_period_s`,
-/// `wet_period_over_bubble_period` (empty for a rigid mode, or without a bubble period).
+/// `modes.csv`: `body`, `mode`, `dry_hz`, `dry_shape`, `wet_hz`, `wet_shape`,
+/// `wet_period_s`, `wet_period_over_bubble_period` (empty for a rigid mode, or without a bubble
+/// period).
 pub fn csv(report: &ModesReport) -> String {
-    let mut o =
-        String::from("body,mode,dry_hz,wet_hz,wet_period_s,wet_period_over_bubble_period\n");
+    let mut o = String::from(
+        "body,mode,dry_hz,dry_shape,wet_hz,wet_shape,wet_period_s,wet_period_over_bubble_period\n",
+    );
     let cell = |x: Option<f64>, f: &dyn Fn(f64) -> String| x.map_or(String::new(), f);
     for s in &report.structures {
-        for (k, (dry, wet, period, ratio)) in
-            rows(s, report.bubble_period_s).into_iter().enumerate()
-        {
+        for (k, r) in rows(s, report.bubble_period_s).into_iter().enumerate() {
             let _ = writeln!(
                 o,
-                "{},{},{dry:.6e},{wet:.6e},{},{}",
+                "{},{},{:.6e},{},{:.6e},{},{},{}",
                 s.body,
                 k + 1,
-                cell(period, &|p| format!("{p:.6e}")),
-                cell(ratio, &|r| format!("{r:.6}"))
+                r.dry_hz,
+                r.dry_shape,
+                r.wet_hz,
+                r.wet_shape,
+                cell(r.period_s, &|p| format!("{p:.6e}")),
+                cell(r.ratio, &|x| format!("{x:.6}"))
             );
         }
     }
@@ -224,18 +378,21 @@ pub fn markdown(report: &ModesReport) -> String {
     for s in &report.structures {
         let _ = writeln!(
             o,
-            "## {} ({} free DOFs; operator asymmetry {:.1e})\n\n| mode | dry (Hz) | wet (Hz) | wet period (ms) | wet period / bubble period |\n|---|---|---|---|---|",
+            "## {} ({} free DOFs; operator asymmetry {:.1e})\n\n| mode | dry (Hz) | dry shape | wet (Hz) | wet shape | wet period (ms) | wet period / bubble period |\n|---|---|---|---|---|---|---|",
             s.body, s.dofs, s.asymmetry
         );
-        for (k, (dry, wet, period, ratio)) in
-            rows(s, report.bubble_period_s).into_iter().enumerate()
-        {
+        for (k, r) in rows(s, report.bubble_period_s).into_iter().enumerate() {
             let _ = writeln!(
                 o,
-                "| {} | {dry:.4} | {wet:.4} | {} | {} |",
+                "| {} | {:.4} | {} | {:.4} | {} | {} | {} |",
                 k + 1,
-                period.map_or("rigid".into(), |p| format!("{:.3}", 1e3 * p)),
-                ratio.map_or("-".into(), |r| format!("{r:.3}"))
+                r.dry_hz,
+                r.dry_shape,
+                r.wet_hz,
+                r.wet_shape,
+                r.period_s
+                    .map_or("rigid".into(), |p| format!("{:.3}", 1e3 * p)),
+                r.ratio.map_or("-".into(), |x| format!("{x:.3}"))
             );
         }
         o.push('\n');
