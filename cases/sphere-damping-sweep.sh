@@ -29,13 +29,11 @@ for z in "${zetas[@]}"; do
   run cases/sphere-1.5-flexible.toml "$work/flexible-$z" "$beta"
 done
 python3 - "$work" "$f3" "${zetas[@]}" <<'PY'
-import json, math, sys
+import math, sys
 work, f3, zetas = sys.argv[1], float(sys.argv[2]), sys.argv[3:]
-def load(name):
-    s = json.load(open(f"{work}/{name}/summary.json"))
-    if s["status"] != "completed":
-        sys.exit(f"{name}: {s['error']}")
-    return s["bubble"]["time_of_min_volume_s"], s["probes"]["sphere-top"]["peak_overpressure_pa"]
+sys.path.insert(0, "cases")
+from sweep_summary import period_and_peak
+load = lambda name: period_and_peak(f"{work}/{name}")
 t_fixed, p_fixed = load("fixed")
 t_moving, p_moving = load("moving")
 pct = lambda x, ref: f"{100 * (x / ref - 1):+.2f} %"

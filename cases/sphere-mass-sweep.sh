@@ -25,13 +25,11 @@ for ratio in "${ratios[@]}"; do
   run cases/sphere-1.5-flexible.toml "$mass" "$work/flexible-$ratio"
 done
 python3 - "$work" "${ratios[@]}" <<'PY'
-import json, sys
+import sys
 work, ratios = sys.argv[1], sys.argv[2:]
-def load(name):
-    s = json.load(open(f"{work}/{name}/summary.json"))
-    if s["status"] != "completed":
-        sys.exit(f"{name}: {s['error']}")
-    return s["bubble"]["time_of_min_volume_s"], s["probes"]["sphere-top"]["peak_overpressure_pa"]
+sys.path.insert(0, "cases")
+from sweep_summary import period_and_peak
+load = lambda name: period_and_peak(f"{work}/{name}")
 t_fixed, p_fixed = load("fixed")
 print(f"fixed sphere: period {1e3 * t_fixed:.4f} ms, peak overpressure at its top {p_fixed / 1e6:.3f} MPa")
 print()

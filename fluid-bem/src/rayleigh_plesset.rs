@@ -53,6 +53,20 @@ impl RpSolution {
     }
 }
 
+impl From<&crate::scene::BubbleSpec> for RayleighPlesset {
+    /// The free-field Rayleigh-Plesset bubble of a scene's bubble (its gas, vapour and surface
+    /// tension; no gravity, no boundaries).
+    fn from(b: &crate::scene::BubbleSpec) -> Self {
+        RayleighPlesset {
+            strength: b.strength,
+            polytropic_index: b.polytropic_index,
+            initial_radius: b.initial_radius,
+            vapour_pressure: b.vapour_pressure,
+            surface_tension: b.surface_tension,
+        }
+    }
+}
+
 impl RayleighPlesset {
     fn accel(&self, r: f64, v: f64) -> f64 {
         let p = self.vapour_pressure

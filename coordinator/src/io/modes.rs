@@ -232,17 +232,10 @@ impl ShapeKind {
 /// first volume minimum (None if it has none within ten Rayleigh times, e.g. a bubble in
 /// equilibrium).
 pub fn bubble_period_s(resolved: &Resolved) -> Option<f64> {
-    let b = &resolved.scene.bubble;
-    RayleighPlesset {
-        strength: b.strength,
-        polytropic_index: b.polytropic_index,
-        initial_radius: b.initial_radius,
-        vapour_pressure: b.vapour_pressure,
-        surface_tension: b.surface_tension,
-    }
-    .solve(10.0, 1e-10)
-    .min
-    .map(|(t, _)| t * resolved.scales.time_s)
+    RayleighPlesset::from(&resolved.scene.bubble)
+        .solve(10.0, 1e-10)
+        .min
+        .map(|(t, _)| t * resolved.scales.time_s)
 }
 
 /// The lowest `count` modes of every finite-element structure of the case, dry and wet (the

@@ -89,17 +89,8 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
     }
     let sc = &base.scene;
     let free_field = sc.wall == Wall::None && sc.bodies.is_empty() && sc.gravity == 0.0;
-    let rp_solution = free_field.then(|| {
-        let b = &sc.bubble;
-        RayleighPlesset {
-            strength: b.strength,
-            polytropic_index: b.polytropic_index,
-            initial_radius: b.initial_radius,
-            vapour_pressure: b.vapour_pressure,
-            surface_tension: b.surface_tension,
-        }
-        .solve(sc.end_time, 1e-13)
-    });
+    let rp_solution =
+        free_field.then(|| RayleighPlesset::from(&sc.bubble).solve(sc.end_time, 1e-13));
     let mut names: Vec<String> = QUANTITIES.iter().map(|s| s.to_string()).collect();
     for p in &base.case.probes {
         names.push(format!("peak_pressure_pa:{}", p.name));
