@@ -45,7 +45,7 @@ pub struct StructureModes {
 pub struct ModesReport {
     pub case: String,
     /// The bubble's free-field period (Rayleigh-Plesset, first volume minimum), s; None for a
-    /// bubble that does not collapse from its initial state (one in equilibrium).
+    /// bubble that does not grow and collapse from its initial state (one in equilibrium).
     pub bubble_period_s: Option<f64>,
     pub structures: Vec<StructureModes>,
 }
@@ -229,8 +229,8 @@ impl ShapeKind {
 }
 
 /// The bubble's free-field period (s): Rayleigh-Plesset from the case's initial state to the
-/// first volume minimum (None if it has none within ten Rayleigh times, e.g. a bubble in
-/// equilibrium).
+/// first volume minimum after a maximum (None if there is none within ten time units
+/// R_max sqrt(rho / P_o), e.g. for a bubble in equilibrium).
 pub fn bubble_period_s(resolved: &Resolved) -> Option<f64> {
     RayleighPlesset::from(&resolved.scene.bubble)
         .solve(10.0, 1e-10)
@@ -361,7 +361,9 @@ pub fn markdown(report: &ModesReport) -> String {
     let mut o = String::new();
     let bubble = match report.bubble_period_s {
         Some(t) => format!("{:.3} ms", 1e3 * t),
-        None => "none (the bubble does not collapse from its initial state)".into(),
+        None => {
+            "none (the free-field bubble does not grow and collapse from its initial state)".into()
+        }
     };
     let _ = writeln!(
         o,
