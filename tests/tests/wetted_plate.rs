@@ -11,11 +11,15 @@
 //!    dry;
 //! 2. a run: the case run as `bubblefsi run --structure in-process` runs it, the plate ringing
 //!    in the water, its period from the plate's volume history, against the dry FE frequency.
+//!
+//! And the factors of the second and third axisymmetric modes (0.2761, 0.1651), which the
+//! single-mode formula gives exactly only as the liquid's mass goes to zero: with the
+//! operator scaled down so far, all three within 1 %.
 
 use bubblefsi_tests::{
     case_text, fitted_omega, period_from_crossings, run_in_process, wetted_added_mass_operator,
 };
-use coordinator::io::modes::{add_liquid_mass, fe_model};
+use coordinator::io::modes::{add_liquid_mass, fe_model, nodal_circles};
 use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
@@ -139,4 +143,46 @@ fn baffled_plate_rings_in_the_water_at_the_wet_frequency() {
         (ratio / expected - 1.0).abs() < 0.02,
         "f_wet / f_dry = {ratio}, expected {expected}"
     );
+}
+
+/// The added-virtual-mass factors of the first three axisymmetric modes of the clamped plate
+/// in a rigid baffle, one side wetted (references/structures.md, section 2; they take each
+/// wet mode to keep its dry shape, which is exact as the liquid's mass goes to zero).
+const GAMMAS: [f64; 3] = [GAMMA, 0.2761, 0.1651];
+
+/// With the liquid's operator scaled down a thousandfold (rho_f a / (rho_s h) = 0.0102, so
+/// the wet modes keep their dry shapes up to terms of that order), the BEM's added mass gives
+/// each of the first three modes (0, 1, 2 nodal circles) its factor within 1 %.
+/// At the case's own loading (10.2) the liquid couples the dry modes, and the higher ones'
+/// factors drop well below the single-mode values (0.230 and 0.137 against 0.276 and 0.165):
+/// that is the formula's limit, not the BEM's, so only the first mode is held to it there.
+#[test]
+fn baffled_plate_added_mass_factors_of_three_modes_in_the_light_liquid_limit() {
+    let text = case_text(CASE);
+    let resolved = resolve_str(&text).unwrap();
+    let p = plate(&resolved);
+    let scale = 1e-3;
+    let loading = scale * resolved.scales.density_kg_m3 * p.flexible_radius_m
+        / (p.density_kg_m3 * p.thickness_m);
+    let operator: Vec<f64> = wetted_added_mass_operator(&text, 0)
+        .iter()
+        .map(|v| v * scale)
+        .collect();
+    let dry = natural_modes(&fe_model(&resolved.structures[0]).unwrap(), 3).unwrap();
+    let mut model = fe_model(&resolved.structures[0]).unwrap();
+    add_liquid_mass(&mut model, &operator).unwrap();
+    let wet = natural_modes(&model, 3).unwrap();
+    for (k, expected) in GAMMAS.iter().enumerate() {
+        assert_eq!(nodal_circles(&model, &wet[k].shape), Some(k), "mode {k}");
+        let ratio = wet[k].frequency_hz / dry[k].frequency_hz;
+        let implied = (1.0 / (ratio * ratio) - 1.0) / loading;
+        println!(
+            "mode with {k} nodal circles: f_wet / f_dry = {ratio:.7}, Gamma {implied:.4} (reference {expected}, {:+.2} %)",
+            100.0 * (implied / expected - 1.0)
+        );
+        assert!(
+            (implied / expected - 1.0).abs() < 0.01,
+            "mode {k}: Gamma {implied}, expected {expected}"
+        );
+    }
 }
