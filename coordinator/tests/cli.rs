@@ -439,6 +439,10 @@ fn modes_tabulates_dry_and_wet_frequencies_against_the_bubble_period() {
     );
     assert!(table.num(0, "wet_period_over_bubble_period") < 0.2);
     assert!(dir.join("modes.md").is_file());
+    for figure in ["modes_plate.svg", "modes_plate.png"] {
+        let len = std::fs::metadata(dir.join(figure)).map_or(0, |m| m.len());
+        assert!(len > 1000, "{figure}: {len} bytes");
+    }
     assert!(absent_or_empty(&tmp.path().join("results")));
 }
 

@@ -35,6 +35,11 @@ pub struct StructureModes {
     /// Natural frequencies in the liquid, ascending (Hz).
     pub wet_hz: Vec<f64>,
     pub wet_shapes: Vec<String>,
+    /// The wetted surface: node positions (r, z) in metres, in chain order, and its edges.
+    pub wetted_rz_m: Vec<[f64; 2]>,
+    pub wetted_edges: Vec<[usize; 2]>,
+    /// Per wet mode, the wetted nodes' displacement (r, z), mass-normalised.
+    pub wet_displacements: Vec<Vec<[f64; 2]>>,
     /// The added-mass operator's largest asymmetry relative to its largest entry (the
     /// collocation BEM's is symmetric to discretisation error; its symmetric part is used).
     pub asymmetry: f64,
@@ -238,6 +243,14 @@ pub fn bubble_period_s(resolved: &Resolved) -> Option<f64> {
         .map(|(t, _)| t * resolved.scales.time_s)
 }
 
+/// A structure's modes as the report keeps them.
+struct Described {
+    hz: Vec<f64>,
+    shapes: Vec<String>,
+    /// The wetted nodes' displacements.
+    displacements: Vec<Vec<[f64; 2]>>,
+}
+
 /// The lowest `count` modes of every finite-element structure of the case, dry and wet (the
 /// liquid's added mass at the case's initial state).
 pub fn structure_modes(resolved: Resolved, count: usize) -> Result<ModesReport, CommandError> {
@@ -263,27 +276,37 @@ pub fn structure_modes(resolved: Resolved, count: usize) -> Result<ModesReport, 
         let mut model = fe_model(&spec)?;
         let dofs = model.equations();
         let kind = ShapeKind::of(&spec, &model);
-        let described = |model: &Model| -> Result<(Vec<f64>, Vec<String>), CommandError> {
+        let described = |model: &Model| -> Result<Described, CommandError> {
             let modes = natural_modes(model, count).map_err(failed)?;
-            Ok((
-                modes.iter().map(|m| m.frequency_hz).collect(),
-                modes
+            Ok(Described {
+                hz: modes.iter().map(|m| m.frequency_hz).collect(),
+                shapes: modes
                     .iter()
                     .map(|m| kind.describe(model, &m.shape))
                     .collect(),
-            ))
+                displacements: modes
+                    .iter()
+                    .map(|m| {
+                        let d = model.expand(&m.shape);
+                        model.wetted.structure_nodes.iter().map(|&n| d[n]).collect()
+                    })
+                    .collect(),
+            })
         };
-        let (dry_hz, dry_shapes) = described(&model)?;
+        let dry = described(&model)?;
         let operator = wetted_added_mass_operator(&sim, &spec, scales)?;
         let asymmetry = add_liquid_mass(&mut model, &operator)?;
-        let (wet_hz, wet_shapes) = described(&model)?;
+        let wet = described(&model)?;
         structures.push(StructureModes {
             body: spec.name.clone(),
             dofs,
-            dry_hz,
-            dry_shapes,
-            wet_hz,
-            wet_shapes,
+            dry_hz: dry.hz,
+            dry_shapes: dry.shapes,
+            wet_hz: wet.hz,
+            wet_shapes: wet.shapes,
+            wetted_rz_m: model.wetted.nodes_rz_m.clone(),
+            wetted_edges: model.wetted.edges.clone(),
+            wet_displacements: wet.displacements,
             asymmetry,
         });
     }
@@ -395,8 +418,113 @@ pub fn markdown(report: &ModesReport) -> String {
     o
 }
 
-/// The command: writes `modes.csv` and `modes.md` into `out` [default:
-/// `results/<name>-modes/`]; returns the directory and the markdown.
+/// How many wet modes the figure draws (the lowest that are not rigid).
+const DRAWN_MODES: usize = 4;
+
+/// The wetted surface's edges joined into polylines (a new one wherever an edge does not
+/// start where the last ended), each as a list of wetted-node indices.
+fn chains(edges: &[[usize; 2]]) -> Vec<Vec<usize>> {
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for &[a, b] in edges {
+        match out.last_mut() {
+            Some(c) if c.last() == Some(&a) => c.push(b),
+            _ => out.push(vec![a, b]),
+        }
+    }
+    out
+}
+
+/// `modes_<body>.svg` / `.png`: the wetted surface at rest and deformed in each of the lowest
+/// [`DRAWN_MODES`] wet modes that are not rigid, side by side (a plate's stacked), each mode's
+/// largest displacement drawn as a tenth of the surface's size.
+pub fn write_mode_figures(report: &ModesReport, dir: &Path) -> Result<Vec<PathBuf>, CommandError> {
+    use crate::plot::{write_shapes, Shade, Shape, ShapeFigure};
+    let mut written = Vec::new();
+    for s in &report.structures {
+        let (r, z): (Vec<f64>, Vec<f64>) = s.wetted_rz_m.iter().map(|x| (x[0], x[1])).unzip();
+        let span = |v: &[f64]| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
+            (lo, hi)
+        };
+        let ((r0, r1), (z0, z1)) = (span(&r), span(&z));
+        let size = (r1 - r0).max(z1 - z0);
+        // a flat structure is stacked, a round one laid side by side
+        let offset = if r1 - r0 > 2.0 * (z1 - z0) {
+            [0.0, -0.45 * size]
+        } else {
+            [1.4 * (r1 - r0).max(0.5 * size), 0.0]
+        };
+        let highest = s.wet_hz.iter().copied().fold(0.0, f64::max);
+        let drawn: Vec<usize> = (0..s.wet_hz.len())
+            .filter(|&k| period_s(s.wet_hz[k], highest).is_some())
+            .take(DRAWN_MODES)
+            .collect();
+        let polylines = chains(&s.wetted_edges);
+        let mut shapes = Vec::new();
+        let mut legend = Vec::new();
+        for (slot, &k) in drawn.iter().enumerate() {
+            let d = &s.wet_displacements[k];
+            let largest = d.iter().fold(0.0_f64, |m, v| m.max(v[0].hypot(v[1])));
+            let scale = if largest > 0.0 {
+                0.1 * size / largest
+            } else {
+                0.0
+            };
+            let shift = [offset[0] * slot as f64, offset[1] * slot as f64];
+            let shade = Shade::Sequence(slot as f64 / (drawn.len().max(2) - 1) as f64);
+            for c in &polylines {
+                let at = |j: usize, a: f64| {
+                    let (x, u) = (s.wetted_rz_m[j], d[j]);
+                    (x[0] + shift[0] + a * u[0], x[1] + shift[1] + a * u[1])
+                };
+                shapes.push(Shape {
+                    points: c.iter().map(|&j| at(j, 0.0)).collect(),
+                    shade: Shade::Neutral,
+                    width: 1,
+                });
+                shapes.push(Shape {
+                    points: c.iter().map(|&j| at(j, scale)).collect(),
+                    shade,
+                    width: 2,
+                });
+            }
+            // short enough for the legend column
+            let shape = s.wet_shapes[k].replace(" nodal circle", " circle");
+            legend.push((format!("{}: {:.2} Hz, {shape}", k + 1, s.wet_hz[k]), shade));
+        }
+        legend.push(("at rest".to_string(), Shade::Neutral));
+        let n = drawn.len().max(1) as f64 - 1.0;
+        let pad = 0.2 * size;
+        let view = (
+            (r0 - pad).min(r0 + offset[0] * n - pad)..(r1 + pad).max(r1 + offset[0] * n + pad),
+            (z0 - pad).min(z0 + offset[1] * n - pad)..(z1 + pad).max(z1 + offset[1] * n + pad),
+        );
+        let title = format!(
+            "{}: wet modes of {} (largest displacement drawn as a tenth of its size)",
+            report.case, s.body
+        );
+        let fig = ShapeFigure {
+            title: &title,
+            x_label: "r (m)",
+            y_label: "z (m)",
+            shapes: &shapes,
+            legend: &legend,
+            view,
+        };
+        for ext in ["svg", "png"] {
+            let path = dir.join(format!("modes_{}.{ext}", s.body));
+            write_shapes(&path, &fig)
+                .map_err(|e| CommandError::Failed(format!("{}: {e:#}", path.display())))?;
+            written.push(path);
+        }
+    }
+    Ok(written)
+}
+
+/// The command: writes `modes.csv`, `modes.md` and the figures `modes_<body>.svg` / `.png`
+/// into `out` [default: `results/<name>-modes/`]; returns the directory and the markdown.
 pub fn modes(
     case: &Path,
     out: Option<&Path>,
@@ -418,5 +546,6 @@ pub fn modes(
         std::fs::write(&path, text)
             .map_err(|e| CommandError::Failed(format!("{}: {e}", path.display())))?;
     }
+    write_mode_figures(&report, &dir)?;
     Ok((dir, md))
 }
