@@ -253,6 +253,25 @@ pub struct ShapeFigure<'a> {
     pub view: (Range<f64>, Range<f64>),
 }
 
+impl<'a> ShapeFigure<'a> {
+    /// Meridians in the (r, z) plane, in metres.
+    pub fn meridians(
+        title: &'a str,
+        shapes: &'a [Shape],
+        legend: &'a [(String, Shade)],
+        view: (Range<f64>, Range<f64>),
+    ) -> Self {
+        ShapeFigure {
+            title,
+            x_label: "r (m)",
+            y_label: "z (m)",
+            shapes,
+            legend,
+            view,
+        }
+    }
+}
+
 /// Shape plot size in pixels: the chart, then the legend column.
 const SHAPE_SIZE: (u32, u32) = (1000, 800);
 const LEGEND_WIDTH: u32 = 190;
@@ -706,14 +725,8 @@ mod tests {
             },
         ];
         let legend = [("t = 0 ms".to_string(), Shade::Sequence(0.0))];
-        let fig = ShapeFigure {
-            title: "Bubble contours",
-            x_label: "r (m)",
-            y_label: "z (m)",
-            shapes: &shapes,
-            legend: &legend,
-            view: (-1.0..1.0, -0.5..3.0),
-        };
+        let fig =
+            ShapeFigure::meridians("Bubble contours", &shapes, &legend, (-1.0..1.0, -0.5..3.0));
         write_shapes(&dir.0.join("s.svg"), &fig).unwrap();
         check_svg(&dir.0.join("s.svg"), &["Bubble contours", "t = 0 ms"]);
         write_shapes(&dir.0.join("s.png"), &fig).unwrap();

@@ -578,14 +578,7 @@ fn write_contour_figure(path: &Path, frames: &[Frame], opts: &PlotOptions) -> Re
     } else {
         format!("Bubble contours and body surfaces (body displacements x {x})")
     };
-    let fig = ShapeFigure {
-        title: &title,
-        x_label: "r (m)",
-        y_label: "z (m)",
-        shapes: &shapes,
-        legend: &legend,
-        view,
-    };
+    let fig = ShapeFigure::meridians(&title, &shapes, &legend, view);
     write_shapes(path, &fig).map_err(|e| format!("{}: {e:#}", path.display()))
 }
 

@@ -505,14 +505,7 @@ pub fn write_mode_figures(report: &ModesReport, dir: &Path) -> Result<Vec<PathBu
             "{}: wet modes of {} (largest displacement drawn as a tenth of its size)",
             report.case, s.body
         );
-        let fig = ShapeFigure {
-            title: &title,
-            x_label: "r (m)",
-            y_label: "z (m)",
-            shapes: &shapes,
-            legend: &legend,
-            view,
-        };
+        let fig = ShapeFigure::meridians(&title, &shapes, &legend, view);
         for ext in ["svg", "png"] {
             let path = dir.join(format!("modes_{}.{ext}", s.body));
             write_shapes(&path, &fig)
