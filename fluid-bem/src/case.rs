@@ -337,6 +337,15 @@ impl Scales {
     pub fn force_n(&self) -> f64 {
         self.pressure_pa * self.length_m.powi(2)
     }
+    /// Acceleration R_max / T^2 in m/s^2.
+    pub fn acceleration_m_s2(&self) -> f64 {
+        self.length_m / (self.time_s * self.time_s)
+    }
+    /// The added-mass operator's unit (pressure per acceleration), rho R_max = P_o T^2 /
+    /// R_max, in Pa per m/s^2.
+    pub fn added_mass_pa_s2_m(&self) -> f64 {
+        self.pressure_pa * self.time_s * self.time_s / self.length_m
+    }
 }
 
 /// What a charge resolves to.

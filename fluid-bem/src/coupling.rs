@@ -603,6 +603,19 @@ fn difference(x_out: &[f64], x_in: &[f64]) -> Vec<f64> {
     x_out.iter().zip(x_in).map(|(o, i)| o - i).collect()
 }
 
+/// IQN-ILS's columns of a window's history of (input, output), oldest first: per pair of
+/// successive iterations, the difference of their residuals and of their outputs.
+fn iqn_columns(history: &[(Vec<f64>, Vec<f64>)]) -> Vec<(Vec<f64>, Vec<f64>)> {
+    history
+        .windows(2)
+        .map(|w| {
+            let r0 = difference(&w[0].1, &w[0].0);
+            let r1 = difference(&w[1].1, &w[1].0);
+            (difference(&r1, &r0), difference(&w[1].1, &w[0].1))
+        })
+        .collect()
+}
+
 /// The pressures at zero end-of-window acceleration, `p + S a`, that added-mass coupling
 /// sends with the operator `S` (row-major, `p.len()` rows of `a.len()`), `a` the accelerations
 /// the iteration's input assumed.
@@ -675,18 +688,9 @@ impl CoupledBody {
         Ok(())
     }
 
-    /// IQN-ILS: keeps the converged window's columns (residual differences, output
-    /// differences) for the next `reuse` windows.
+    /// IQN-ILS: keeps the converged window's columns for the next `reuse` windows.
     fn keep_columns(&mut self, history: &[(Vec<f64>, Vec<f64>)], reuse: usize) {
-        let cols: Vec<(Vec<f64>, Vec<f64>)> = history
-            .windows(2)
-            .map(|w| {
-                let r0 = difference(&w[0].1, &w[0].0);
-                let r1 = difference(&w[1].1, &w[1].0);
-                (difference(&r1, &r0), difference(&w[1].1, &w[0].1))
-            })
-            .collect();
-        self.past_columns.insert(0, cols);
+        self.past_columns.insert(0, iqn_columns(history));
         self.past_columns.truncate(reuse);
     }
 
@@ -725,11 +729,9 @@ impl CoupledBody {
                 // columns of this window (newest first), then those of past windows
                 let mut v_cols = Vec::new();
                 let mut w_cols = Vec::new();
-                for k in (1..history.len()).rev() {
-                    let rk = difference(&history[k].1, &history[k].0);
-                    let rk0 = difference(&history[k - 1].1, &history[k - 1].0);
-                    v_cols.push(difference(&rk, &rk0));
-                    w_cols.push(difference(&history[k].1, &history[k - 1].1));
+                for (v, w) in iqn_columns(history).into_iter().rev() {
+                    v_cols.push(v);
+                    w_cols.push(w);
                 }
                 for past in &self.past_columns {
                     for (v, w) in past.iter().rev() {

@@ -22,7 +22,9 @@
 //! radial motion of mode n (references/structures.md, section 2).
 
 use bubblefsi_tests::{case_text, wetted_added_mass_operator};
-use coordinator::io::modes::{add_liquid_mass, bubble_period_s, dominant_order, fe_model};
+use coordinator::io::modes::{
+    add_liquid_mass, bubble_period_s, dominant_order, fe_model, wetted_displacements,
+};
 use fluid_bem::case::{resolve_str, ShellMass, StructureKind};
 use std::f64::consts::PI;
 use struct_fe::{natural_modes, Model};
@@ -68,7 +70,7 @@ fn lowest_modes_by_order(model: &Model) -> Vec<OrderMode> {
     let mut found = vec![None; ORDERS.len()];
     for m in &modes {
         // the case's sphere is centred at the origin
-        let (order, share) = dominant_order(model, &m.shape, 0.0);
+        let (order, share) = dominant_order(model, &wetted_displacements(model, &m.shape), 0.0);
         if let Some(k) = ORDERS.iter().position(|&n| n == order) {
             found[k].get_or_insert(OrderMode {
                 omega_rad_s: m.omega_rad_s,

@@ -19,7 +19,7 @@
 use bubblefsi_tests::{
     case_text, fitted_omega, period_from_crossings, run_in_process, wetted_added_mass_operator,
 };
-use coordinator::io::modes::{add_liquid_mass, fe_model, nodal_circles};
+use coordinator::io::modes::{add_liquid_mass, fe_model, nodal_circles, wetted_displacements};
 use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
@@ -173,7 +173,11 @@ fn baffled_plate_added_mass_factors_of_three_modes_in_the_light_liquid_limit() {
     add_liquid_mass(&mut model, &operator).unwrap();
     let wet = natural_modes(&model, 3).unwrap();
     for (k, expected) in GAMMAS.iter().enumerate() {
-        assert_eq!(nodal_circles(&model, &wet[k].shape), Some(k), "mode {k}");
+        assert_eq!(
+            nodal_circles(&model, &wetted_displacements(&model, &wet[k].shape)),
+            Some(k),
+            "mode {k}"
+        );
         let ratio = wet[k].frequency_hz / dry[k].frequency_hz;
         let implied = (1.0 / (ratio * ratio) - 1.0) / loading;
         println!(

@@ -79,8 +79,7 @@ pub fn wetted_added_mass_operator(
         .map_err(|e| CommandError::Failed(format!("added mass of body '{}': {e}", spec.name)))?;
     let mut s = Vec::new();
     restrict_operator(&full, spec.body_node_count, &spec.body_nodes, &mut s);
-    // nondimensional rho R_max: P_o T^2 / R_max
-    let scale = scales.pressure_pa * scales.time_s * scales.time_s / scales.length_m;
+    let scale = scales.added_mass_pa_s2_m();
     Ok(s.iter().map(|v| v * scale).collect())
 }
 
@@ -110,69 +109,83 @@ pub fn legendre(nmax: usize, x: f64) -> Vec<f64> {
     p
 }
 
-/// Shares of the Legendre orders 0..=nmax in the radial displacement of the mode `shape`
-/// (equation space) on a sphere's wetted (outer) surface, about the centre `centre_z_m` on the
+/// The wetted nodes' displacements (r, z) of the equation-space vector `shape`, in wetted
+/// order (the order of `model.wetted.nodes_rz_m`).
+pub fn wetted_displacements(model: &Model, shape: &[f64]) -> Vec<[f64; 2]> {
+    model.probe(shape, &model.wetted.structure_nodes)
+}
+
+/// Shares of the Legendre orders 0..=nmax in the radial part of a sphere's wetted (outer)
+/// surface displacement `d` ([`wetted_displacements`]), about the centre `centre_z_m` on the
 /// axis: c_n^2 2 / (2 n + 1) over the integral of w^2, both over sin(theta) d theta
 /// (trapezoidal rule over the nodes' polar angles). They sum to 1 for a field the orders
 /// resolve; n = 1 is the rigid translation along the axis.
-pub fn legendre_shares(model: &Model, shape: &[f64], centre_z_m: f64, nmax: usize) -> Vec<f64> {
-    let d = model.expand(shape);
-    let mut samples: Vec<(f64, f64)> = model
+pub fn legendre_shares(model: &Model, d: &[[f64; 2]], centre_z_m: f64, nmax: usize) -> Vec<f64> {
+    /// A wetted node: its polar angle, radial displacement and P_0..P_nmax at cos(theta).
+    struct Sample {
+        theta: f64,
+        w: f64,
+        p: Vec<f64>,
+    }
+    let mut samples: Vec<Sample> = model
         .wetted
-        .structure_nodes
+        .nodes_rz_m
         .iter()
-        .map(|&n| {
-            let x = model.mesh.nodes_rz_m[n];
+        .zip(d)
+        .map(|(x, u)| {
             let (r, z) = (x[0], x[1] - centre_z_m);
             let radius = r.hypot(z);
-            (
-                (z / radius).clamp(-1.0, 1.0).acos(),
-                (d[n][0] * r + d[n][1] * z) / radius,
-            )
+            let theta = (z / radius).clamp(-1.0, 1.0).acos();
+            Sample {
+                theta,
+                w: (u[0] * r + u[1] * z) / radius,
+                p: legendre(nmax, theta.cos()),
+            }
         })
         .collect();
-    samples.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let integral = |f: &dyn Fn(f64, f64) -> f64| {
+    samples.sort_by(|a, b| a.theta.total_cmp(&b.theta));
+    let integral = |f: &dyn Fn(&Sample) -> f64| {
         samples
             .windows(2)
             .map(|w| {
-                let ((t0, w0), (t1, w1)) = (w[0], w[1]);
-                0.5 * (t1 - t0) * (f(t0, w0) * t0.sin() + f(t1, w1) * t1.sin())
+                let (t0, t1) = (w[0].theta, w[1].theta);
+                0.5 * (t1 - t0) * (f(&w[0]) * t0.sin() + f(&w[1]) * t1.sin())
             })
             .sum::<f64>()
     };
-    let total = integral(&|_, w| w * w);
+    let total = integral(&|s| s.w * s.w);
     (0..=nmax)
         .map(|n| {
-            let c = (2 * n + 1) as f64 / 2.0 * integral(&|t, w| w * legendre(nmax, t.cos())[n]);
+            let c = (2 * n + 1) as f64 / 2.0 * integral(&|s| s.w * s.p[n]);
             c * c * 2.0 / (2 * n + 1) as f64 / total
         })
         .collect()
 }
 
-/// The dominant Legendre order of a sphere mode's radial displacement and its share.
-pub fn dominant_order(model: &Model, shape: &[f64], centre_z_m: f64) -> (usize, f64) {
-    legendre_shares(model, shape, centre_z_m, 12)
+/// The dominant Legendre order of a sphere mode's radial displacement (`d` as for
+/// [`legendre_shares`]) and its share.
+pub fn dominant_order(model: &Model, d: &[[f64; 2]], centre_z_m: f64) -> (usize, f64) {
+    legendre_shares(model, d, centre_z_m, 12)
         .into_iter()
         .enumerate()
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .expect("orders")
 }
 
-/// A plate mode's shape on its lowest wetted face (the bottom one when both are wetted):
-/// `None` for a mode that moves mostly in the plate's plane, else its nodal circles, the sign
-/// changes of the axial displacement from the axis outwards (values below 1e-3 of the largest,
-/// as at the clamp, skipped).
-pub fn nodal_circles(model: &Model, shape: &[f64]) -> Option<usize> {
-    let d = model.expand(shape);
-    let nodes = &model.wetted.structure_nodes;
-    let z = |n: usize| model.mesh.nodes_rz_m[n][1];
-    let lowest = nodes.iter().map(|&n| z(n)).fold(f64::MAX, f64::min);
-    let span = nodes.iter().map(|&n| z(n)).fold(f64::MIN, f64::max) - lowest;
-    let mut face: Vec<(f64, [f64; 2])> = nodes
+/// A plate mode's shape on its lowest wetted face (the bottom one when both are wetted), `d`
+/// the wetted nodes' displacements ([`wetted_displacements`]): `None` for a mode that moves
+/// mostly in the plate's plane, else its nodal circles, the sign changes of the axial
+/// displacement from the axis outwards (values below 1e-3 of the largest, as at the clamp,
+/// skipped).
+pub fn nodal_circles(model: &Model, d: &[[f64; 2]]) -> Option<usize> {
+    let x = &model.wetted.nodes_rz_m;
+    let lowest = x.iter().map(|x| x[1]).fold(f64::MAX, f64::min);
+    let span = x.iter().map(|x| x[1]).fold(f64::MIN, f64::max) - lowest;
+    let mut face: Vec<(f64, [f64; 2])> = x
         .iter()
-        .filter(|&&n| z(n) - lowest <= 1e-6 * span.max(f64::MIN_POSITIVE))
-        .map(|&n| (model.mesh.nodes_rz_m[n][0], d[n]))
+        .zip(d)
+        .filter(|(x, _)| x[1] - lowest <= 1e-6 * span.max(f64::MIN_POSITIVE))
+        .map(|(x, &u)| (x[0], u))
         .collect();
     face.sort_by(|a, b| a.0.total_cmp(&b.0));
     let (axial, radial) = face.iter().fold((0.0, 0.0), |(a, r), s| {
@@ -213,18 +226,19 @@ impl ShapeKind {
         }
     }
 
-    /// "n = 2" (with the order's share when under 0.9); "1 nodal circle", "in-plane".
-    pub fn describe(&self, model: &Model, shape: &[f64]) -> String {
+    /// "n = 2" (with the order's share when under 0.9); "1 nodal circle", "in-plane"; `d` the
+    /// mode's wetted displacements ([`wetted_displacements`]).
+    pub fn describe(&self, model: &Model, d: &[[f64; 2]]) -> String {
         match *self {
             ShapeKind::Sphere { centre_z_m } => {
-                let (n, share) = dominant_order(model, shape, centre_z_m);
+                let (n, share) = dominant_order(model, d, centre_z_m);
                 if share < 0.9 {
                     format!("n = {n} (share {share:.2})")
                 } else {
                     format!("n = {n}")
                 }
             }
-            ShapeKind::Plate => match nodal_circles(model, shape) {
+            ShapeKind::Plate => match nodal_circles(model, d) {
                 None => "in-plane".into(),
                 Some(1) => "1 nodal circle".into(),
                 Some(k) => format!("{k} nodal circles"),
@@ -278,19 +292,17 @@ pub fn structure_modes(resolved: Resolved, count: usize) -> Result<ModesReport, 
         let kind = ShapeKind::of(&spec, &model);
         let described = |model: &Model| -> Result<Described, CommandError> {
             let modes = natural_modes(model, count).map_err(failed)?;
+            let displacements: Vec<Vec<[f64; 2]>> = modes
+                .iter()
+                .map(|m| wetted_displacements(model, &m.shape))
+                .collect();
             Ok(Described {
                 hz: modes.iter().map(|m| m.frequency_hz).collect(),
-                shapes: modes
+                shapes: displacements
                     .iter()
-                    .map(|m| kind.describe(model, &m.shape))
+                    .map(|d| kind.describe(model, d))
                     .collect(),
-                displacements: modes
-                    .iter()
-                    .map(|m| {
-                        let d = model.expand(&m.shape);
-                        model.wetted.structure_nodes.iter().map(|&n| d[n]).collect()
-                    })
-                    .collect(),
+                displacements,
             })
         };
         let dry = described(&model)?;
@@ -495,11 +507,12 @@ pub fn write_mode_figures(report: &ModesReport, dir: &Path) -> Result<Vec<PathBu
             legend.push((format!("{}: {:.2} Hz, {shape}", k + 1, s.wet_hz[k]), shade));
         }
         legend.push(("at rest".to_string(), Shade::Neutral));
+        // the last mode drawn is the farthest out (offsets go right and down)
         let n = drawn.len().max(1) as f64 - 1.0;
         let pad = 0.2 * size;
         let view = (
-            (r0 - pad).min(r0 + offset[0] * n - pad)..(r1 + pad).max(r1 + offset[0] * n + pad),
-            (z0 - pad).min(z0 + offset[1] * n - pad)..(z1 + pad).max(z1 + offset[1] * n + pad),
+            r0 - pad..r1 + offset[0] * n + pad,
+            z0 + offset[1] * n - pad..z1 + pad,
         );
         let title = format!(
             "{}: wet modes of {} (largest displacement drawn as a tenth of its size)",

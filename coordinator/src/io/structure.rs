@@ -375,8 +375,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
         let flags = match added_mass {
             Some(op) => {
                 // the operator follows the loads: n rows by 2 n columns, Pa per m/s^2
-                // (nondimensional rho R_max: P_o T^2 / R_max = rho R_max)
-                let scale = s.pressure_pa * s.time_s * s.time_s / s.length_m;
+                let scale = s.added_mass_pa_s2_m();
                 self.loads.resize(n + op.len(), 0.0);
                 for (l, v) in self.loads[n..].iter_mut().zip(op) {
                     *l = v * scale;
@@ -427,11 +426,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
             (Some(total), Some(s)) => Some(total + s),
             _ => None,
         };
-        let (l, v, a) = (
-            s.length_m,
-            s.velocity_m_s(),
-            s.length_m / (s.time_s * s.time_s),
-        );
+        let (l, v, a) = (s.length_m, s.velocity_m_s(), s.acceleration_m_s2());
         Ok(InterfaceState {
             displacement: self.reply.displacements.iter().map(|x| x / l).collect(),
             velocity: self.reply.velocities.iter().map(|x| x / v).collect(),
