@@ -3,15 +3,15 @@
 # shell's structural damping (issue 5, acceptance 2; cases/README.md, "The spheres against the
 # seed paper"): runs cases/sphere-1.5-flexible.toml through `bubblefsi run --structure
 # in-process` with stiffness-proportional Rayleigh damping (`rayleigh_beta_s`) set to a
-# fraction zeta of critical at the shell's n = 3 wet mode (the third mode `bubblefsi modes`
-# lists: a rigid translation, n = 2, n = 3), and prints the period (first volume minimum) and
+# fraction zeta of critical at the shell's n = 3 wet mode (the mode `bubblefsi modes` lists
+# with the wet shape `n = 3`), and prints the period (first volume minimum) and
 # the peak overpressure at the sphere's top against the fixed sphere's, with the moving
 # sphere's for comparison.
 # Usage: bash cases/sphere-damping-sweep.sh   (from the repository root; about a minute)
 set -euo pipefail
 source "$(dirname "$0")/sweep-lib.sh"
-"$bin" modes cases/sphere-1.5-flexible.toml --count 3 --out "$work/modes" > /dev/null
-f3=$(python3 -c "import csv, sys; print(list(csv.DictReader(open(sys.argv[1])))[2]['wet_hz'])" "$work/modes/modes.csv")
+"$bin" modes cases/sphere-1.5-flexible.toml --count 4 --out "$work/modes" > /dev/null
+f3=$(python3 -c "import csv, sys; print(next(r['wet_hz'] for r in csv.DictReader(open(sys.argv[1])) if r['wet_shape'] == 'n = 3'))" "$work/modes/modes.csv")
 run() { # CASE OUT [BETA]: the case, with rayleigh_beta_s = BETA in [body.structure] if given
   local f="$work/case.toml"
   if [ -n "${3:-}" ]; then
