@@ -39,11 +39,20 @@ fn plate(resolved: &Resolved) -> FePlate {
     }
 }
 
+/// The liquid's loading of the plate, rho_f a / (rho_s h).
+fn loading(resolved: &Resolved) -> f64 {
+    let p = plate(resolved);
+    resolved.scales.density_kg_m3 * p.flexible_radius_m / (p.density_kg_m3 * p.thickness_m)
+}
+
 /// f_wet / f_dry of the formula.
 fn formula_ratio(resolved: &Resolved) -> f64 {
-    let p = plate(resolved);
-    let rho_f = resolved.scales.density_kg_m3;
-    1.0 / (1.0 + GAMMA * rho_f * p.flexible_radius_m / (p.density_kg_m3 * p.thickness_m)).sqrt()
+    1.0 / (1.0 + GAMMA * loading(resolved)).sqrt()
+}
+
+/// The added-virtual-mass factor a frequency ratio f_wet / f_dry implies at `loading`.
+fn implied_gamma(ratio: f64, loading: f64) -> f64 {
+    (1.0 / (ratio * ratio) - 1.0) / loading
 }
 
 /// First natural frequency of the plate (Hz) with the liquid's operator `s` (SI) in its mass
@@ -81,8 +90,7 @@ fn baffled_plate_first_mode_wet_over_dry_matches_the_added_virtual_mass_factor()
         "f_wet / f_dry = {ratio}, expected {expected}"
     );
     // the added mass it implies, against Gamma itself
-    let implied = ((1.0 / (ratio * ratio)) - 1.0) * p.density_kg_m3 * p.thickness_m
-        / (resolved.scales.density_kg_m3 * p.flexible_radius_m);
+    let implied = implied_gamma(ratio, loading(&resolved));
     println!("implied Gamma {implied:.4} (exact 0.6538, Lamb 0.6689)");
     assert!((implied / GAMMA - 1.0).abs() < 0.01, "Gamma {implied}");
 }
@@ -160,10 +168,8 @@ const GAMMAS: [f64; 3] = [GAMMA, 0.2761, 0.1651];
 fn baffled_plate_added_mass_factors_of_three_modes_in_the_light_liquid_limit() {
     let text = case_text(CASE);
     let resolved = resolve_str(&text).unwrap();
-    let p = plate(&resolved);
     let scale = 1e-3;
-    let loading = scale * resolved.scales.density_kg_m3 * p.flexible_radius_m
-        / (p.density_kg_m3 * p.thickness_m);
+    let loading = scale * loading(&resolved);
     let operator: Vec<f64> = wetted_added_mass_operator(&text, 0)
         .iter()
         .map(|v| v * scale)
@@ -179,7 +185,7 @@ fn baffled_plate_added_mass_factors_of_three_modes_in_the_light_liquid_limit() {
             "mode {k}"
         );
         let ratio = wet[k].frequency_hz / dry[k].frequency_hz;
-        let implied = (1.0 / (ratio * ratio) - 1.0) / loading;
+        let implied = implied_gamma(ratio, loading);
         println!(
             "mode with {k} nodal circles: f_wet / f_dry = {ratio:.7}, Gamma {implied:.4} (reference {expected}, {:+.2} %)",
             100.0 * (implied / expected - 1.0)
