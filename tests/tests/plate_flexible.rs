@@ -20,7 +20,11 @@
 //! And `cases/plate-steel-damped.toml`, the paper's 97 lbm/ft^2 read as steel (60.3 mm thick,
 //! its wet period about 2 ms, an eighth of the time to touchdown) with its ringing damped:
 //! that plate follows the pressure, not its impulse, and gives all three phases of Figure 3b,
-//! so the third phase is a matter of the plate's parameters, not of the coupled model.
+//! so the third phase is a matter of the plate's parameters, not of the coupled model; the
+//! load it feels shows why the paper's plate must swing to be pushed away again (the collapse
+//! hardly pushes). And `cases/plate-steel-resonant.toml`, a 14 mm steel plate whose first wet
+//! mode rings at the bubble's period: undamped, the whole of Figure 3b, its largest
+//! displacement away from the bubble at touchdown.
 
 use bubblefsi_tests::{case_text, run_in_process, NodeTracks};
 use coordinator::io::figures::{displacement_events, DisplacementEvent};
@@ -127,24 +131,37 @@ fn undamped_plate_runs_to_touchdown_keeps_energy_and_follows_the_bubble() {
 
 /// Passes every step on to the node tracks and keeps the load across the flexible plate,
 /// bottom face minus top face (nondimensional, P_o), at the top face's nodes out to the
-/// flexible radius, at the step of the bubble's largest volume (the first, if several).
+/// flexible radius: at every step (`history`) and at the step of the bubble's largest volume
+/// (`load`, the first, if several).
 struct LoadAtMaximum<'a> {
     tracks: &'a mut NodeTracks,
     /// (top-face node, bottom-face node at the same radius), from the axis out.
     pairs: Vec<(usize, usize)>,
     largest_volume: f64,
     load: Vec<f64>,
+    history: Vec<Vec<f64>>,
 }
 
 impl Observer for LoadAtMaximum<'_> {
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+        let p = &sim.pressures().ok_or("no body pressures")?.bodies[0];
+        let load: Vec<f64> = self.pairs.iter().map(|&(t, b)| p[b] - p[t]).collect();
         if d.volume > self.largest_volume {
-            let p = &sim.pressures().ok_or("no body pressures")?.bodies[0];
             self.largest_volume = d.volume;
-            self.load = self.pairs.iter().map(|&(t, b)| p[b] - p[t]).collect();
+            self.load = load.clone();
         }
+        self.history.push(load);
         self.tracks.on_step(sim, d)
     }
+}
+
+/// The time integral of the positive part of `q(t)` (trapezoidal, between successive samples;
+/// `q` nondimensional, `t` nondimensional) over the samples `range`.
+fn positive_impulse(t: &[f64], q: &[f64], range: std::ops::Range<usize>) -> f64 {
+    range
+        .skip(1)
+        .map(|i| 0.5 * (q[i].max(0.0) + q[i - 1].max(0.0)) * (t[i] - t[i - 1]))
+        .sum()
 }
 
 /// Centre deflection (m, up) of a clamped circular plate (radius `a`, thickness `h`, E, nu)
@@ -231,9 +248,11 @@ fn steel_plate_of_the_papers_mass_follows_the_pressure_in_three_phases() {
         pairs,
         largest_volume: f64::MIN,
         load: Vec::new(),
+        history: Vec::new(),
     };
     let report = run_in_process(resolved, "plate-steel-damped", &mut observer);
     let load = observer.load;
+    let history = observer.history;
     assert!(
         matches!(report.outcome, Ok(Stop::Event(Event::JetImpact { .. }))),
         "{STEEL}: {:?}",
@@ -253,6 +272,35 @@ fn steel_plate_of_the_papers_mass_follows_the_pressure_in_three_phases() {
         w_static * 1e3
     );
     approx::assert_relative_eq!(w_run, w_static, max_relative = 0.1);
+    // Why the paper's third phase needs a plate that swings (`plate-steel-resonant`): on this
+    // nearly rigid plate (it moves by a tenth of a millimetre) the load across it pushes away
+    // from the bubble almost only at the start. At every radius out to R_f the load's positive
+    // impulse over the collapse (from the largest volume to touchdown) is under a tenth of that
+    // over the growth (on this machine: 5.6 kPa s in the growth at the centre and nothing in
+    // the collapse; at R_f / 2, 3.4 and 0.12 kPa s; the largest share 0.094, next to the
+    // clamped edge), so the collapse does not push a plate away as far as the start does; it
+    // can only get there by swinging back on its own.
+    let impulse_pa_s = pressure_pa * time_s;
+    let (mut worst, mut worst_r_m) = (0.0f64, 0.0);
+    for j in 0..radii_m.len() {
+        let q: Vec<f64> = history.iter().map(|l| l[j]).collect();
+        let growth = positive_impulse(&rec.t, &q, 0..i_max + 1);
+        let collapse = positive_impulse(&rec.t, &q, i_max..q.len());
+        if j == 0 || j == radii_m.len() / 2 {
+            println!(
+                "r = {:.3} m: positive impulse of the load {:.3} kPa s in the growth, {:.3} kPa s in the collapse",
+                radii_m[j],
+                growth * impulse_pa_s / 1e3,
+                collapse * impulse_pa_s / 1e3
+            );
+        }
+        assert!(growth > 0.0, "r = {} m", radii_m[j]);
+        if collapse / growth > worst {
+            (worst, worst_r_m) = (collapse / growth, radii_m[j]);
+        }
+    }
+    println!("largest share of the collapse: {worst:.3} at r = {worst_r_m:.3} m");
+    assert!(worst < 0.1, "{worst}");
     for (k, name) in ["plate-centre", "plate-half"].iter().enumerate() {
         let uz = &rec.uz[k];
         let events = turning_points(&rec, k, name, time_s, length_m);
@@ -286,5 +334,88 @@ fn steel_plate_of_the_papers_mass_follows_the_pressure_in_three_phases() {
             end * length_m * 1e3
         );
         assert!(end > uz[uz.len() - 2], "{name}: moving away at touchdown");
+    }
+}
+
+/// `plate-steel-resonant`: a steel plate (14 mm) whose first wet mode rings at about the
+/// bubble's period gives the whole of the paper's Figure 3b, undamped, at the centre and at
+/// R_f / 2: pushed away from the growing bubble; moving toward it at the bubble's largest
+/// volume; pushed away again during the collapse; its largest displacement away from the
+/// bubble in the last tenth of the time to touchdown, beyond the first push. On this machine:
+/// at the centre +17.3 mm at 3.48 ms, -30.1 mm at 10.23 ms, +20.8 mm at touchdown (16.82 ms,
+/// still moving away); at R_f / 2 +9.0, -15.9, +11.2 mm; energy drift 2.2e-3. Its first wet
+/// period is 1.03 times the bubble's free-field period (15.15 ms). cases/plate-thickness-sweep.sh
+/// shows that steel plates 1-2 mm thicker or thinner (first wet periods 0.86 and 1.15 bubble
+/// periods) do not: the trend is the plate's resonance with the bubble, and the paper's stated
+/// plate (`plate-flexible`, 4.7 bubble periods) is far from it.
+#[test]
+fn steel_plate_ringing_at_the_bubbles_period_gives_the_whole_of_figure_3b() {
+    const RESONANT: &str = "plate-steel-resonant.toml";
+    let resolved = resolve_str(&case_text(RESONANT)).unwrap();
+    let fe = &resolved.case.bodies[0].structure.as_ref().unwrap();
+    assert_eq!(fe.rayleigh_alpha_per_s.unwrap_or(0.0), 0.0, "{RESONANT}");
+    assert_eq!(fe.rayleigh_beta_s.unwrap_or(0.0), 0.0, "{RESONANT}");
+    // the plate's first wet period against the bubble's free-field period (`bubblefsi modes`)
+    let report =
+        coordinator::io::modes::structure_modes(resolve_str(&case_text(RESONANT)).unwrap(), 1)
+            .unwrap();
+    let bubble_period_s = report.bubble_period_s.expect("a bubble that collapses");
+    let plate_period_s = 1.0 / report.structures[0].wet_hz[0];
+    println!(
+        "first wet period {:.2} ms, bubble period {:.2} ms",
+        plate_period_s * 1e3,
+        bubble_period_s * 1e3
+    );
+    approx::assert_relative_eq!(plate_period_s, bubble_period_s, max_relative = 0.1);
+
+    let mut rec = probe_tracks(&resolved, RESONANT);
+    let (time_s, length_m) = (resolved.scales.time_s, resolved.scales.length_m);
+    let report = run_in_process(resolved, "plate-steel-resonant", &mut rec);
+    assert!(
+        matches!(report.outcome, Ok(Stop::Event(Event::JetImpact { .. }))),
+        "{RESONANT}: {:?}",
+        report.outcome
+    );
+    // acceptance 1: an undamped coupled run keeps its energy to 0.5 %
+    let drift = report.summary.energy.max_relative_drift;
+    println!("energy drift {drift:.2e}");
+    assert!(drift.abs() < 5e-3, "{RESONANT}: energy drift {drift}");
+    let v_max = rec.volume.iter().cloned().fold(0.0, f64::max);
+    let i_max = rec.volume.iter().position(|&v| v == v_max).unwrap();
+    let t_end = *rec.t.last().unwrap();
+    for (k, name) in ["plate-centre", "plate-half"].iter().enumerate() {
+        let uz = &rec.uz[k];
+        let events = turning_points(&rec, k, name, time_s, length_m);
+        let turns: Vec<&DisplacementEvent> = events.iter().filter(|e| e.event == "turn").collect();
+        // 1. pushed away from the growing bubble (up, +1, is away from it), turning before
+        //    the bubble's maximum
+        assert_eq!(events[0].then, 1, "{name}: first pushed away");
+        assert!(turns[0].then == -1 && turns[0].t_s < rec.t[i_max], "{name}");
+        // 2. drawn toward the bubble near its maximum size
+        assert!(
+            uz[i_max + 1] < uz[i_max],
+            "{name}: moving toward the bubble at its maximum"
+        );
+        // 3. pushed away again during the collapse
+        assert!(
+            turns.iter().any(|e| e.then == 1 && e.t_s > rec.t[i_max]),
+            "{name}: no turn away from the bubble in the collapse"
+        );
+        // 4. its largest displacement away from the bubble near touchdown, beyond the first push
+        let i_away = (0..uz.len()).fold(0, |a, i| if uz[i] > uz[a] { i } else { a });
+        println!(
+            "{name}: largest away from the bubble {:+.4} mm at {:.3} ms (touchdown {:.3} ms)",
+            uz[i_away] * length_m * 1e3,
+            rec.t[i_away] * time_s * 1e3,
+            t_end * time_s * 1e3
+        );
+        assert!(
+            rec.t[i_away] >= 0.9 * t_end,
+            "{name}: largest push not near touchdown"
+        );
+        assert!(
+            uz[i_away] > turns[0].uz_m,
+            "{name}: not beyond the first push"
+        );
     }
 }
