@@ -974,8 +974,9 @@ fn comparison_tables(runs: &[Run]) -> (String, String) {
 }
 
 /// Comparison figures (`compare_pressure` at each run's probe nearest the bubble,
-/// `compare_radius`, `compare_poles`; SVG and PNG) and `comparison.csv` / `comparison.md`
-/// in `out`.
+/// `compare_radius`, `compare_poles`, and `compare_displacement`, the axial displacement at
+/// that probe, where a run has a probe on a moving body; SVG and PNG) and `comparison.csv` /
+/// `comparison.md` in `out`.
 fn write_comparison(runs: &[Run], out: &Path) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut written = Vec::new();
@@ -1009,6 +1010,14 @@ fn write_comparison(runs: &[Run], out: &Path) -> Result<Vec<PathBuf>, String> {
         })
         .flatten()
         .collect();
+    // the displacement of the body under the probe nearest the bubble (a plate's centre)
+    let displacement: Vec<Series> = runs
+        .iter()
+        .filter_map(|r| {
+            let p = r.nearest_probe.as_ref()?;
+            series(r, &format!("uz_{p}_m"), format!("{} ({p})", r.label))
+        })
+        .collect();
     for (stem, title, y_label, s) in [
         (
             "compare_pressure",
@@ -1023,6 +1032,12 @@ fn write_comparison(runs: &[Run], out: &Path) -> Result<Vec<PathBuf>, String> {
             &radius,
         ),
         ("compare_poles", "Bubble poles on the axis", "z (m)", &poles),
+        (
+            "compare_displacement",
+            "Axial displacement at the probe nearest the bubble",
+            "u_z (m)",
+            &displacement,
+        ),
     ] {
         if s.is_empty() {
             continue;
@@ -1370,6 +1385,10 @@ mod tests {
         let dir_list: Vec<PathBuf> = dirs.iter().map(|d| d.0.clone()).collect();
         let written = plot(&dir_list, Some(&out.0), &PlotOptions::default()).unwrap();
         assert!(written.contains(&out.0.join("compare_pressure.png")));
+        assert!(
+            !out.0.join("compare_displacement.svg").exists(),
+            "no displacement columns, no displacement figure"
+        );
         let p = std::fs::read_to_string(out.0.join("compare_pressure.svg")).unwrap();
         assert!(
             p.contains("case-0 (near)") && p.contains("case-1 (near)"),
@@ -1405,6 +1424,43 @@ mod tests {
             md.contains("| case-1 | case-1 |") && md.contains("-25.0 %") && md.contains("-33.3 %"),
             "{md}"
         );
+    }
+
+    #[test]
+    fn comparison_of_displacements_at_the_nearest_probe() {
+        let dirs = [
+            TempDir::new("cmpd_a"),
+            TempDir::new("cmpd_b"),
+            TempDir::new("cmpd_c"),
+        ];
+        for (k, d) in dirs.iter().enumerate() {
+            // runs a and b have their probe on a moving body (a uz column), run c has not
+            let text = history(50, &["near"]);
+            let text: String = if k < 2 {
+                text.lines()
+                    .enumerate()
+                    .map(|(i, l)| match i {
+                        0 => format!("{l},uz_near_m\n"),
+                        _ => format!("{l},{}\n", 1e-3 * (k + 1) as f64 * i as f64),
+                    })
+                    .collect()
+            } else {
+                text
+            };
+            std::fs::write(d.0.join("history.csv"), text).unwrap();
+            let summary = serde_json::json!({ "case": format!("plate-{k}") });
+            std::fs::write(d.0.join("summary.json"), summary.to_string()).unwrap();
+        }
+        let out = TempDir::new("cmpd_out");
+        let dir_list: Vec<PathBuf> = dirs.iter().map(|d| d.0.clone()).collect();
+        let written = plot(&dir_list, Some(&out.0), &PlotOptions::default()).unwrap();
+        assert!(written.contains(&out.0.join("compare_displacement.png")));
+        let svg = std::fs::read_to_string(out.0.join("compare_displacement.svg")).unwrap();
+        assert!(
+            svg.contains("plate-0 (near)") && svg.contains("plate-1 (near)"),
+            "both runs with a displacement"
+        );
+        assert!(!svg.contains("plate-2"), "the run without one is left out");
     }
 
     #[test]
