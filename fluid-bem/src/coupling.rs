@@ -327,12 +327,15 @@ pub enum CouplingError {
     Fluid(#[from] SimError),
     #[error("structure {name}: {message}")]
     Structure { name: String, message: String },
-    #[error("coupled window {step} at t = {t:.6} T: the step fell to {dt:.3e} T without an acceptable window; last problem: {reason} (an unphysical structure response, e.g. wrong units or mass, or an unstable bubble surface)")]
+    #[error("coupled window {step} at t = {t:.6} T: the step fell to {dt:.3e} T without an acceptable window; last problem: {reason} ({cause})")]
     WindowUnderflow {
         step: u64,
         t: f64,
         dt: f64,
         reason: String,
+        /// A fold or a pinch of the bubble's meridian if it shows one
+        /// (`Simulation::surface_diagnosis`), else the usual suspects.
+        cause: String,
     },
     #[error("coupling did not converge in window {step} at t = {t:.6} T: residual {residual:.3e} after {iterations} iterations, also with the window halved {retries} times ([coupling] max_iterations, non_convergence_retries)")]
     NotConverged {
@@ -799,6 +802,9 @@ pub fn coupled_step(
                 t,
                 dt,
                 reason: last_problem,
+                cause: sim.surface_diagnosis().unwrap_or_else(|| {
+                    "an unphysical structure response, e.g. wrong units or mass, or an unstable bubble surface".into()
+                }),
             });
         }
         let retry = match try_window(

@@ -19,8 +19,16 @@ pub enum SimError {
     Solve { t: f64, source: SolveError },
     #[error("non-finite value (NaN or infinity) in the solution at t = {t:.6} T, node {node}")]
     NotFinite { t: f64, node: usize },
-    #[error("time step underflow at t = {t:.6} T (dt = {dt:.3e} T): the bubble surface is unstable or folding; last problem: {reason}")]
-    StepUnderflow { t: f64, dt: f64, reason: String },
+    #[error(
+        "time step underflow at t = {t:.6} T (dt = {dt:.3e} T): {surface}; last problem: {reason}"
+    )]
+    StepUnderflow {
+        t: f64,
+        dt: f64,
+        /// What the bubble's meridian shows (`Simulation::surface_diagnosis`).
+        surface: String,
+        reason: String,
+    },
     #[error("maximum number of steps ({steps}) reached at t = {t:.6} T")]
     MaxSteps { steps: usize, t: f64 },
     #[error("the bubble volume became non-positive at t = {t:.6} T")]
@@ -608,6 +616,13 @@ impl Simulation {
         (&self.y[..n], &self.y[n..2 * n], &self.y[2 * n..])
     }
 
+    /// A fold or a pinch of the bubble's meridian at the last committed state
+    /// (`mesh::meridian_defect`), for the error of a run whose steps have collapsed.
+    pub fn surface_diagnosis(&self) -> Option<String> {
+        let (r, z, _) = self.bubble_state();
+        crate::mesh::meridian_defect(r, z)
+    }
+
     /// The step the integrator proposes next: its error-controlled estimate, bounded by the
     /// largest step, the change of potential per step and the end time.
     pub fn proposed_dt(&self) -> f64 {
@@ -744,7 +759,15 @@ impl Simulation {
                     dt *= Self::step_factor(a.error);
                     if dt < 1e-12 {
                         let reason = format!("local error {:.3e} times the tolerance", a.error);
-                        return Err(SimError::StepUnderflow { t, dt, reason });
+                        let surface = self
+                            .surface_diagnosis()
+                            .unwrap_or_else(|| "the bubble surface is unstable".into());
+                        return Err(SimError::StepUnderflow {
+                            t,
+                            dt,
+                            surface,
+                            reason,
+                        });
                     }
                 }
                 Err(e) => {
@@ -754,6 +777,9 @@ impl Simulation {
                         return Err(SimError::StepUnderflow {
                             t,
                             dt,
+                            surface: self
+                                .surface_diagnosis()
+                                .unwrap_or_else(|| "the bubble surface is unstable".into()),
                             reason: e.to_string(),
                         });
                     }

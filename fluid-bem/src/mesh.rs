@@ -22,6 +22,58 @@ pub fn point_segment_distance(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> f6
     ((a.0 + t * dx - p.0).powi(2) + (a.1 + t * dz - p.1).powi(2)).sqrt()
 }
 
+/// What the time stepping cannot go through on a bubble meridian, if it shows: a fold (two
+/// neighbouring nodes closer than 2 % of the mean node spacing: a cusp forming) or a pinch
+/// (two nodes at least three apart along the meridian, or a node and its mirror image across
+/// the axis, closer than 10 % of the mean spacing: the surface about to touch itself, as when
+/// the bubble splits). `r`, `z`: the nodes from the top axis point to the bottom one, in R_max.
+/// For an error message when the steps have collapsed; `None` when neither shows.
+pub fn meridian_defect(r: &[f64], z: &[f64]) -> Option<String> {
+    let n = r.len().min(z.len());
+    if n < 3 {
+        return None;
+    }
+    let dist = |i: usize, j: usize| (r[i] - r[j]).hypot(z[i] - z[j]);
+    let mean = (1..n).map(|i| dist(i - 1, i)).sum::<f64>() / (n - 1) as f64;
+    if mean.is_nan() || mean <= 0.0 {
+        return None;
+    }
+    let (fold, k) = (1..n)
+        .map(|i| (dist(i - 1, i), i - 1))
+        .min_by(|a, b| a.0.total_cmp(&b.0))?;
+    if fold < 0.02 * mean {
+        return Some(format!(
+            "the bubble surface is folding: its nodes {k} and {} are {fold:.2e} R_max apart, against a mean spacing of {mean:.2e} R_max (a cusp forming)",
+            k + 1
+        ));
+    }
+    let mut pinch: Option<(f64, usize, usize)> = None;
+    let mut closer = |d: f64, i: usize, j: usize| {
+        if pinch.is_none_or(|p| d < p.0) {
+            pinch = Some((d, i, j));
+        }
+    };
+    for i in 0..n {
+        for j in i + 3..n {
+            closer(dist(i, j), i, j);
+        }
+        if i >= 2 && i + 2 < n {
+            closer(2.0 * r[i].abs(), i, i);
+        }
+    }
+    let (d, i, j) = pinch?;
+    (d < 0.1 * mean).then(|| {
+        let across = if i == j {
+            format!("its node {i} is {d:.2e} R_max from its mirror image across the axis")
+        } else {
+            format!("its nodes {i} and {j} are {d:.2e} R_max apart")
+        };
+        format!(
+            "the bubble surface is pinching: {across}, against a mean spacing of {mean:.2e} R_max (the bubble about to split or touch itself)"
+        )
+    })
+}
+
 /// How a piece ends.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum EndType {
@@ -411,5 +463,61 @@ impl Geometry {
     /// Pieces of surface `s`.
     pub fn surface_pieces(&self, s: usize) -> impl Iterator<Item = &Piece> {
         self.pieces.iter().filter(move |p| p.surface == s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::meridian_defect;
+    use std::f64::consts::PI;
+
+    /// A meridian of `n` nodes from the top axis point down, at polar angles k pi / (n - 1),
+    /// radius `radius(theta)`.
+    fn meridian(n: usize, radius: impl Fn(f64) -> f64) -> (Vec<f64>, Vec<f64>) {
+        (0..n)
+            .map(|k| {
+                let theta = PI * k as f64 / (n - 1) as f64;
+                let rho = radius(theta);
+                (rho * theta.sin(), rho * theta.cos())
+            })
+            .unzip()
+    }
+
+    #[test]
+    fn a_sphere_has_no_defect() {
+        let (r, z) = meridian(25, |_| 1.0);
+        assert_eq!(meridian_defect(&r, &z), None);
+        assert_eq!(meridian_defect(&r[..2], &z[..2]), None);
+    }
+
+    #[test]
+    fn neighbouring_nodes_on_top_of_each_other_are_a_fold() {
+        let (mut r, mut z) = meridian(25, |_| 1.0);
+        r[17] = r[16] + 1e-4;
+        z[17] = z[16];
+        let message = meridian_defect(&r, &z).expect("a fold");
+        assert!(
+            message.contains("folding") && message.contains("nodes 16 and 17"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn a_neck_near_the_axis_is_a_pinch() {
+        // an hourglass: the waist at z = 0 (node 12) shrunk to r = 0.005 against a mean node
+        // spacing of about 0.13
+        let (r, z) = meridian(25, |theta| {
+            1.0 - 0.995 * (-(theta.cos() / 0.15).powi(2)).exp()
+        });
+        let message = meridian_defect(&r, &z).expect("a pinch");
+        assert!(
+            message.contains("pinching") && message.contains("node 12 is"),
+            "{message}"
+        );
+        // two far parts of the surface nearly touching: the bottom pole pushed up to the top
+        let (r, mut z) = meridian(25, |_| 1.0);
+        z[24] = z[0] - 1e-3;
+        let message = meridian_defect(&r, &z).expect("a pinch");
+        assert!(message.contains("nodes 0 and 24"), "{message}");
     }
 }
