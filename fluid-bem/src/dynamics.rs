@@ -623,6 +623,20 @@ impl Simulation {
         crate::mesh::meridian_defect(r, z)
     }
 
+    /// The error of a step that fell below its floor at `t` with the last attempt's `reason`,
+    /// naming what the bubble's meridian shows.
+    fn step_underflow(&self, t: f64, dt: f64, reason: String) -> SimError {
+        let surface = self
+            .surface_diagnosis()
+            .unwrap_or_else(|| "the bubble surface is unstable".into());
+        SimError::StepUnderflow {
+            t,
+            dt,
+            surface,
+            reason,
+        }
+    }
+
     /// The step the integrator proposes next: its error-controlled estimate, bounded by the
     /// largest step, the change of potential per step and the end time.
     pub fn proposed_dt(&self) -> f64 {
@@ -759,29 +773,14 @@ impl Simulation {
                     dt *= Self::step_factor(a.error);
                     if dt < 1e-12 {
                         let reason = format!("local error {:.3e} times the tolerance", a.error);
-                        let surface = self
-                            .surface_diagnosis()
-                            .unwrap_or_else(|| "the bubble surface is unstable".into());
-                        return Err(SimError::StepUnderflow {
-                            t,
-                            dt,
-                            surface,
-                            reason,
-                        });
+                        return Err(self.step_underflow(t, dt, reason));
                     }
                 }
                 Err(e) => {
                     self.rejected_steps += 1;
                     dt *= 0.25;
                     if dt < 1e-12 {
-                        return Err(SimError::StepUnderflow {
-                            t,
-                            dt,
-                            surface: self
-                                .surface_diagnosis()
-                                .unwrap_or_else(|| "the bubble surface is unstable".into()),
-                            reason: e.to_string(),
-                        });
+                        return Err(self.step_underflow(t, dt, e.to_string()));
                     }
                 }
             }
