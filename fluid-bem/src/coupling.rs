@@ -730,12 +730,8 @@ impl CoupledBody {
             }
             Acceleration::IqnIls { initial_omega, .. } => {
                 // columns of this window (newest first), then those of past windows
-                let mut v_cols = Vec::new();
-                let mut w_cols = Vec::new();
-                for (v, w) in iqn_columns(history).into_iter().rev() {
-                    v_cols.push(v);
-                    w_cols.push(w);
-                }
+                let (mut v_cols, mut w_cols): (Vec<_>, Vec<_>) =
+                    iqn_columns(history).into_iter().rev().unzip();
                 for past in &self.past_columns {
                     for (v, w) in past.iter().rev() {
                         v_cols.push(v.clone());

@@ -455,10 +455,8 @@ pub fn write_mode_figures(report: &ModesReport, dir: &Path) -> Result<Vec<PathBu
     for s in &report.structures {
         let (r, z): (Vec<f64>, Vec<f64>) = s.wetted_rz_m.iter().map(|x| (x[0], x[1])).unzip();
         let span = |v: &[f64]| {
-            let (lo, hi) = v
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)));
-            (lo, hi)
+            v.iter()
+                .fold((f64::MAX, f64::MIN), |(l, h), &x| (l.min(x), h.max(x)))
         };
         let ((r0, r1), (z0, z1)) = (span(&r), span(&z));
         let size = (r1 - r0).max(z1 - z0);
