@@ -147,11 +147,26 @@ pub fn run_resolved(
         );
         Ok(s)
     } else {
-        Err(CommandError::Failed(format!(
-            "run {} failed: {} (outputs so far are in {})",
-            s.case,
-            s.error.as_deref().unwrap_or("unknown error"),
-            dir.display()
-        )))
+        // A signal that lands while the fluid waits on its structure (or the structure
+        // process, in the same process group, takes it first) fails that wait before the
+        // observer sees the flag: the cause is still the interrupt.
+        let interrupted = progress.stop_requested().filter(|_| {
+            !s.error
+                .as_deref()
+                .is_some_and(|e| e.contains("interrupted"))
+        });
+        let error = s.error.as_deref().unwrap_or("unknown error");
+        Err(CommandError::Failed(match interrupted {
+            Some(why) => format!(
+                "run {} stopped: {why} ({error}; outputs so far are in {})",
+                s.case,
+                dir.display()
+            ),
+            None => format!(
+                "run {} failed: {error} (outputs so far are in {})",
+                s.case,
+                dir.display()
+            ),
+        }))
     }
 }
