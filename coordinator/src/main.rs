@@ -26,9 +26,19 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
-        /// Where structures run: "process" (struct-fe, the default) or "in-process".
+        /// Where structures run: "process" (struct-fe, the default) or "in-process" (in the
+        /// fluid's process, which is then the coordinator's: everything in one process).
         #[arg(long, default_value = "process")]
         structure: String,
+        /// Where the fluid runs: "process" (fluid-bem, the default: the coordinator only
+        /// supervises) or "in-process" (in the coordinator; the same results).
+        #[arg(long, default_value = "process")]
+        fluid: String,
+        /// Your own fluid program (with its arguments) instead of fluid-bem; `run FILE --out
+        /// DIR` (and `--quiet`) are appended, FILE the fluid input the coordinator writes
+        /// (`fluid.toml`, `fluid_bem::input`).
+        #[arg(long)]
+        fluid_cmd: Option<String>,
         /// Your own structure program (with its arguments) instead of struct-fe; `--prefix P
         /// --service S` are appended and `{structure_file}` is replaced by the structure file
         /// (docs/PROTOCOL.md, docs/STRUCTURE.md).
@@ -107,7 +117,9 @@ fn init_logging(log_file: Option<PathBuf>) {
         if let Some(d) = p.parent() {
             std::fs::create_dir_all(d).ok()?;
         }
-        std::fs::File::create(&p).ok()
+        // a new log, opened for appending: the fluid process appends its lines to it too
+        std::fs::File::create(&p).ok()?;
+        std::fs::OpenOptions::new().append(true).open(&p).ok()
     });
     let file_layer = file.map(|f| {
         tracing_subscriber::fmt::layer()
@@ -131,7 +143,10 @@ fn main() -> ExitCode {
             quiet,
             structure,
             structure_cmd,
+            fluid,
+            fluid_cmd,
         } => {
+            use coordinator::io::run::FluidMode;
             use coordinator::io::structure::StructureMode;
             let mode = match (structure.as_str(), structure_cmd) {
                 (_, Some(cmd)) => Ok(StructureMode::Command(cmd)),
@@ -141,6 +156,15 @@ fn main() -> ExitCode {
                     "--structure {other}: use \"process\" or \"in-process\""
                 ))),
             };
+            let fluid_mode = match (fluid.as_str(), fluid_cmd) {
+                (_, Some(cmd)) => Ok(FluidMode::Command(cmd)),
+                ("process", None) => Ok(FluidMode::Process),
+                ("in-process", None) => Ok(FluidMode::InProcess),
+                (other, None) => Err(CommandError::Input(format!(
+                    "--fluid {other}: use \"process\" or \"in-process\""
+                ))),
+            };
+            let mode = mode.and_then(|m| fluid_mode.map(|f| (m, f)));
             // Ctrl-C stops the run after the current step; the structure is shut down and the
             // outputs are finished
             let _ = ctrlc::set_handler(|| {
@@ -150,9 +174,9 @@ fn main() -> ExitCode {
             mode.and_then(|mode| {
                 coordinator::io::run::prepare(&case, out.as_deref()).map(|r| (r, mode))
             })
-            .and_then(|((resolved, dir), mode)| {
+            .and_then(|((resolved, dir), (mode, fluid_mode))| {
                 init_logging(Some(dir.join("run.log")));
-                coordinator::io::run::run_resolved(resolved, &dir, quiet, &mode)
+                coordinator::io::run::run_resolved(resolved, &dir, quiet, &mode, &fluid_mode)
                     .map(|_| println!("{}", dir.join("summary.json").display()))
             })
         }

@@ -20,7 +20,7 @@ fn ensure_struct_fe() {
 
 /// `bubblefsi run CASE --quiet ARGS --out OUT`, run from `cwd`.
 fn bubblefsi_run(case: &Path, args: &[&str], out: &Path, cwd: &Path) -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_bubblefsi"));
+    let mut c = common::bubblefsi_command();
     c.arg("run")
         .arg(case)
         .arg("--quiet")
@@ -42,10 +42,16 @@ fn history(dir: &Path) -> Vec<Vec<f64>> {
 /// Waits until `child` (a `bubblefsi run`) has started its struct-fe process and begun its
 /// history in `run_dir`; returns the structure's pid.
 fn wait_for_structure(child: &std::process::Child, run_dir: &Path) -> String {
+    wait_for_child(child, run_dir, "struct-fe")
+}
+
+/// Waits until `child` (a `bubblefsi run`) has started a process named `name` and begun its
+/// history in `run_dir`; returns that process's pid.
+fn wait_for_child(child: &std::process::Child, run_dir: &Path, name: &str) -> String {
     let started = Instant::now();
     loop {
         let out = Command::new("pgrep")
-            .args(["-P", &child.id().to_string(), "struct-fe"])
+            .args(["-P", &child.id().to_string(), name])
             .output()
             .unwrap();
         let pids = String::from_utf8_lossy(&out.stdout).trim().to_string();
@@ -54,14 +60,17 @@ fn wait_for_structure(child: &std::process::Child, run_dir: &Path) -> String {
         }
         assert!(
             started.elapsed() < Duration::from_secs(60),
-            "the structure process did not start"
+            "the {name} process did not start"
         );
         std::thread::sleep(Duration::from_millis(50));
     }
 }
 
+/// Issue 15, acceptance 1: the three-process run (coordinator, `fluid-bem`, `struct-fe`), the
+/// fluid in the coordinator with the structure in `struct-fe`, and everything in one process
+/// write the same history.csv, byte for byte.
 #[test]
-fn moving_sphere_in_process_and_in_struct_fe_agree() {
+fn moving_sphere_in_one_two_and_three_processes_agree_bitwise() {
     ensure_struct_fe();
     let dir = temp("moving");
     let case = dir.join("case.toml");
@@ -71,8 +80,13 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
         .replace("end_s = 0.0365", "end_s = 0.015");
     std::fs::write(&case, text).unwrap();
     let mut prefixes = Vec::new();
-    for mode in ["in-process", "process"] {
-        let child = bubblefsi_run(&case, &["--structure", mode], &dir.join(mode), &dir)
+    let modes: [(&str, &[&str]); 3] = [
+        ("in-process", &["--structure", "in-process"]),
+        ("fluid-in-process", &["--fluid", "in-process"]),
+        ("process", &[]),
+    ];
+    for (name, args) in modes {
+        let child = bubblefsi_run(&case, args, &dir.join(name), &dir)
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
@@ -81,27 +95,22 @@ fn moving_sphere_in_process_and_in_struct_fe_agree() {
         let out = child.wait_with_output().unwrap();
         assert!(
             out.status.success(),
-            "{mode}: {}",
+            "{name}: {}",
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let (a, b) = (
-        history(&dir.join("in-process")),
-        history(&dir.join("process")),
+    let text = |name: &str| std::fs::read_to_string(dir.join(name).join("history.csv")).unwrap();
+    assert!(
+        text("in-process") == text("process"),
+        "three processes and one differ"
     );
-    assert_eq!(a.len(), b.len());
-    assert!(a.len() > 20);
-    let mut worst: f64 = 0.0;
-    for (ra, rb) in a.iter().zip(&b) {
-        for (x, y) in ra.iter().zip(rb) {
-            let scale = x.abs().max(y.abs());
-            if scale > 0.0 {
-                worst = worst.max((x - y).abs() / scale);
-            }
-        }
-    }
-    println!("{} steps, largest relative difference {worst:e}", a.len());
-    assert!(worst <= 1e-10);
+    assert!(
+        text("fluid-in-process") == text("process"),
+        "two processes and three differ"
+    );
+    assert!(dir.join("process/fluid.toml").exists());
+    let rows = history(&dir.join("process"));
+    assert!(rows.len() > 20, "{} steps", rows.len());
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("process/summary.json")).unwrap())
             .unwrap();
@@ -445,5 +454,98 @@ fn added_mass_coupling_through_struct_fe_agrees_with_iqn_ils() {
     assert_eq!(its("added-mass-explicit"), 1.0);
     assert!(d_implicit < 1e-4);
     assert!(d_explicit < 2e-3);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 15, acceptance 3: the fluid is a process of its own (the coordinator's child beside
+/// the structure); SIGKILLed mid-run, the coordinator stops within 0.5 s with a non-zero
+/// status and a message naming the fluid process, the structure process is shut down, nothing
+/// of the run stays in /dev/shm, and the outputs written so far stay readable.
+#[test]
+fn a_killed_fluid_process_stops_the_run_and_its_structure() {
+    ensure_struct_fe();
+    let dir = temp("kill-fluid");
+    let case = short_moving_case(&dir, 0.0365);
+    let mut child = bubblefsi_run(&case, &[], &dir.join("run"), &dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let run_prefix = format!("bfsi{}x", child.id());
+    let structure_pid = wait_for_structure(&child, &dir.join("run"));
+    let fluid_pid = wait_for_child(&child, &dir.join("run"), "fluid-bem");
+    // a few steps into the run
+    let started = Instant::now();
+    while std::fs::read_to_string(dir.join("run/history.csv")).map_or(0, |t| t.lines().count()) < 4
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run made no steps"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (status, elapsed, stderr) = signal_and_wait(&mut child, "-9", &fluid_pid);
+    assert!(!status.success());
+    assert!(elapsed < Duration::from_millis(500), "{elapsed:?}");
+    assert!(
+        stderr.contains("fluid process") && stderr.contains(&format!("pid {fluid_pid}")),
+        "{stderr}"
+    );
+    assert!(stderr.contains("SIGKILL"), "{stderr}");
+    let alive = Command::new("kill")
+        .args(["-0", &structure_pid])
+        .stderr(Stdio::null())
+        .status()
+        .unwrap()
+        .success();
+    assert!(!alive, "struct-fe (pid {structure_pid}) is still running");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert!(summary["error"].as_str().unwrap().contains("fluid process"));
+    assert!(!history(&dir.join("run")).is_empty());
+    let after: Vec<String> = shm_entries()
+        .into_iter()
+        .filter(|e| e.starts_with(&run_prefix))
+        .collect();
+    assert!(after.is_empty(), "left in /dev/shm: {after:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Issue 15, acceptance 3: `--fluid-cmd` swaps the fluid program (here a wrapper script that
+/// records its arguments and starts `fluid-bem`), as `--structure-cmd` swaps the structure.
+#[test]
+fn fluid_cmd_swaps_the_fluid_program() {
+    ensure_struct_fe();
+    let dir = temp("fluid-cmd");
+    let case = short_moving_case(&dir, 0.004);
+    let fluid_bem = common::built("fluid-bem", "fluid-bem");
+    let wrapper = dir.join("my-fluid.sh");
+    let record = dir.join("args.txt");
+    std::fs::write(
+        &wrapper,
+        format!(
+            "#!/bin/sh\necho \"$@\" > {}\nexec {} \"$@\"\n",
+            record.display(),
+            fluid_bem.display()
+        ),
+    )
+    .unwrap();
+    let sh = format!("sh {}", wrapper.display());
+    let out = bubblefsi_run(&case, &["--fluid-cmd", &sh], &dir.join("run"), &dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let args = std::fs::read_to_string(&record).unwrap();
+    assert!(
+        args.starts_with("run ") && args.contains("fluid.toml") && args.contains("--out"),
+        "{args}"
+    );
+    assert!(history(&dir.join("run")).len() > 3);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -91,7 +91,7 @@ fn run_with_hung_structure(name: &str) -> HungRun {
     );
     let run = dir.join("run");
     let started = Instant::now();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+    let mut child = common::bubblefsi_command()
         .arg("run")
         .arg(&case)
         .args(["--quiet", "--structure-cmd", &cmd, "--out"])

@@ -4,7 +4,6 @@
 //! mesh does not match the body refused by name.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
 
@@ -19,7 +18,7 @@ fn struct_fe() -> PathBuf {
 }
 
 fn bubblefsi_run(case: &Path, args: &[&str], out: &Path) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+    common::bubblefsi_command()
         .arg("run")
         .arg(case)
         .arg("--quiet")

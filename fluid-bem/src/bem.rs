@@ -17,7 +17,8 @@ use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Quadrature settings of the assembly.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct QuadratureOptions {
     /// Gauss-Legendre points on a regular segment (also fixes the precomputed points).
     pub regular_points: usize,
@@ -42,7 +43,8 @@ impl Default for QuadratureOptions {
 }
 
 /// Whether the liquid is bounded by the rigid wall z = 0 (image method).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Wall {
     None,
     PlaneZ0,

@@ -349,7 +349,7 @@ impl Scales {
 }
 
 /// What a charge resolves to.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ChargeResolution {
     pub explosive: String,
     pub similitude_max_radius_m: f64,

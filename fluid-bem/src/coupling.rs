@@ -85,6 +85,11 @@ pub trait StructureLink {
     fn solve_seconds(&self) -> Option<f64> {
         None
     }
+    /// Ends the session with the structure (it accepts the last committed state and stops);
+    /// Err when the structure did not acknowledge it.
+    fn finish(&mut self) -> Result<(), String> {
+        Ok(())
+    }
 }
 
 /// A structure that moves part of a body: its wetted nodes are the body nodes `body_nodes`
@@ -248,10 +253,14 @@ impl StructureLink for SubsetLink {
     fn solve_seconds(&self) -> Option<f64> {
         self.inner.solve_seconds()
     }
+    fn finish(&mut self) -> Result<(), String> {
+        self.inner.finish()
+    }
 }
 
 /// Interface acceleration of the implicit iterations.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Acceleration {
     Constant {
         omega: f64,
@@ -267,7 +276,8 @@ pub enum Acceleration {
 }
 
 /// The coupling scheme.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Scheme {
     /// One exchange per step, the fluid running on the structure's predicted motion.
     Explicit,
@@ -275,7 +285,8 @@ pub enum Scheme {
     Implicit(Acceleration),
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CouplingOptions {
     pub scheme: Scheme,
     /// Convergence: |residual| <= relative_tolerance * |state| + absolute_tolerance.
@@ -421,6 +432,9 @@ fn hermite(s: f64, quintic: bool) -> [[f64; 6]; 3] {
 }
 
 impl BodyMotion for WindowMotion {
+    fn describe(&self) -> Option<crate::input::MotionInput> {
+        Some(crate::input::MotionInput::Structure)
+    }
     fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
         let h = (self.t1 - self.t0).max(1e-300);
         let s = ((t - self.t0) / h).clamp(0.0, 1.0);

@@ -42,6 +42,10 @@ pub enum RunError {
     Output(String),
     #[error("stopped: {0}")]
     Stopped(String),
+    /// The run could not start, or ended outside the fluid's steps (a structure that could
+    /// not be reached, a fluid process that died).
+    #[error("{0}")]
+    Start(String),
 }
 
 impl RunError {
@@ -50,7 +54,7 @@ impl RunError {
         match self {
             RunError::Simulation(e) => Some(e.time()),
             RunError::Coupling(e) => e.time(),
-            RunError::Output(_) | RunError::Stopped(_) => None,
+            RunError::Output(_) | RunError::Stopped(_) | RunError::Start(_) => None,
         }
     }
 

@@ -5,7 +5,8 @@
 use crate::bem::{QuadratureOptions, Wall};
 
 /// The bubble's physics (all nondimensional).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BubbleSpec {
     pub initial_radius: f64,
     /// Initial centre on the axis.
@@ -24,7 +25,8 @@ pub struct BubbleSpec {
 }
 
 /// Meridian of a body, from its top axis point to its bottom axis point (liquid outside).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BodyGeometry {
     pub r: Vec<f64>,
     pub z: Vec<f64>,
@@ -220,6 +222,10 @@ pub trait BodyMotion: Send + Sync + std::fmt::Debug {
     fn is_fixed(&self) -> bool {
         false
     }
+    /// This motion as data, for a fluid input file (`None`: a motion written in code only).
+    fn describe(&self) -> Option<crate::input::MotionInput> {
+        None
+    }
 }
 
 /// A body held fixed.
@@ -240,6 +246,9 @@ impl BodyMotion for Fixed {
     }
     fn is_fixed(&self) -> bool {
         true
+    }
+    fn describe(&self) -> Option<crate::input::MotionInput> {
+        Some(crate::input::MotionInput::Fixed)
     }
 }
 
@@ -288,6 +297,12 @@ impl BodyMotion for PrescribedTranslation {
             az: vec![a; n],
         }
     }
+    fn describe(&self) -> Option<crate::input::MotionInput> {
+        Some(crate::input::MotionInput::Prescribed {
+            times: self.times.clone(),
+            velocities: self.velocities.clone(),
+        })
+    }
 }
 
 /// A body in the scene.
@@ -299,7 +314,8 @@ pub struct Body {
 }
 
 /// Where a pressure probe reads.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum ProbeLocation {
     /// A node of a body's wetted surface.
     BodyNode { body: usize, node: usize },
@@ -307,14 +323,16 @@ pub enum ProbeLocation {
     Liquid { r: f64, z: f64 },
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Probe {
     pub name: String,
     pub location: ProbeLocation,
 }
 
 /// Numerical settings.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Numerics {
     pub quadrature: QuadratureOptions,
     /// Local error tolerance of the Dormand-Prince 5(4) step on positions and potential.

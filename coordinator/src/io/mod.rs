@@ -3,6 +3,7 @@
 pub mod check;
 pub mod figures;
 pub mod modes;
+pub mod processes;
 pub mod run;
 pub mod stability;
 pub mod structure;

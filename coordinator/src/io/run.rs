@@ -1,58 +1,42 @@
-//! `bubblefsi run`: runs a case into its run directory with progress and a log file.
+//! `bubblefsi run`: runs a case into its run directory. By default the coordinator writes the
+//! fluid's input (`fluid.toml`) and the structure files, starts the structure processes and
+//! the `fluid-bem` process (the master, which connects to the structures itself), supervises
+//! them and draws the figures afterwards; `--fluid in-process` (or `--structure in-process`,
+//! everything in one process) runs the fluid in this process instead, with the same results.
 
 use super::load_case;
-use super::structure::{open_links, StructureMode};
+use super::processes::{
+    describe_status, fluid_bem_program, run_fluid_process, spawn_structures, split_command,
+    FluidEnd, StructureProcess,
+};
+use super::structure::{open_links, unique_prefix, StructureMode};
 use crate::CommandError;
 use fluid_bem::case::Resolved;
-use fluid_bem::driver::Observer;
-use fluid_bem::dynamics::{Diagnostics, Simulation};
-use fluid_bem::io::run::{run_coupled_to_dir, RunReport};
+use fluid_bem::input::FluidInput;
+use fluid_bem::io::output::{write_resolved_case, write_summary};
+use fluid_bem::io::progress::{Progress, INTERRUPTED_REASON};
+use fluid_bem::io::run::{failed_summary, run_coupled_to_dir};
 use fluid_bem::summary::Summary;
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 /// Set by the SIGINT / SIGTERM handler of the binary: the run stops after the current step.
-pub static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
-/// Progress on a terminal, plain log lines every few seconds otherwise.
-struct Progress {
-    bar: Option<ProgressBar>,
-    time_s: f64,
-    end: f64,
-    last_line: Instant,
+fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::Relaxed)
 }
 
-impl Observer for Progress {
-    fn stop_requested(&self) -> Option<String> {
-        INTERRUPTED
-            .load(std::sync::atomic::Ordering::Relaxed)
-            .then(|| "interrupted (SIGINT or SIGTERM)".to_string())
-    }
-
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
-        let frac = (d.t / self.end).clamp(0.0, 1.0);
-        let msg = format!(
-            "t = {:.4e} s, R_eq = {:.4} R_max, step {}",
-            d.t * self.time_s,
-            d.equivalent_radius,
-            sim.steps
-        );
-        match &self.bar {
-            Some(b) => {
-                b.set_position((frac * 1000.0) as u64);
-                b.set_message(msg);
-            }
-            None => {
-                if self.last_line.elapsed() > Duration::from_secs(2) {
-                    tracing::info!("{:5.1} % {msg}", 100.0 * frac);
-                    self.last_line = Instant::now();
-                }
-            }
-        }
-        Ok(())
-    }
+/// Where the fluid runs.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum FluidMode {
+    /// The `fluid-bem` process next to `bubblefsi` (the default).
+    Process,
+    /// In the coordinator's process (tests, debugging, profiling; the same results).
+    InProcess,
+    /// The user's program and arguments; `run FILE --out DIR` (and `--quiet`) are appended.
+    Command(String),
 }
 
 /// Where a case's results go by default.
@@ -81,92 +65,244 @@ pub fn run(
     out: Option<&Path>,
     quiet: bool,
     mode: &StructureMode,
+    fluid: &FluidMode,
 ) -> Result<(PathBuf, Summary), CommandError> {
     let (resolved, dir) = prepare(case, out)?;
-    let summary = run_resolved(resolved, &dir, quiet, mode)?;
+    let summary = run_resolved(resolved, &dir, quiet, mode, fluid)?;
     Ok((dir, summary))
 }
 
-/// Runs a validated case into `dir`. Ok only for a completed run.
+/// Runs a validated case into `dir`, then draws its figures. Ok only for a completed run.
 pub fn run_resolved(
     resolved: Resolved,
     dir: &Path,
     quiet: bool,
     mode: &StructureMode,
+    fluid: &FluidMode,
 ) -> Result<Summary, CommandError> {
-    let dir = dir.to_path_buf();
-    let bar = if !quiet && std::io::stderr().is_terminal() {
-        let b = ProgressBar::new(1000);
-        b.set_style(
-            ProgressStyle::with_template("{bar:40} {percent:>3}% {elapsed} {msg}")
-                .expect("template"),
-        );
-        Some(b)
-    } else {
-        None
-    };
-    let mut progress = Progress {
-        bar,
-        time_s: resolved.scales.time_s,
-        end: resolved.scene.end_time,
-        last_line: Instant::now(),
-    };
     tracing::info!("running {} into {}", resolved.case.name, dir.display());
+    if !resolved.structures.is_empty() {
+        tracing::info!(
+            "{} structure(s): {}",
+            resolved.structures.len(),
+            match mode {
+                StructureMode::InProcess => "in process".to_string(),
+                StructureMode::Process => "struct-fe processes".to_string(),
+                StructureMode::Command(c) => format!("processes of `{c}`"),
+            }
+        );
+    }
+    let name = resolved.case.name.clone();
+    let outcome = if *fluid == FluidMode::InProcess || *mode == StructureMode::InProcess {
+        run_in_process(resolved, dir, quiet, mode)?
+    } else {
+        run_processes(resolved, dir, quiet, mode, fluid)?
+    };
+    match super::figures::write_run_figures(dir) {
+        Ok(files) => tracing::info!("wrote {} figures", files.len()),
+        Err(e) => tracing::warn!("figures not written: {e}"),
+    }
+    let s = outcome.summary;
+    if s.status == "completed" {
+        let ms = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.3} ms", t * 1e3));
+        tracing::info!(
+            "completed ({}): {} steps in {:.3} s; R_max {} at {}, jet impact {}",
+            s.stop_reason.as_deref().unwrap_or("?"),
+            s.run.steps,
+            s.run.wall_s,
+            s.bubble
+                .max_equivalent_radius_m
+                .map_or("-".to_string(), |r| format!("{r:.4} m")),
+            ms(s.bubble.time_of_max_volume_s),
+            ms(s.bubble.jet_impact_time_s),
+        );
+        Ok(s)
+    } else {
+        let error = s.error.as_deref().unwrap_or("unknown error");
+        // A signal that lands while the fluid waits on its structure fails that wait before
+        // the run sees the flag: the cause is still the interrupt.
+        let interrupted = outcome.interrupted && !error.contains("interrupted");
+        Err(CommandError::Failed(if interrupted {
+            format!(
+                "run {name} stopped: {INTERRUPTED_REASON} ({error}; outputs so far are in {})",
+                dir.display()
+            )
+        } else {
+            format!(
+                "run {name} failed: {error} (outputs so far are in {})",
+                dir.display()
+            )
+        }))
+    }
+}
+
+/// A run's summary, and whether it was interrupted.
+struct Outcome {
+    summary: Summary,
+    interrupted: bool,
+}
+
+/// The fluid in this process; structures in it too, or processes reached over iceoryx2.
+fn run_in_process(
+    resolved: Resolved,
+    dir: &Path,
+    quiet: bool,
+    mode: &StructureMode,
+) -> Result<Outcome, CommandError> {
+    let mut progress = Progress::new(
+        resolved.scene.end_time,
+        resolved.scales.time_s,
+        quiet,
+        &INTERRUPTED,
+    );
     let links = if resolved.structures.is_empty() {
         Vec::new()
     } else {
-        tracing::info!("{} structure(s), {:?}", resolved.structures.len(), mode);
         open_links(
             &resolved.structures,
             resolved.scales,
             mode,
-            &dir,
+            dir,
             resolved.case.coupling.step_timeout_s,
         )
         .map_err(CommandError::Failed)?
     };
-    let report: RunReport =
-        run_coupled_to_dir(resolved, &dir, &mut progress, links).map_err(CommandError::Failed)?;
-    if let Some(b) = &progress.bar {
-        b.finish_and_clear();
-    }
-    match super::figures::write_run_figures(&dir) {
-        Ok(files) => tracing::info!("wrote {} figures", files.len()),
-        Err(e) => tracing::warn!("figures not written: {e}"),
-    }
-    let s = report.summary;
-    if s.status == "completed" {
-        tracing::info!(
-            "completed ({}): {} steps in {:.3} s, R_max = {:?} m at {:?} s, jet impact {:?} s",
-            s.stop_reason.as_deref().unwrap_or("?"),
-            s.run.steps,
-            s.run.wall_s,
-            s.bubble.max_equivalent_radius_m,
-            s.bubble.time_of_max_volume_s,
-            s.bubble.jet_impact_time_s
-        );
-        Ok(s)
+    let report =
+        run_coupled_to_dir(resolved, dir, &mut progress, links).map_err(CommandError::Failed)?;
+    progress.finish();
+    Ok(Outcome {
+        summary: report.summary,
+        interrupted: interrupted(),
+    })
+}
+
+/// The fluid as its own process (`fluid-bem`, or the user's program), the structures as
+/// theirs; the coordinator watches them all.
+fn run_processes(
+    resolved: Resolved,
+    dir: &Path,
+    quiet: bool,
+    mode: &StructureMode,
+    fluid: &FluidMode,
+) -> Result<Outcome, CommandError> {
+    let failed = |e: String| CommandError::Failed(e);
+    let (program, args) = match fluid {
+        FluidMode::Command(cmd) => {
+            split_command(cmd, "--fluid-cmd").map_err(CommandError::Input)?
+        }
+        _ => (fluid_bem_program().display().to_string(), Vec::new()),
+    };
+    let mut input = FluidInput::from_resolved(&resolved)
+        .ok_or_else(|| failed("a body's motion cannot be written to the fluid's input".into()))?;
+    write_resolved_case(dir, &resolved).map_err(failed)?;
+    // a stale summary must not pass for this run's
+    let summary_path = dir.join("summary.json");
+    let _ = std::fs::remove_file(&summary_path);
+    let start = (|| {
+        let structures: Vec<StructureProcess> = if resolved.structures.is_empty() {
+            Vec::new()
+        } else {
+            spawn_structures(
+                &resolved.structures,
+                mode,
+                dir,
+                resolved.case.coupling.step_timeout_s,
+                &unique_prefix(),
+            )?
+        };
+        for (ep, p) in input.structures.iter_mut().zip(&structures) {
+            *ep = p.endpoint.clone();
+        }
+        let input_file = dir.join("fluid.toml");
+        let text = input
+            .to_toml()
+            .map_err(|e| format!("the fluid's input: {e}"));
+        match text.and_then(|t| {
+            std::fs::write(&input_file, t).map_err(|e| format!("{}: {e}", input_file.display()))
+        }) {
+            Ok(()) => Ok((structures, input_file)),
+            Err(e) => {
+                for p in structures {
+                    p.stop(Duration::ZERO);
+                }
+                Err(e)
+            }
+        }
+    })();
+    let (mut structures, input_file) = match start {
+        Ok(s) => s,
+        Err(e) => {
+            // nothing ran: the summary says why
+            let s = failed_summary(&input, e);
+            write_summary(dir, &s).map_err(failed)?;
+            return Ok(Outcome {
+                summary: s,
+                interrupted: interrupted(),
+            });
+        }
+    };
+    let end = run_fluid_process(
+        &program,
+        &args,
+        &input_file,
+        dir,
+        quiet,
+        &mut structures,
+        &interrupted,
+    );
+    // the fluid has ended (or never started): its structures follow it; a fluid that ended by
+    // itself has shut them down through the protocol
+    let by_itself = end.as_ref().is_ok_and(|e| e.status.code().is_some());
+    let grace = if end.as_ref().is_ok_and(|e| e.status.success()) {
+        Duration::from_secs(2)
+    } else if by_itself {
+        Duration::from_millis(250)
     } else {
-        // A signal that lands while the fluid waits on its structure (or the structure
-        // process, in the same process group, takes it first) fails that wait before the
-        // observer sees the flag: the cause is still the interrupt.
-        let interrupted = progress.stop_requested().filter(|_| {
-            !s.error
-                .as_deref()
-                .is_some_and(|e| e.contains("interrupted"))
-        });
-        let error = s.error.as_deref().unwrap_or("unknown error");
-        Err(CommandError::Failed(match interrupted {
-            Some(why) => format!(
-                "run {} stopped: {why} ({error}; outputs so far are in {})",
-                s.case,
-                dir.display()
-            ),
-            None => format!(
-                "run {} failed: {error} (outputs so far are in {})",
-                s.case,
-                dir.display()
-            ),
-        }))
+        Duration::ZERO
+    };
+    for p in structures {
+        p.stop(grace);
     }
+    let end: FluidEnd = match end {
+        Ok(end) => end,
+        Err(e) => {
+            let s = failed_summary(&input, e);
+            write_summary(dir, &s).map_err(failed)?;
+            return Ok(Outcome {
+                summary: s,
+                interrupted: interrupted(),
+            });
+        }
+    };
+    let written_summary = std::fs::read_to_string(&summary_path)
+        .ok()
+        .and_then(|t| serde_json::from_str::<Summary>(&t).ok());
+    let summary = match (written_summary, &end.structure_exit) {
+        (Some(mut s), Some(why)) if s.status != "completed" => {
+            // the structure's end is the cause the fluid could not see
+            s.error = Some(format!(
+                "{why}; the fluid then: {}",
+                s.error.unwrap_or_default()
+            ));
+            write_summary(dir, &s).map_err(failed)?;
+            s
+        }
+        (Some(s), _) if end.status.success() || s.status != "completed" => s,
+        (_, why) => {
+            let mut error = format!("the {} ended ({})", end.label, describe_status(end.status));
+            if end.status.success() {
+                error += " without writing summary.json";
+            }
+            if let Some(why) = why {
+                error = format!("{why}; {error}");
+            }
+            let s = failed_summary(&input, error);
+            write_summary(dir, &s).map_err(failed)?;
+            s
+        }
+    };
+    Ok(Outcome {
+        summary,
+        interrupted: end.interrupted,
+    })
 }

@@ -1,19 +1,16 @@
 //! Structures behind the coupling protocol: the in-process transport (`--structure
 //! in-process`), the `struct-fe serve` process (`--structure process`, the default) or the
-//! user's own program (`--structure-cmd`), all through `protocol::Client`, so that the three
-//! run the same messages. Converts between the fluid's nondimensional variables and SI.
+//! user's own program (`--structure-cmd`), all through `protocol::Client`
+//! (`fluid_bem::link`), so that the three run the same messages. Writes each structure's
+//! file (`docs/STRUCTURE.md`) from the case's structure spec.
 
+use super::processes::{spawn_structures, StructureProcess};
 use fluid_bem::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
-use fluid_bem::coupling::{InterfaceState, StructureLink, SubsetLink};
-use protocol::{
-    Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
-    LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,
-};
-use std::os::unix::process::CommandExt;
+use fluid_bem::coupling::{InterfaceState, StructureLink};
+use fluid_bem::input::StructureEndpoint;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 use struct_fe::config::Structure;
@@ -230,320 +227,6 @@ centre_z_m = {zc}
     ))
 }
 
-/// The link once its wetted nodes are checked against the body's (a refused link ends its
-/// session and its process when dropped).
-/// A structure solver in the fluid's process, behind the in-process transport.
-fn in_process_link<S: protocol::StructureSolver + 'static>(
-    solver: S,
-    name: &str,
-    what: &str,
-    spec: &StructureSpec,
-    scales: Scales,
-) -> Result<Box<dyn StructureLink>, String> {
-    let transport = LocalTransport::new(solver).map_err(|e| e.to_string())?;
-    let link = ProtocolLink::connect(
-        transport,
-        format!("{name} (in-process {what})"),
-        spec.nodes_m.len(),
-        scales,
-        None,
-    )?;
-    checked(link, spec)
-}
-
-fn checked<T: ClientTransport + 'static>(
-    link: ProtocolLink<T>,
-    spec: &StructureSpec,
-) -> Result<Box<dyn StructureLink>, String> {
-    let client = link
-        .client
-        .as_ref()
-        .ok_or("the structure session has ended")?;
-    check_wetted_nodes(&client.handshake().surface, spec, &link.name)?;
-    let whole = spec.body_nodes.len() == spec.body_node_count
-        && spec.body_nodes.iter().enumerate().all(|(k, &j)| k == j);
-    if whole {
-        Ok(Box::new(link))
-    } else {
-        // a plate in a disk: the structure moves part of the body
-        Ok(Box::new(SubsetLink::new(
-            Box::new(link),
-            spec.body_nodes.clone(),
-            spec.body_node_count,
-        )?))
-    }
-}
-
-/// Refuses a structure whose wetted nodes are not the body's nodes (same order, within 1e-9
-/// of the body's size): the fluid moves its own nodes by the structure's replies, node by node.
-fn check_wetted_nodes(
-    surface: &protocol::WettedSurface,
-    spec: &StructureSpec,
-    link: &str,
-) -> Result<(), String> {
-    let size = spec
-        .nodes_m
-        .iter()
-        .map(|n| n[0].abs().max((n[1] - spec.centre_z_m).abs()))
-        .fold(0.0, f64::max);
-    let tol = 1e-9 * size;
-    let c = &surface.node_coordinates_m;
-    if surface.geometry != GeometryKind::Axisymmetric || c.len() != 2 * spec.nodes_m.len() {
-        return Err(format!(
-            "structure {link}: serves {} wetted nodes of a {:?} surface; body '{}' has {} axisymmetric nodes",
-            surface.node_count(),
-            surface.geometry,
-            spec.name,
-            spec.nodes_m.len()
-        ));
-    }
-    for (i, n) in spec.nodes_m.iter().enumerate() {
-        let (r, z) = (c[2 * i], c[2 * i + 1]);
-        if (r - n[0]).hypot(z - n[1]) > tol {
-            let id = surface.structure_node.get(i).copied().unwrap_or(i as u64);
-            return Err(format!(
-                "structure {link}: wetted node {i} (structure node {id}) is at (r, z) = ({r:e}, {z:e}) m, but node {i} of body '{}' is at ({:e}, {:e}) m: the structure must serve the body's own nodes, in the body's order (top axis point to bottom), within {tol:.1e} m",
-                spec.name, n[0], n[1]
-            ));
-        }
-    }
-    Ok(())
-}
-
-/// A structure reached through the protocol.
-pub struct ProtocolLink<T: ClientTransport> {
-    client: Option<Client<T>>,
-    name: String,
-    scales: Scales,
-    reply: StepReply,
-    loads: Vec<f64>,
-    /// The last window was accepted: say so with the next request.
-    converged_pending: bool,
-    /// The structure process and its iceoryx2 domain (cleaned after the process is gone).
-    child: Option<(Child, IpcConfig)>,
-    round_trip_s: f64,
-    /// The structure's own solve time as it reports it (None once a reply lacks it).
-    solve_s: Option<f64>,
-}
-
-impl<T: ClientTransport> ProtocolLink<T> {
-    fn connect(
-        transport: T,
-        name: String,
-        nodes: usize,
-        scales: Scales,
-        child: Option<(Child, IpcConfig)>,
-    ) -> Result<Self, String> {
-        let client = match Client::connect(
-            transport,
-            &ClientExpectations {
-                nodes: Some(nodes),
-                geometry: Some(GeometryKind::Axisymmetric),
-            },
-        ) {
-            Ok(c) => c,
-            Err(e) => {
-                if let Some((child, cfg)) = child {
-                    stop_structure(child, &cfg, Duration::from_secs(2));
-                }
-                return Err(format!("structure {name}: {e}"));
-            }
-        };
-        Ok(ProtocolLink {
-            client: Some(client),
-            name,
-            scales,
-            reply: StepReply::default(),
-            loads: vec![0.0; nodes],
-            converged_pending: false,
-            child,
-            round_trip_s: 0.0,
-            solve_s: Some(0.0),
-        })
-    }
-
-    /// Puts the loads (and the added-mass operator after them) into the request buffer, SI;
-    /// returns the flags with [`StepFlags::ADDED_MASS`] when the operator goes along.
-    fn pack_loads(
-        &mut self,
-        flags: StepFlags,
-        pressures: &[f64],
-        added_mass: Option<&[f64]>,
-    ) -> StepFlags {
-        let s = self.scales;
-        let n = pressures.len();
-        let flags = match added_mass {
-            Some(op) => {
-                // the operator follows the loads: n rows by 2 n columns, Pa per m/s^2
-                let scale = s.added_mass_pa_s2_m();
-                self.loads.resize(n + op.len(), 0.0);
-                for (l, v) in self.loads[n..].iter_mut().zip(op) {
-                    *l = v * scale;
-                }
-                flags | StepFlags::ADDED_MASS
-            }
-            None => {
-                self.loads.truncate(n);
-                flags
-            }
-        };
-        for (l, p) in self.loads.iter_mut().zip(pressures) {
-            *l = p * s.pressure_pa;
-        }
-        flags
-    }
-
-    /// One request with the packed loads, and its reply in the fluid's units.
-    fn exchange(
-        &mut self,
-        step: u64,
-        t: f64,
-        dt: f64,
-        iteration: u32,
-        flags: StepFlags,
-    ) -> Result<InterfaceState, String> {
-        let s = self.scales;
-        let req = StepRequest {
-            step,
-            time: t * s.time_s,
-            dt: dt * s.time_s,
-            iteration,
-            flags,
-            load_kind: LoadKind::Pressure,
-            loads: &self.loads,
-        };
-        let client = self
-            .client
-            .as_mut()
-            .ok_or("the structure session has ended")?;
-        let start = std::time::Instant::now();
-        let result = client
-            .step_into(&req, &mut self.reply)
-            .map_err(|e| e.to_string());
-        self.round_trip_s += start.elapsed().as_secs_f64();
-        result?;
-        self.solve_s = match (self.solve_s, self.reply.solve_seconds) {
-            (Some(total), Some(s)) => Some(total + s),
-            _ => None,
-        };
-        let (l, v, a) = (s.length_m, s.velocity_m_s(), s.acceleration_m_s2());
-        Ok(InterfaceState {
-            displacement: self.reply.displacements.iter().map(|x| x / l).collect(),
-            velocity: self.reply.velocities.iter().map(|x| x / v).collect(),
-            acceleration: self
-                .reply
-                .accelerations
-                .as_ref()
-                .map(|acc| acc.iter().map(|x| x / a).collect()),
-        })
-    }
-
-    /// Ends the session (the structure accepts the last result) and waits for its process;
-    /// a structure that did not acknowledge the shutdown (hung, or dead) is killed at once,
-    /// and what it left of the run's iceoryx2 domain is removed.
-    pub fn finish(&mut self) -> Result<(), String> {
-        let result = match self.client.take() {
-            Some(c) => c
-                .shutdown()
-                .map(|_| ())
-                .map_err(|e| format!("structure {}: {e}", self.name)),
-            None => Ok(()),
-        };
-        if let Some((child, cfg)) = self.child.take() {
-            let grace = if result.is_ok() {
-                Duration::from_secs(2)
-            } else {
-                Duration::ZERO
-            };
-            stop_structure(child, &cfg, grace);
-        }
-        result
-    }
-}
-
-impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
-    fn initialize(
-        &mut self,
-        pressures: &[f64],
-        added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
-        // dt must be positive on the wire; it is ignored with INITIAL_LOADS
-        let flags = self.pack_loads(StepFlags::INITIAL_LOADS, pressures, added_mass);
-        self.exchange(0, 0.0, 1.0, 0, flags)
-    }
-
-    fn advance(
-        &mut self,
-        step: u64,
-        t: f64,
-        dt: f64,
-        iteration: u32,
-        pressures: &[f64],
-        added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
-        let mut flags = if iteration == 0 {
-            StepFlags::WRITE_CHECKPOINT
-        } else {
-            StepFlags::RESTORE_CHECKPOINT
-        };
-        if iteration == 0 && self.converged_pending {
-            flags = StepFlags(flags.0 | StepFlags::CONVERGED.0);
-        }
-        self.converged_pending = false;
-        let flags = self.pack_loads(flags, pressures, added_mass);
-        self.exchange(step, t, dt, iteration, flags)
-    }
-
-    fn accepts_added_mass(&self) -> bool {
-        self.client.as_ref().is_some_and(|c| c.accepts_added_mass())
-    }
-
-    fn accept(&mut self, _step: u64) -> Result<(), String> {
-        self.converged_pending = true;
-        Ok(())
-    }
-
-    fn name(&self) -> String {
-        self.name.clone()
-    }
-
-    fn round_trip_seconds(&self) -> f64 {
-        self.round_trip_s
-    }
-
-    fn solve_seconds(&self) -> Option<f64> {
-        self.solve_s
-    }
-}
-
-impl<T: ClientTransport> Drop for ProtocolLink<T> {
-    fn drop(&mut self) {
-        let _ = self.finish();
-    }
-}
-
-/// Waits up to `grace` for a structure process to exit, kills it after that, and removes what
-/// it left of the run's iceoryx2 domain (a killed process cannot clean up after itself).
-fn stop_structure(mut child: Child, cfg: &IpcConfig, grace: Duration) {
-    let started = std::time::Instant::now();
-    let exited = loop {
-        if let Ok(Some(_)) = child.try_wait() {
-            break true;
-        }
-        if started.elapsed() >= grace {
-            break false;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
-    if !exited {
-        let _ = child.kill();
-        let _ = child.wait();
-    }
-    if let Err(e) = protocol::ipc::clean_domain(cfg) {
-        tracing::warn!("could not clean the structure's iceoryx2 domain: {e}");
-    }
-}
-
 static RUN_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// A per-run iceoryx2 prefix (process id, time, counter): runs and tests never share one.
@@ -570,7 +253,84 @@ pub fn struct_fe_program() -> PathBuf {
     }
 }
 
-/// Opens one link per structure.
+/// The endpoint of a structure spec with no transport yet (`label` names it in messages).
+pub fn endpoint(spec: &StructureSpec, label: String) -> StructureEndpoint {
+    StructureEndpoint {
+        body: spec.body,
+        label,
+        nodes_m: spec.nodes_m.clone(),
+        body_nodes: spec.body_nodes.clone(),
+        body_node_count: spec.body_node_count,
+        centre_z_m: spec.centre_z_m,
+        ipc: None,
+    }
+}
+
+/// A structure link together with the process that serves it: dropping it ends the session,
+/// then waits for the process (2 s after an acknowledged shutdown, none after a failed one),
+/// kills it if it is still there and removes what it left of the run's iceoryx2 domain.
+struct SupervisedLink {
+    link: Box<dyn StructureLink>,
+    process: Option<StructureProcess>,
+}
+
+impl StructureLink for SupervisedLink {
+    fn initialize(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        self.link.initialize(pressures, added_mass)
+    }
+    fn advance(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        self.link
+            .advance(step, t, dt, iteration, pressures, added_mass)
+    }
+    fn accepts_added_mass(&self) -> bool {
+        self.link.accepts_added_mass()
+    }
+    fn accept(&mut self, step: u64) -> Result<(), String> {
+        self.link.accept(step)
+    }
+    fn name(&self) -> String {
+        self.link.name()
+    }
+    fn round_trip_seconds(&self) -> f64 {
+        self.link.round_trip_seconds()
+    }
+    fn solve_seconds(&self) -> Option<f64> {
+        self.link.solve_seconds()
+    }
+    fn finish(&mut self) -> Result<(), String> {
+        let result = self.link.finish();
+        if let Some(p) = self.process.take() {
+            let grace = if result.is_ok() {
+                Duration::from_secs(2)
+            } else {
+                Duration::ZERO
+            };
+            p.stop(grace);
+        }
+        result
+    }
+}
+
+impl Drop for SupervisedLink {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
+
+/// Opens one link per structure, for a fluid in this process: in-process structures, or
+/// structure processes (started here) reached over iceoryx2.
 pub fn open_links(
     specs: &[StructureSpec],
     scales: Scales,
@@ -579,85 +339,38 @@ pub fn open_links(
     step_timeout_s: f64,
 ) -> Result<Vec<Box<dyn StructureLink>>, String> {
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
-    for spec in specs {
-        let name = format!("'{}'", spec.name);
-        match mode {
-            StructureMode::InProcess => {
-                let link = match in_process_structure(spec)? {
-                    Structure::Rigid(s) => in_process_link(s, &name, "rigid body", spec, scales)?,
-                    Structure::Fe(s) => in_process_link(s, &name, "finite elements", spec, scales)?,
-                };
-                links.push(link);
-            }
-            StructureMode::Process | StructureMode::Command(_) => {
-                std::fs::create_dir_all(run_dir)
-                    .map_err(|e| format!("{}: {e}", run_dir.display()))?;
-                let file = run_dir.join(format!("structure-{}.toml", spec.name));
-                std::fs::write(&file, structure_file(spec)?)
-                    .map_err(|e| format!("{}: {e}", file.display()))?;
-                let prefix = unique_prefix();
-                let service = format!("bubblefsi/{}", spec.name);
-                let file_arg = file.display().to_string();
-                let (program, args): (String, Vec<String>) = match mode {
-                    StructureMode::Command(cmd) => {
-                        let mut parts = cmd
-                            .split_whitespace()
-                            .map(|a| a.replace("{structure_file}", &file_arg));
-                        let program = parts.next().ok_or("--structure-cmd is empty")?;
-                        (program, parts.collect())
-                    }
-                    _ => (
-                        struct_fe_program().display().to_string(),
-                        vec!["serve".into(), file_arg.clone()],
-                    ),
-                };
-                let child = Command::new(&program)
-                    .args(&args)
-                    .args(["--prefix", &prefix, "--service", &service])
-                    .stdin(Stdio::null())
-                    // its own process group: a Ctrl-C at the terminal reaches the coordinator,
-                    // which shuts the structure down cleanly
-                    .process_group(0)
-                    .spawn()
-                    .map_err(|e| format!("cannot start the structure process {program}: {e}"))?;
-                let pid = child.id();
-                let mut child = child;
-                let mut cfg = IpcConfig::new(prefix, service);
-                cfg.step_timeout = Duration::from_secs_f64(step_timeout_s);
-                // connect in short attempts, so that a program that exits at once (bad
-                // arguments, a missing interpreter) is reported at once, not at the timeout
-                let total = cfg.connect_timeout;
-                cfg.connect_timeout = Duration::from_millis(500);
-                let started = std::time::Instant::now();
-                let transport = loop {
-                    match IpcClientTransport::connect(&cfg) {
-                        Ok(t) => break t,
-                        Err(e) => {
-                            if let Ok(Some(status)) = child.try_wait() {
-                                stop_structure(child, &cfg, Duration::ZERO);
-                                return Err(format!(
-                                    "structure process {program} (pid {pid}) for body {name} exited ({status}) before serving; see its message above"
-                                ));
-                            }
-                            if started.elapsed() >= total {
-                                stop_structure(child, &cfg, Duration::ZERO);
-                                return Err(format!(
-                                    "structure process {program} (pid {pid}) for body {name}: {e}"
-                                ));
-                            }
-                        }
-                    }
-                };
-                links.push(checked(
-                    ProtocolLink::connect(
-                        transport,
-                        format!("{name} (process {program}, pid {pid})"),
-                        spec.nodes_m.len(),
-                        scales,
-                        Some((child, cfg)),
-                    )?,
-                    spec,
-                )?);
+    if *mode == StructureMode::InProcess {
+        for spec in specs {
+            let ep = endpoint(spec, format!("'{}'", spec.name));
+            links.push(match in_process_structure(spec)? {
+                Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales)?,
+                Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales)?,
+            });
+        }
+        return Ok(links);
+    }
+    let processes = spawn_structures(specs, mode, run_dir, step_timeout_s, &unique_prefix())?;
+    // connect in order; a process that exits before serving is reported at once
+    let mut pending = processes.into_iter();
+    while let Some(mut process) = pending.next() {
+        let ep = process.endpoint.clone();
+        let result = {
+            let mut abort = || process.exited_before_serving();
+            fluid_bem::link::connect_ipc(&ep, scales, &mut abort)
+        };
+        match result {
+            Ok(link) => links.push(Box::new(SupervisedLink {
+                link,
+                process: Some(process),
+            })),
+            Err(e) => {
+                // the links opened so far shut their structures down on drop; this one and
+                // the rest are killed
+                process.stop(Duration::ZERO);
+                for p in pending {
+                    p.stop(Duration::ZERO);
+                }
+                return Err(e);
             }
         }
     }

@@ -45,28 +45,69 @@ impl Drop for TempDir {
     }
 }
 
-/// Binary `bin` of workspace package `package`, next to `bubblefsi`: built once per test
-/// process (in `bubblefsi`'s profile), so that a run of one test file never uses a stale one.
+/// The newest modification time of the files under `dir` (recursively).
+fn newest_under(dir: &std::path::Path) -> Option<std::time::SystemTime> {
+    let mut newest = None;
+    for entry in std::fs::read_dir(dir).ok()?.flatten() {
+        let path = entry.path();
+        let t = if path.is_dir() {
+            newest_under(&path)
+        } else {
+            entry.metadata().ok().and_then(|m| m.modified().ok())
+        };
+        newest = newest.max(t);
+    }
+    newest
+}
+
+/// Binary `bin` of workspace package `package`, next to `bubblefsi`. `cargo test --workspace`
+/// has built it with the tests (in their profile); it is rebuilt (`cargo build -p package`) only
+/// when it is missing or older than a source of the crates it is built from, so that a run of
+/// one test file never uses a stale one. Checked once per test process.
 pub fn built(package: &str, bin: &str) -> PathBuf {
     static BUILT: Mutex<Vec<String>> = Mutex::new(Vec::new());
     let exe = PathBuf::from(env!("CARGO_BIN_EXE_bubblefsi")).with_file_name(bin);
     let mut done = BUILT.lock().unwrap_or_else(|e| e.into_inner());
     if !done.iter().any(|b| b == bin) {
-        let release = exe.parent().is_some_and(|d| d.ends_with("release"));
-        let mut args = vec!["build", "-p", package, "--bin", bin];
-        if release {
-            args.push("--release");
+        let built_at = std::fs::metadata(&exe).and_then(|m| m.modified()).ok();
+        // the crates the binary is built from
+        let crates: &[&str] = match package {
+            "protocol" => &["protocol"],
+            other => &["protocol", other],
+        };
+        let sources = crates
+            .iter()
+            .filter_map(|c| newest_under(&root().join(c).join("src")))
+            .chain(
+                std::fs::metadata(root().join("Cargo.lock"))
+                    .and_then(|m| m.modified())
+                    .ok(),
+            )
+            .max();
+        let fresh = matches!((built_at, sources), (Some(b), Some(s)) if b >= s);
+        if !fresh {
+            let release = exe.parent().is_some_and(|d| d.ends_with("release"));
+            let mut args = vec!["build", "-p", package, "--bin", bin];
+            if release {
+                args.push("--release");
+            }
+            let status = Command::new(env!("CARGO"))
+                .args(&args)
+                .current_dir(root())
+                .status()
+                .unwrap();
+            assert!(status.success(), "cargo build -p {package} --bin {bin}");
         }
-        let status = Command::new(env!("CARGO"))
-            .args(&args)
-            .current_dir(root())
-            .status()
-            .unwrap();
-        assert!(status.success(), "cargo build -p {package} --bin {bin}");
         done.push(bin.to_string());
     }
     assert!(exe.exists(), "{} not built", exe.display());
     exe
+}
+
+/// `bubblefsi` as a command, with the `fluid-bem` binary it starts built first.
+pub fn bubblefsi_command() -> Command {
+    built("fluid-bem", "fluid-bem");
+    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
 }
 
 /// The iceoryx2 entries of bubblefsi runs in /dev/shm (their prefixes start with "bfsi").
@@ -104,7 +145,7 @@ pub fn bubblefsi_in<S: AsRef<std::ffi::OsStr>>(
     cwd: &std::path::Path,
     args: &[S],
 ) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
+    bubblefsi_command()
         .args(args)
         .current_dir(cwd)
         .env_remove("BUBBLEFSI_LOG")

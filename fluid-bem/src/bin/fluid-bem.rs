@@ -1,58 +1,161 @@
-//! `fluid-bem`: the fluid process. Runs a case file on its own (bodies fixed or prescribed in
-//! this process) and writes the run directory. The coordinator (`bubblefsi run`) is the usual
-//! entry point; this binary is what it will spawn once the structure process is coupled.
+//! `fluid-bem`: the fluid process of bubblefsi, the master of a coupled run. `fluid-bem run
+//! FILE` reads a fluid input (written by the coordinator, `fluid_bem::input`), connects to the
+//! structures it names over iceoryx2, advances the bubble and drives them, and writes the run
+//! directory (history.csv, ParaView files, contours, summary.json; its log is appended to
+//! run.log there). Exit status: 0 for a completed run, 1 for a run that failed, 2 for an input
+//! file that cannot be read.
 
-use clap::Parser;
-use fluid_bem::driver::NoObserver;
-use fluid_bem::io::{output::read_case, run::run_to_dir};
-use std::path::PathBuf;
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use fluid_bem::input::FluidInput;
+use fluid_bem::io::output::write_summary;
+use fluid_bem::io::progress::{Progress, INTERRUPTED_REASON};
+use fluid_bem::io::run::{failed_summary, run_fluid_to_dir};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Set on SIGINT / SIGTERM: the run stops after its current step.
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 #[derive(Parser)]
 #[command(
     name = "fluid-bem",
     version,
-    about = "Axisymmetric BEM bubble solver (the fluid process of bubblefsi)"
+    about = "Axisymmetric BEM bubble solver: the fluid process (the master) of bubblefsi"
 )]
-struct Args {
-    /// Case file (TOML).
-    case: PathBuf,
-    /// Run directory (default results/<name>).
-    #[arg(long)]
-    out: Option<PathBuf>,
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a fluid input file (`fluid.toml`, written by `bubblefsi run`).
+    Run {
+        input: PathBuf,
+        /// The run directory [default: the input file's directory].
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+/// Log lines to stderr and appended to `log` (the run's run.log, shared with the coordinator).
+fn init_logging(log: &Path) {
+    use tracing_subscriber::prelude::*;
+    let filter = tracing_subscriber::EnvFilter::try_from_env("BUBBLEFSI_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let stderr = tracing_subscriber::fmt::layer()
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .with_target(false)
+        .without_time();
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(log)
+        .ok()
+        .map(|f| {
+            tracing_subscriber::fmt::layer()
+                .with_writer(std::sync::Mutex::new(f))
+                .with_ansi(false)
+                .with_target(false)
+        });
+    let _ = tracing_subscriber::registry()
+        .with(filter)
+        .with(stderr)
+        .with(file)
+        .try_init();
+}
+
+fn read_input(path: &Path) -> anyhow::Result<FluidInput> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
+    FluidInput::parse(&text).with_context(|| format!("{}", path.display()))
+}
+
+/// Runs `input` into `dir`: Ok(true) when the run completed.
+fn run(input: &FluidInput, dir: &Path, quiet: bool) -> anyhow::Result<bool> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
+    init_logging(&dir.join("run.log"));
+    let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
+    tracing::info!(
+        "fluid: {} ({} bodies, {} structures) into {}",
+        input.name,
+        input.scene.bodies.len(),
+        input.structures.len(),
+        dir.display()
+    );
+    let mut links = Vec::new();
+    for structure in &input.structures {
+        let mut abort = || {
+            INTERRUPTED
+                .load(Ordering::Relaxed)
+                .then(|| INTERRUPTED_REASON.to_string())
+        };
+        match fluid_bem::link::connect_ipc(structure, input.scales, &mut abort) {
+            Ok(link) => links.push(link),
+            Err(e) => {
+                let summary = failed_summary(input, e.clone());
+                write_summary(dir, &summary).map_err(anyhow::Error::msg)?;
+                tracing::error!("{e}");
+                return Ok(false);
+            }
+        }
+    }
+    let mut progress = Progress::new(
+        input.scene.end_time,
+        input.scales.time_s,
+        quiet,
+        &INTERRUPTED,
+    );
+    let report = run_fluid_to_dir(input, dir, &mut progress, links).map_err(anyhow::Error::msg)?;
+    progress.finish();
+    let s = &report.summary;
+    if s.status == "completed" {
+        tracing::info!(
+            "fluid: completed ({}) in {} steps, {:.2} s",
+            s.stop_reason.as_deref().unwrap_or("?"),
+            s.run.steps,
+            s.run.wall_s
+        );
+        Ok(true)
+    } else {
+        tracing::error!(
+            "fluid: failed: {}",
+            s.error.as_deref().unwrap_or("unknown error")
+        );
+        Ok(false)
+    }
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    let text = match read_case(&args.case) {
-        Ok(t) => t,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let resolved = match fluid_bem::case::resolve_str(&text) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("error: {}: {e}", args.case.display());
-            return ExitCode::from(2);
-        }
-    };
-    let dir = args
-        .out
-        .unwrap_or_else(|| PathBuf::from("results").join(&resolved.case.name));
-    match run_to_dir(resolved, &dir, &mut NoObserver) {
-        Ok(report) if report.summary.status == "completed" => ExitCode::SUCCESS,
-        Ok(report) => {
-            eprintln!(
-                "error: run failed: {}",
-                report.summary.error.unwrap_or_default()
-            );
-            ExitCode::from(1)
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(1)
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { input, out, quiet } => {
+            let fluid = match read_input(&input) {
+                Ok(f) => f,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    return ExitCode::from(2);
+                }
+            };
+            let dir = out.unwrap_or_else(|| {
+                input
+                    .parent()
+                    .map(Path::to_path_buf)
+                    .unwrap_or_else(|| PathBuf::from("."))
+            });
+            match run(&fluid, &dir, quiet) {
+                Ok(true) => ExitCode::SUCCESS,
+                Ok(false) => ExitCode::from(1),
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(1)
+                }
+            }
         }
     }
 }

@@ -7,11 +7,34 @@ use super::vtk::{write_vtp, MeridianSurface, PvdWriter};
 use crate::case::{Resolved, Scales};
 use crate::driver::Observer;
 use crate::dynamics::{Diagnostics, Simulation};
+use crate::input::FluidInput;
 use crate::scene::ProbeLocation;
 use crate::summary::Summary;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+
+/// Writes `case.resolved.toml`: the case as run, with its defaults filled in and its scales.
+pub fn write_resolved_case(dir: &Path, resolved: &Resolved) -> Result<(), String> {
+    fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+    let s = resolved.scales;
+    let mut toml_text = format!(
+        "# Resolved by bubblefsi {}: the case as run, with defaults filled in.\n# Scales: R_max = {:.6e} m, P_o = {:.6e} Pa, T = R_max sqrt(rho/P_o) = {:.6e} s\n",
+        env!("CARGO_PKG_VERSION"),
+        s.length_m,
+        s.pressure_pa,
+        s.time_s
+    );
+    if let Some(c) = &resolved.charge {
+        toml_text += &format!(
+            "# Charge {}: similitude R_max = {:.6e} m, period = {:.6e} s; initial radius {:.6e} m, gas pressure {:.6e} Pa\n",
+            c.explosive, c.similitude_max_radius_m, c.similitude_period_s, c.initial_radius_m, c.initial_gas_pressure_pa
+        );
+    }
+    toml_text += &toml::to_string(&resolved.case).map_err(|e| e.to_string())?;
+    let p = dir.join("case.resolved.toml");
+    fs::write(&p, toml_text).map_err(|e| io_err(&p, e))
+}
 
 /// Writes the per-step outputs of a run.
 pub struct RunWriter {
@@ -46,43 +69,28 @@ fn io_err(path: &Path, e: std::io::Error) -> String {
 
 impl RunWriter {
     /// Creates the directory and the files that exist from the start.
-    pub fn create(dir: &Path, resolved: &Resolved) -> Result<Self, String> {
+    pub fn create(dir: &Path, input: &FluidInput) -> Result<Self, String> {
         fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-        let s = resolved.scales;
-        let mut toml_text = format!(
-            "# Resolved by bubblefsi {}: the case as run, with defaults filled in.\n# Scales: R_max = {:.6e} m, P_o = {:.6e} Pa, T = R_max sqrt(rho/P_o) = {:.6e} s\n",
-            env!("CARGO_PKG_VERSION"),
-            s.length_m,
-            s.pressure_pa,
-            s.time_s
-        );
-        if let Some(c) = &resolved.charge {
-            toml_text += &format!(
-                "# Charge {}: similitude R_max = {:.6e} m, period = {:.6e} s; initial radius {:.6e} m, gas pressure {:.6e} Pa\n",
-                c.explosive, c.similitude_max_radius_m, c.similitude_period_s, c.initial_radius_m, c.initial_gas_pressure_pa
-            );
-        }
-        toml_text += &toml::to_string(&resolved.case).map_err(|e| e.to_string())?;
-        let p = dir.join("case.resolved.toml");
-        fs::write(&p, toml_text).map_err(|e| io_err(&p, e))?;
+        let s = input.scales;
+        let body_names = input.body_names();
         let hp = dir.join("history.csv");
         let mut history = BufWriter::new(File::create(&hp).map_err(|e| io_err(&hp, e))?);
         let mut header = String::from(
             "step,t_s,dt_s,volume_m3,equivalent_radius_m,z_top_m,z_bottom_m,uz_top_m_s,uz_bottom_m_s,phi_top_m2_s,phi_bottom_m2_s,kelvin_impulse_z_n_s,gas_pressure_pa,kinetic_energy_j,energy_j,energy_drift",
         );
-        for pr in &resolved.scene.probes {
+        for pr in &input.scene.probes {
             header += &format!(",p_{}_pa", pr.name);
         }
-        for b in &resolved.body_names {
+        for b in &body_names {
             header += &format!(",force_z_{}_n", b);
         }
-        let displaced: Vec<usize> = resolved.structures.iter().map(|s| s.body).collect();
+        let displaced: Vec<usize> = input.structures.iter().map(|s| s.body).collect();
         for &b in &displaced {
-            let name = &resolved.body_names[b];
+            let name = &body_names[b];
             header += &format!(",uz_{name}_m,ur_max_{name}_m");
         }
         let mut displaced_probes = Vec::new();
-        for pr in &resolved.scene.probes {
+        for pr in &input.scene.probes {
             if let ProbeLocation::BodyNode { body, node } = pr.location {
                 if displaced.contains(&body) {
                     header += &format!(",uz_{}_m", pr.name);
@@ -91,7 +99,7 @@ impl RunWriter {
             }
         }
         writeln!(history, "{header}").map_err(|e| io_err(&hp, e))?;
-        let vtk_interval = resolved.case.output.vtk_interval;
+        let vtk_interval = input.output.vtk_interval;
         let (pvd, contours) = if vtk_interval > 0 {
             let cp = dir.join("contours.csv");
             let mut contours = BufWriter::new(File::create(&cp).map_err(|e| io_err(&cp, e))?);
@@ -109,10 +117,10 @@ impl RunWriter {
             history,
             pvd,
             vtk_interval,
-            revolve: resolved.case.output.revolve_segments,
+            revolve: input.output.revolve_segments,
             steps_seen: 0,
             last_vtk_step: None,
-            body_names: resolved.body_names.clone(),
+            body_names,
             contours,
             displaced,
             displaced_probes,

@@ -1,11 +1,13 @@
 //! Runs a resolved case into a run directory: the one place where a simulation, its outputs
 //! and its summary meet. Used by the `bubblefsi` coordinator and by the `fluid-bem` binary.
 
-use super::output::{write_summary, RunWriter};
+use super::output::{write_resolved_case, write_summary, RunWriter};
 use crate::case::Resolved;
 use crate::coupling::{CoupledBody, CouplingError, CouplingStats, StructureLink};
 use crate::driver::{drive_coupled, Observer, RunError, Stop, Tracker};
 use crate::dynamics::{Diagnostics, Simulation};
+use crate::input::FluidInput;
+use crate::scene::Scene;
 use crate::summary::{build, RunFacts, Summary};
 use std::path::Path;
 use std::time::Instant;
@@ -43,40 +45,16 @@ pub fn run_to_dir(
     run_coupled_to_dir(resolved, dir, extra, Vec::new())
 }
 
-/// Like [`run_to_dir`], with one structure link per structure-driven body of the case (in
-/// the order of `resolved.structures`).
-pub fn run_coupled_to_dir(
-    resolved: Resolved,
-    dir: &Path,
-    extra: &mut dyn Observer,
-    links: Vec<Box<dyn StructureLink>>,
-) -> Result<RunReport, String> {
-    if links.len() != resolved.structures.len() {
-        return Err(format!(
-            "{} structure links for {} structure-driven bodies",
-            links.len(),
-            resolved.structures.len()
-        ));
-    }
-    let start = Instant::now();
-    let mut writer = RunWriter::create(dir, &resolved)?;
-    let Resolved {
-        case,
-        scene,
-        scales,
-        charge,
-        structures,
-        coupling,
-        ..
-    } = resolved;
+/// The facts of a run of `input` before its first step.
+fn facts<'a>(input: &'a FluidInput, scene: &Scene) -> RunFacts<'a> {
     let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
     let probe_hydrostatic_pa: Vec<f64> = (0..scene.probes.len())
-        .map(|i| scene.probe_hydrostatic_pressure(i) * scales.pressure_pa)
+        .map(|i| scene.probe_hydrostatic_pressure(i) * input.scales.pressure_pa)
         .collect();
-    let mut facts = RunFacts {
-        case_name: &case.name,
-        scales,
-        charge: charge.as_ref(),
+    RunFacts {
+        case_name: &input.name,
+        scales: input.scales,
+        charge: input.charge.as_ref(),
         probe_names,
         probe_hydrostatic_pa,
         wall_s: 0.0,
@@ -84,7 +62,59 @@ pub fn run_coupled_to_dir(
         rejected_steps: 0,
         redistributions: 0,
         fluid_nodes: 0,
-    };
+    }
+}
+
+/// The summary of a run of `input` that failed outside the fluid's steps (a structure that
+/// could not be reached, a fluid process that died): status "failed" and `error`.
+pub fn failed_summary(input: &FluidInput, error: String) -> Summary {
+    let scene = input.scene.build();
+    build(
+        &Err(RunError::Start(error)),
+        &Tracker::default(),
+        &facts(input, &scene),
+    )
+}
+
+/// Like [`run_to_dir`], with one structure link per structure-driven body of the case (in
+/// the order of `resolved.structures`). Writes `case.resolved.toml`, then runs the fluid's
+/// input of the case ([`FluidInput::from_resolved`]), as the `fluid-bem` process would.
+pub fn run_coupled_to_dir(
+    resolved: Resolved,
+    dir: &Path,
+    extra: &mut dyn Observer,
+    links: Vec<Box<dyn StructureLink>>,
+) -> Result<RunReport, String> {
+    let input = FluidInput::from_resolved(&resolved).ok_or_else(|| {
+        "a body's motion has no description in a fluid input (a motion written in code)".to_string()
+    })?;
+    write_resolved_case(dir, &resolved)?;
+    run_fluid_to_dir(&input, dir, extra, links)
+}
+
+/// Runs a fluid input, writing every output but `case.resolved.toml` into `dir`, with one
+/// structure link per structure-driven body (in the order of `input.structures`); `extra`
+/// sees every step too (progress). Returns Err only when the run directory itself cannot be
+/// written.
+pub fn run_fluid_to_dir(
+    input: &FluidInput,
+    dir: &Path,
+    extra: &mut dyn Observer,
+    links: Vec<Box<dyn StructureLink>>,
+) -> Result<RunReport, String> {
+    if links.len() != input.structures.len() {
+        return Err(format!(
+            "{} structure links for {} structure-driven bodies",
+            links.len(),
+            input.structures.len()
+        ));
+    }
+    let start = Instant::now();
+    let mut writer = RunWriter::create(dir, input)?;
+    let scene = input.scene.build();
+    let coupling = input.coupling;
+    let structures = &input.structures;
+    let mut facts = facts(input, &scene);
     let mut stats = CouplingStats::default();
     let mut round_trip_s = 0.0;
     let mut solve_s = Some(0.0);

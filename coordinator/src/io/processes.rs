@@ -1,0 +1,281 @@
+//! The processes of a run: the structure processes (`struct-fe serve` or the user's program)
+//! and the fluid process (`fluid-bem run` or the user's program). The coordinator starts them,
+//! watches them, forwards a Ctrl-C / SIGTERM to the fluid, and after the fluid has ended
+//! stops the structures and removes what the run left of its iceoryx2 domain. It is not in
+//! the per-step exchange: the fluid connects to its structures itself.
+
+use super::structure::{endpoint, struct_fe_program, structure_file, StructureMode};
+use fluid_bem::case::StructureSpec;
+use fluid_bem::input::{IpcEndpoint, StructureEndpoint};
+use protocol::IpcConfig;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+/// How long a structure may take to start serving, s (the fluid's connect timeout).
+pub const CONNECT_TIMEOUT_S: f64 = 60.0;
+
+/// An exit status in words: "exit status 1", "killed by signal 9 (SIGKILL)".
+pub fn describe_status(status: ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit status {c}"),
+        (None, Some(sig)) => {
+            let name = match sig {
+                1 => " (SIGHUP)",
+                2 => " (SIGINT)",
+                6 => " (SIGABRT)",
+                9 => " (SIGKILL)",
+                11 => " (SIGSEGV)",
+                15 => " (SIGTERM)",
+                _ => "",
+            };
+            format!("killed by signal {sig}{name}")
+        }
+        _ => format!("{status}"),
+    }
+}
+
+/// Splits a `--structure-cmd` / `--fluid-cmd` value into the program and its arguments.
+pub fn split_command(cmd: &str, flag: &str) -> Result<(String, Vec<String>), String> {
+    let mut parts = cmd.split_whitespace().map(String::from);
+    let program = parts.next().ok_or_else(|| format!("{flag} is empty"))?;
+    Ok((program, parts.collect()))
+}
+
+/// A structure process of the run.
+pub struct StructureProcess {
+    child: Child,
+    cfg: IpcConfig,
+    program: String,
+    pid: u32,
+    body: String,
+    /// Where the fluid finds it.
+    pub endpoint: StructureEndpoint,
+}
+
+impl StructureProcess {
+    /// Why the fluid should stop waiting for it: it exited before serving.
+    pub fn exited_before_serving(&mut self) -> Option<String> {
+        match self.child.try_wait() {
+            Ok(Some(status)) => Some(format!(
+                "structure process {} (pid {}) for body '{}' exited ({}) before serving; see its message above",
+                self.program,
+                self.pid,
+                self.body,
+                describe_status(status)
+            )),
+            _ => None,
+        }
+    }
+
+    /// Its exit, if it has exited (after the fluid's shutdown, or on its own).
+    pub fn exited(&mut self) -> Option<String> {
+        match self.child.try_wait() {
+            Ok(Some(status)) => Some(format!(
+                "structure process {} (pid {}) for body '{}' {}",
+                self.program,
+                self.pid,
+                self.body,
+                describe_status(status)
+            )),
+            _ => None,
+        }
+    }
+
+    /// Waits up to `grace` for the process to exit, kills it after that, and removes what it
+    /// left of the run's iceoryx2 domain (a killed process cannot clean up after itself).
+    pub fn stop(mut self, grace: Duration) {
+        let started = Instant::now();
+        let exited = loop {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                break true;
+            }
+            if started.elapsed() >= grace {
+                break false;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        if !exited {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+        if let Err(e) = protocol::ipc::clean_domain(&self.cfg) {
+            tracing::warn!("could not clean the structure's iceoryx2 domain: {e}");
+        }
+    }
+}
+
+/// Writes each structure's file into `run_dir` and starts its process (struct-fe, or the
+/// user's program with `--prefix P --service S` appended and `{structure_file}` replaced),
+/// each in its own process group (a Ctrl-C at the terminal reaches the coordinator only,
+/// which stops the run cleanly). All of the run's structures share the iceoryx2 `prefix`.
+pub fn spawn_structures(
+    specs: &[StructureSpec],
+    mode: &StructureMode,
+    run_dir: &Path,
+    step_timeout_s: f64,
+    prefix: &str,
+) -> Result<Vec<StructureProcess>, String> {
+    let mut processes: Vec<StructureProcess> = Vec::new();
+    for spec in specs {
+        let started = spawn_structure(spec, mode, run_dir, step_timeout_s, prefix);
+        match started {
+            Ok(p) => processes.push(p),
+            Err(e) => {
+                for p in processes {
+                    p.stop(Duration::ZERO);
+                }
+                return Err(e);
+            }
+        }
+    }
+    Ok(processes)
+}
+
+fn spawn_structure(
+    spec: &StructureSpec,
+    mode: &StructureMode,
+    run_dir: &Path,
+    step_timeout_s: f64,
+    prefix: &str,
+) -> Result<StructureProcess, String> {
+    std::fs::create_dir_all(run_dir).map_err(|e| format!("{}: {e}", run_dir.display()))?;
+    let file = run_dir.join(format!("structure-{}.toml", spec.name));
+    std::fs::write(&file, structure_file(spec)?).map_err(|e| format!("{}: {e}", file.display()))?;
+    let service = format!("bubblefsi/{}", spec.name);
+    let file_arg = file.display().to_string();
+    let (program, args): (String, Vec<String>) = match mode {
+        StructureMode::Command(cmd) => {
+            let (program, args) = split_command(cmd, "--structure-cmd")?;
+            let args = args
+                .iter()
+                .map(|a| a.replace("{structure_file}", &file_arg))
+                .collect();
+            (program, args)
+        }
+        _ => (
+            struct_fe_program().display().to_string(),
+            vec!["serve".into(), file_arg.clone()],
+        ),
+    };
+    let child = Command::new(&program)
+        .args(&args)
+        .args(["--prefix", prefix, "--service", &service])
+        .stdin(Stdio::null())
+        .process_group(0)
+        .spawn()
+        .map_err(|e| format!("cannot start the structure process {program}: {e}"))?;
+    let pid = child.id();
+    let ipc = IpcEndpoint {
+        prefix: prefix.to_string(),
+        service: service.clone(),
+        root: None,
+        step_timeout_s,
+        connect_timeout_s: CONNECT_TIMEOUT_S,
+    };
+    let cfg = fluid_bem::link::ipc_config(&ipc);
+    let mut ep = endpoint(
+        spec,
+        format!("'{}' (process {program}, pid {pid})", spec.name),
+    );
+    ep.ipc = Some(ipc);
+    Ok(StructureProcess {
+        child,
+        cfg,
+        program,
+        pid,
+        body: spec.name.clone(),
+        endpoint: ep,
+    })
+}
+
+/// The `fluid-bem` binary next to the running executable (or on the PATH).
+pub fn fluid_bem_program() -> PathBuf {
+    let here = std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    match here.map(|d| d.join("fluid-bem")).filter(|p| p.exists()) {
+        Some(p) => p,
+        None => PathBuf::from("fluid-bem"),
+    }
+}
+
+/// How the fluid process ended.
+pub struct FluidEnd {
+    pub status: ExitStatus,
+    /// The fluid's program and pid, for messages.
+    pub label: String,
+    /// A structure process that exited while the fluid ran (the first one seen).
+    pub structure_exit: Option<String>,
+    /// The coordinator forwarded a SIGINT / SIGTERM to the fluid.
+    pub interrupted: bool,
+}
+
+/// Starts the fluid (`program args... run FILE --out DIR [--quiet]`) in its own process
+/// group and waits for it, watching the structures: a structure that exits is recorded and
+/// the fluid asked to stop (SIGTERM: harmless after the fluid's own shutdown of it, the end of
+/// a wait that would never end otherwise), and so is the fluid when `interrupted` says the
+/// coordinator was; a fluid that does not stop within 10 s of a SIGTERM is killed.
+pub fn run_fluid_process(
+    program: &str,
+    args: &[String],
+    input_file: &Path,
+    dir: &Path,
+    quiet: bool,
+    structures: &mut [StructureProcess],
+    interrupted: &dyn Fn() -> bool,
+) -> Result<FluidEnd, String> {
+    let mut command = Command::new(program);
+    command
+        .args(args)
+        .arg("run")
+        .arg(input_file)
+        .arg("--out")
+        .arg(dir);
+    if quiet {
+        command.arg("--quiet");
+    }
+    let mut child = command
+        .stdin(Stdio::null())
+        .process_group(0)
+        .spawn()
+        .map_err(|e| format!("cannot start the fluid process {program}: {e}"))?;
+    let pid = child.id();
+    let label = format!("fluid process {program} (pid {pid})");
+    tracing::info!("started the {label}");
+    let grace = Duration::from_secs(10);
+    let mut structure_exit = None;
+    let mut terminated_at: Option<Instant> = None;
+    let mut forwarded = false;
+    let status = loop {
+        match child.try_wait() {
+            Ok(Some(status)) => break status,
+            Ok(None) => {}
+            Err(e) => return Err(format!("{label}: cannot wait for it: {e}")),
+        }
+        if structure_exit.is_none() {
+            structure_exit = structures.iter_mut().find_map(StructureProcess::exited);
+        }
+        let stop = structure_exit.is_some() || interrupted();
+        if stop && terminated_at.is_none() {
+            forwarded = interrupted();
+            // SAFETY: kill(2) with a pid this process spawned and has not yet reaped
+            unsafe {
+                libc::kill(pid as libc::pid_t, libc::SIGTERM);
+            }
+            terminated_at = Some(Instant::now());
+        }
+        if terminated_at.is_some_and(|t| t.elapsed() > grace) {
+            tracing::warn!("the {label} did not stop within {grace:?} of SIGTERM: killing it");
+            let _ = child.kill();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    Ok(FluidEnd {
+        status,
+        label,
+        structure_exit,
+        interrupted: forwarded || interrupted(),
+    })
+}

@@ -1,0 +1,338 @@
+//! Structures reached through the coupling protocol (`protocol::Client`): over iceoryx2 (a
+//! structure process, [`connect_ipc`]) or in this process ([`local_link`]), with the same
+//! messages either way. Converts between the fluid's nondimensional variables and the wire's
+//! SI, and checks that a structure serves the body's own wetted nodes.
+
+use crate::case::Scales;
+use crate::coupling::{InterfaceState, StructureLink, SubsetLink};
+use crate::input::{IpcEndpoint, StructureEndpoint};
+use protocol::{
+    Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
+    LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,
+};
+use std::time::{Duration, Instant};
+
+/// The iceoryx2 settings of an endpoint (timeouts in full; the connection is tried in
+/// shorter attempts by [`connect_ipc`]).
+pub fn ipc_config(endpoint: &IpcEndpoint) -> IpcConfig {
+    let mut cfg = IpcConfig::new(endpoint.prefix.clone(), endpoint.service.clone());
+    cfg.root_path = endpoint.root.clone();
+    cfg.step_timeout = Duration::from_secs_f64(endpoint.step_timeout_s);
+    cfg.connect_timeout = Duration::from_secs_f64(endpoint.connect_timeout_s);
+    cfg
+}
+
+/// Connects to the structure of `structure` over iceoryx2 and checks its wetted nodes. The
+/// connection is tried in attempts of at most 0.5 s until the endpoint's connect timeout;
+/// between attempts `abort` may end the wait with its reason (the structure's process has
+/// exited, the run is interrupted).
+pub fn connect_ipc(
+    structure: &StructureEndpoint,
+    scales: Scales,
+    abort: &mut dyn FnMut() -> Option<String>,
+) -> Result<Box<dyn StructureLink>, String> {
+    let endpoint = structure
+        .ipc
+        .as_ref()
+        .ok_or_else(|| format!("structure {}: no iceoryx2 endpoint", structure.label))?;
+    let mut cfg = ipc_config(endpoint);
+    let total = cfg.connect_timeout;
+    cfg.connect_timeout = total.min(Duration::from_millis(500));
+    let started = Instant::now();
+    let transport = loop {
+        match IpcClientTransport::connect(&cfg) {
+            Ok(t) => break t,
+            Err(e) => {
+                if let Some(why) = abort() {
+                    return Err(why);
+                }
+                if started.elapsed() >= total {
+                    return Err(format!("structure {}: {e}", structure.label));
+                }
+            }
+        }
+    };
+    checked(
+        ProtocolLink::connect(transport, structure.label.clone(), structure, scales)?,
+        structure,
+    )
+}
+
+/// A structure solver in this process, behind the in-process transport; `what` says what it
+/// is in messages ("rigid body", "finite elements").
+pub fn local_link<S: protocol::StructureSolver + 'static>(
+    solver: S,
+    what: &str,
+    structure: &StructureEndpoint,
+    scales: Scales,
+) -> Result<Box<dyn StructureLink>, String> {
+    let transport = LocalTransport::new(solver).map_err(|e| e.to_string())?;
+    let name = format!("{} (in-process {what})", structure.label);
+    checked(
+        ProtocolLink::connect(transport, name, structure, scales)?,
+        structure,
+    )
+}
+
+/// The link once its wetted nodes are checked against the body's (a refused link ends its
+/// session when dropped); a structure that moves part of its body goes behind a
+/// [`SubsetLink`].
+fn checked<T: ClientTransport + 'static>(
+    link: ProtocolLink<T>,
+    structure: &StructureEndpoint,
+) -> Result<Box<dyn StructureLink>, String> {
+    let client = link
+        .client
+        .as_ref()
+        .ok_or("the structure session has ended")?;
+    check_wetted_nodes(&client.handshake().surface, structure, &link.name)?;
+    let body_node_count = link.body_node_count;
+    let whole = structure.body_nodes.len() == body_node_count
+        && structure
+            .body_nodes
+            .iter()
+            .enumerate()
+            .all(|(k, &j)| k == j);
+    if whole {
+        Ok(Box::new(link))
+    } else {
+        // a plate in a disk: the structure moves part of the body
+        Ok(Box::new(SubsetLink::new(
+            Box::new(link),
+            structure.body_nodes.clone(),
+            body_node_count,
+        )?))
+    }
+}
+
+/// Refuses a structure whose wetted nodes are not the body's nodes (same order, within 1e-9
+/// of the body's size): the fluid moves its own nodes by the structure's replies, node by node.
+fn check_wetted_nodes(
+    surface: &protocol::WettedSurface,
+    structure: &StructureEndpoint,
+    link: &str,
+) -> Result<(), String> {
+    let size = structure
+        .nodes_m
+        .iter()
+        .map(|n| n[0].abs().max((n[1] - structure.centre_z_m).abs()))
+        .fold(0.0, f64::max);
+    let tol = 1e-9 * size;
+    let c = &surface.node_coordinates_m;
+    let nodes = &structure.nodes_m;
+    if surface.geometry != GeometryKind::Axisymmetric || c.len() != 2 * nodes.len() {
+        return Err(format!(
+            "structure {link}: serves {} wetted nodes of a {:?} surface; body {} has {} axisymmetric nodes",
+            surface.node_count(),
+            surface.geometry,
+            structure.label,
+            nodes.len()
+        ));
+    }
+    for (i, n) in nodes.iter().enumerate() {
+        let (r, z) = (c[2 * i], c[2 * i + 1]);
+        if (r - n[0]).hypot(z - n[1]) > tol {
+            let id = surface.structure_node.get(i).copied().unwrap_or(i as u64);
+            return Err(format!(
+                "structure {link}: wetted node {i} (structure node {id}) is at (r, z) = ({r:e}, {z:e}) m, but node {i} of body {} is at ({:e}, {:e}) m: the structure must serve the body's own nodes, in the body's order (top axis point to bottom), within {tol:.1e} m",
+                structure.label, n[0], n[1]
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A structure reached through the protocol.
+pub struct ProtocolLink<T: ClientTransport> {
+    client: Option<Client<T>>,
+    name: String,
+    scales: Scales,
+    reply: StepReply,
+    loads: Vec<f64>,
+    /// The number of the body's nodes (the structure may serve part of them).
+    body_node_count: usize,
+    /// The last window was accepted: say so with the next request.
+    converged_pending: bool,
+    round_trip_s: f64,
+    /// The structure's own solve time as it reports it (None once a reply lacks it).
+    solve_s: Option<f64>,
+}
+
+impl<T: ClientTransport> ProtocolLink<T> {
+    fn connect(
+        transport: T,
+        name: String,
+        structure: &StructureEndpoint,
+        scales: Scales,
+    ) -> Result<Self, String> {
+        let nodes = structure.nodes_m.len();
+        let client = Client::connect(
+            transport,
+            &ClientExpectations {
+                nodes: Some(nodes),
+                geometry: Some(GeometryKind::Axisymmetric),
+            },
+        )
+        .map_err(|e| format!("structure {name}: {e}"))?;
+        let body_node_count = structure.body_node_count;
+        Ok(ProtocolLink {
+            client: Some(client),
+            name,
+            scales,
+            reply: StepReply::default(),
+            loads: vec![0.0; nodes],
+            body_node_count,
+            converged_pending: false,
+            round_trip_s: 0.0,
+            solve_s: Some(0.0),
+        })
+    }
+
+    /// Puts the loads (and the added-mass operator after them) into the request buffer, SI;
+    /// returns the flags with [`StepFlags::ADDED_MASS`] when the operator goes along.
+    fn pack_loads(
+        &mut self,
+        flags: StepFlags,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> StepFlags {
+        let s = self.scales;
+        let n = pressures.len();
+        let flags = match added_mass {
+            Some(op) => {
+                // the operator follows the loads: n rows by 2 n columns, Pa per m/s^2
+                let scale = s.added_mass_pa_s2_m();
+                self.loads.resize(n + op.len(), 0.0);
+                for (l, v) in self.loads[n..].iter_mut().zip(op) {
+                    *l = v * scale;
+                }
+                flags | StepFlags::ADDED_MASS
+            }
+            None => {
+                self.loads.truncate(n);
+                flags
+            }
+        };
+        for (l, p) in self.loads.iter_mut().zip(pressures) {
+            *l = p * s.pressure_pa;
+        }
+        flags
+    }
+
+    /// One request with the packed loads, and its reply in the fluid's units.
+    fn exchange(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        flags: StepFlags,
+    ) -> Result<InterfaceState, String> {
+        let s = self.scales;
+        let req = StepRequest {
+            step,
+            time: t * s.time_s,
+            dt: dt * s.time_s,
+            iteration,
+            flags,
+            load_kind: LoadKind::Pressure,
+            loads: &self.loads,
+        };
+        let client = self
+            .client
+            .as_mut()
+            .ok_or("the structure session has ended")?;
+        let start = Instant::now();
+        let result = client
+            .step_into(&req, &mut self.reply)
+            .map_err(|e| e.to_string());
+        self.round_trip_s += start.elapsed().as_secs_f64();
+        result?;
+        self.solve_s = match (self.solve_s, self.reply.solve_seconds) {
+            (Some(total), Some(s)) => Some(total + s),
+            _ => None,
+        };
+        let (l, v, a) = (s.length_m, s.velocity_m_s(), s.acceleration_m_s2());
+        Ok(InterfaceState {
+            displacement: self.reply.displacements.iter().map(|x| x / l).collect(),
+            velocity: self.reply.velocities.iter().map(|x| x / v).collect(),
+            acceleration: self
+                .reply
+                .accelerations
+                .as_ref()
+                .map(|acc| acc.iter().map(|x| x / a).collect()),
+        })
+    }
+}
+
+impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
+    fn initialize(
+        &mut self,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        // dt must be positive on the wire; it is ignored with INITIAL_LOADS
+        let flags = self.pack_loads(StepFlags::INITIAL_LOADS, pressures, added_mass);
+        self.exchange(0, 0.0, 1.0, 0, flags)
+    }
+
+    fn advance(
+        &mut self,
+        step: u64,
+        t: f64,
+        dt: f64,
+        iteration: u32,
+        pressures: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> Result<InterfaceState, String> {
+        let mut flags = if iteration == 0 {
+            StepFlags::WRITE_CHECKPOINT
+        } else {
+            StepFlags::RESTORE_CHECKPOINT
+        };
+        if iteration == 0 && self.converged_pending {
+            flags = StepFlags(flags.0 | StepFlags::CONVERGED.0);
+        }
+        self.converged_pending = false;
+        let flags = self.pack_loads(flags, pressures, added_mass);
+        self.exchange(step, t, dt, iteration, flags)
+    }
+
+    fn accepts_added_mass(&self) -> bool {
+        self.client.as_ref().is_some_and(|c| c.accepts_added_mass())
+    }
+
+    fn accept(&mut self, _step: u64) -> Result<(), String> {
+        self.converged_pending = true;
+        Ok(())
+    }
+
+    fn name(&self) -> String {
+        self.name.clone()
+    }
+
+    fn round_trip_seconds(&self) -> f64 {
+        self.round_trip_s
+    }
+
+    fn solve_seconds(&self) -> Option<f64> {
+        self.solve_s
+    }
+
+    /// Ends the session: the structure accepts the last result and stops serving.
+    fn finish(&mut self) -> Result<(), String> {
+        match self.client.take() {
+            Some(c) => c
+                .shutdown()
+                .map(|_| ())
+                .map_err(|e| format!("structure {}: {e}", self.name)),
+            None => Ok(()),
+        }
+    }
+}
+
+impl<T: ClientTransport> Drop for ProtocolLink<T> {
+    fn drop(&mut self) {
+        let _ = self.finish();
+    }
+}
