@@ -54,3 +54,4 @@ pub mod config;
 pub mod rigid;
 #[cfg(feature = "server")]
 pub mod server;
+pub mod shell;
