@@ -104,34 +104,14 @@ enum Command {
     },
 }
 
+/// The log: stderr, and with `log_file` a new run.log (the fluid process appends to it too).
 fn init_logging(log_file: Option<PathBuf>) {
-    use tracing_subscriber::prelude::*;
-    let filter = tracing_subscriber::EnvFilter::try_from_env("BUBBLEFSI_LOG")
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let stderr = tracing_subscriber::fmt::layer()
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .with_target(false)
-        .without_time();
-    let file = log_file.and_then(|p| {
-        if let Some(d) = p.parent() {
-            std::fs::create_dir_all(d).ok()?;
-        }
-        // a new log, opened for appending: the fluid process appends its lines to it too
-        std::fs::File::create(&p).ok()?;
-        std::fs::OpenOptions::new().append(true).open(&p).ok()
+    let log = log_file.filter(|p| {
+        p.parent()
+            .is_none_or(|d| std::fs::create_dir_all(d).is_ok())
+            && std::fs::File::create(p).is_ok()
     });
-    let file_layer = file.map(|f| {
-        tracing_subscriber::fmt::layer()
-            .with_writer(std::sync::Mutex::new(f))
-            .with_ansi(false)
-            .with_target(false)
-    });
-    let _ = tracing_subscriber::registry()
-        .with(filter)
-        .with(stderr)
-        .with(file_layer)
-        .try_init();
+    fluid_bem::io::progress::init_logging(log.as_deref());
 }
 
 fn main() -> ExitCode {

@@ -83,7 +83,7 @@ fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
         "kind = \"fe\"",
         "mesh = \"sphere\"",
         "circumferential_elements = 64",
-        "gravity_m_s2 = [0.0, 0.0, -9.81e0]",
+        "gravity_m_s2 = [0.0, 0.0, -9.81]",
         "rayleigh_alpha_per_s = 0.0",
         "rayleigh_beta_s = 0.0",
     ] {
@@ -110,9 +110,9 @@ fn fe_plate_in_process_and_in_struct_fe_agree_bit_for_bit() {
     for needle in [
         "mesh = \"plate\"",
         "wetted_group = \"faces\"",
-        "supports = [{ group = \"edge\", fix_r = true, fix_z = true }]",
+        "[[fe.supports]]\ngroup = \"edge\"\nfix_r = true\nfix_z = true",
         "radial_elements = 20",
-        "flexible_radius_m = 4.7201225e-1",
+        "flexible_radius_m = 0.47201225",
         "rayleigh_beta_s = 0.0",
     ] {
         assert!(file.contains(needle), "{needle} not in\n{file}");

@@ -7,7 +7,7 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 use crate::dynamics::{InitialState, TimeScheme, TransientSolver};
 use crate::element::{Formulation, MassMatrix};
@@ -27,18 +27,21 @@ fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
 }
 
 /// The whole file.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StructureFile {
     /// "rigid" or "fe".
     pub kind: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid: Option<RigidTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub surface: Option<SurfaceTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub fe: Option<FeTable>,
 }
 
 /// `[rigid]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigidTable {
     pub mass_kg: f64,
@@ -47,63 +50,79 @@ pub struct RigidTable {
     pub gravity_m_s2: [f64; 3],
     /// x, y, z, rx, ry, rz: "free", "fixed" or a prescribed-velocity table.
     pub dofs: Vec<toml::Value>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_velocity_m_s: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_angular_velocity_rad_s: Option<[f64; 3]>,
 }
 
 /// `[surface]` (rigid bodies).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceTable {
     /// "axisymmetric" or "3d".
     pub geometry: String,
     pub nodes_m: Vec<Vec<f64>>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub triangles: Vec<[usize; 3]>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub quads: Vec<[usize; 4]>,
 }
 
 /// `[fe]`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FeTable {
     /// "plate", "sphere" or "gmsh".
     pub mesh: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub plate: Option<PlateTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sphere: Option<SphereTable>,
     /// Gmsh file (relative paths from the structure file's folder).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub gmsh_file: Option<PathBuf>,
     pub material: MaterialTable,
     /// Material of a plate's rigid rim (default: `material`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rim_material: Option<MaterialTable>,
     /// "incompatible-modes" (default), "b-bar" or "plain".
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub formulation: Option<String>,
     /// "consistent" (default) or "lumped".
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub mass_matrix: Option<String>,
     /// "average-acceleration" (default), `{ hht_alpha = .. }` or
     /// `{ generalized_alpha_rho_inf = .. }`.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub scheme: Option<toml::Value>,
     /// "rest" (default) or "static-equilibrium".
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_state: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub wetted_group: Option<String>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub supports: Vec<SupportTable>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid_regions: Option<Vec<String>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub internal_pressure_pa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub internal_pressure_group: Option<String>,
     /// Gravitational acceleration `[x, y, z]`, m/s^2, along the axis (default none).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub gravity_m_s2: Option<[f64; 3]>,
 }
 
 /// `[fe.plate]`: the parameters of [`PlateMesh`].
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlateTable {
     pub flexible_radius_m: f64,
     pub thickness_m: f64,
     pub radial_elements: usize,
     pub thickness_elements: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid_outer_radius_m: Option<f64>,
     #[serde(default)]
     pub rigid_radial_elements: usize,
@@ -112,7 +131,7 @@ pub struct PlateTable {
 }
 
 /// `[fe.sphere]`: the parameters of [`SphereMesh`].
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereTable {
     pub inner_radius_m: f64,
@@ -124,7 +143,7 @@ pub struct SphereTable {
 }
 
 /// `[fe.material]`: isotropic, linear elastic, Rayleigh damping.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialTable {
     pub youngs_modulus_pa: f64,
@@ -137,7 +156,7 @@ pub struct MaterialTable {
 }
 
 /// One entry of `fe.supports`.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupportTable {
     pub group: String,

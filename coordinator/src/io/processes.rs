@@ -4,7 +4,7 @@
 //! stops the structures and removes what the run left of its iceoryx2 domain. It is not in
 //! the per-step exchange: the fluid connects to its structures itself.
 
-use super::structure::{endpoint, struct_fe_program, structure_file, StructureMode};
+use super::structure::{endpoint, structure_file, StructureMode};
 use fluid_bem::case::StructureSpec;
 use fluid_bem::input::{IpcEndpoint, StructureEndpoint};
 use protocol::IpcConfig;
@@ -155,7 +155,7 @@ fn spawn_structure(
             (program, args)
         }
         _ => (
-            struct_fe_program().display().to_string(),
+            sibling_program("struct-fe").display().to_string(),
             vec!["serve".into(), file_arg.clone()],
         ),
     };
@@ -190,14 +190,15 @@ fn spawn_structure(
     })
 }
 
-/// The `fluid-bem` binary next to the running executable (or on the PATH).
-pub fn fluid_bem_program() -> PathBuf {
+/// The program `name` next to the running executable (the workspace's binaries are built
+/// side by side), or `name` alone (found on the PATH).
+pub fn sibling_program(name: &str) -> PathBuf {
     let here = std::env::current_exe()
         .ok()
         .and_then(|p| p.parent().map(Path::to_path_buf));
-    match here.map(|d| d.join("fluid-bem")).filter(|p| p.exists()) {
+    match here.map(|d| d.join(name)).filter(|p| p.exists()) {
         Some(p) => p,
-        None => PathBuf::from("fluid-bem"),
+        None => PathBuf::from(name),
     }
 }
 
@@ -235,6 +236,17 @@ pub fn run_fluid_process(
         .arg(dir);
     if quiet {
         command.arg("--quiet");
+    }
+    // SAFETY: prctl(2) is async-signal-safe; the closure allocates nothing. A coordinator
+    // that dies (SIGKILL) leaves no orphan: the fluid gets SIGTERM, stops after its step and
+    // shuts its structures down.
+    unsafe {
+        command.pre_exec(|| {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
     }
     let mut child = command
         .stdin(Stdio::null())

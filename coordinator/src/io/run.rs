@@ -6,8 +6,8 @@
 
 use super::load_case;
 use super::processes::{
-    describe_status, fluid_bem_program, run_fluid_process, spawn_structures, split_command,
-    FluidEnd, StructureProcess,
+    describe_status, run_fluid_process, sibling_program, spawn_structures, split_command, FluidEnd,
+    StructureProcess,
 };
 use super::structure::{open_links, unique_prefix, StructureMode};
 use crate::CommandError;
@@ -176,6 +176,16 @@ fn run_in_process(
     })
 }
 
+/// A run that failed outside the fluid's steps: its summary (written) says why.
+fn failed_outcome(input: &FluidInput, dir: &Path, error: String) -> Result<Outcome, CommandError> {
+    let summary = failed_summary(input, error);
+    write_summary(dir, &summary).map_err(CommandError::Failed)?;
+    Ok(Outcome {
+        summary,
+        interrupted: interrupted(),
+    })
+}
+
 /// The fluid as its own process (`fluid-bem`, or the user's program), the structures as
 /// theirs; the coordinator watches them all.
 fn run_processes(
@@ -190,7 +200,10 @@ fn run_processes(
         FluidMode::Command(cmd) => {
             split_command(cmd, "--fluid-cmd").map_err(CommandError::Input)?
         }
-        _ => (fluid_bem_program().display().to_string(), Vec::new()),
+        _ => (
+            sibling_program("fluid-bem").display().to_string(),
+            Vec::new(),
+        ),
     };
     let mut input = FluidInput::from_resolved(&resolved)
         .ok_or_else(|| failed("a body's motion cannot be written to the fluid's input".into()))?;
@@ -231,15 +244,8 @@ fn run_processes(
     })();
     let (mut structures, input_file) = match start {
         Ok(s) => s,
-        Err(e) => {
-            // nothing ran: the summary says why
-            let s = failed_summary(&input, e);
-            write_summary(dir, &s).map_err(failed)?;
-            return Ok(Outcome {
-                summary: s,
-                interrupted: interrupted(),
-            });
-        }
+        // nothing ran: the summary says why
+        Err(e) => return failed_outcome(&input, dir, e),
     };
     let end = run_fluid_process(
         &program,
@@ -265,14 +271,7 @@ fn run_processes(
     }
     let end: FluidEnd = match end {
         Ok(end) => end,
-        Err(e) => {
-            let s = failed_summary(&input, e);
-            write_summary(dir, &s).map_err(failed)?;
-            return Ok(Outcome {
-                summary: s,
-                interrupted: interrupted(),
-            });
-        }
+        Err(e) => return failed_outcome(&input, dir, e),
     };
     let written_summary = std::fs::read_to_string(&summary_path)
         .ok()

@@ -10,10 +10,13 @@ use fluid_bem::case::{
 };
 use fluid_bem::coupling::{InterfaceState, StructureLink};
 use fluid_bem::input::StructureEndpoint;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
-use struct_fe::config::Structure;
+use struct_fe::config::{
+    FeTable, MaterialTable, PlateTable, RigidTable, SphereTable, Structure, StructureFile,
+    SupportTable, SurfaceTable,
+};
 use struct_fe::rigid::RigidBody;
 use struct_fe::SphereMesh;
 
@@ -47,44 +50,76 @@ pub fn in_process_structure(spec: &StructureSpec) -> Result<Structure, String> {
         .map_err(|e| format!("structure of body '{}': {e}", spec.name))
 }
 
-/// A number as TOML reads it back exactly (shortest round-trip form; never `-0`).
-fn num(x: f64) -> String {
-    if x == 0.0 {
-        "0.0".into()
-    } else {
-        format!("{x:e}")
-    }
-}
-
-/// The `struct-fe serve` file for a structure spec (`docs/STRUCTURE.md`).
+/// The `struct-fe serve` file for a structure spec (`docs/STRUCTURE.md`): struct-fe's own
+/// schema (`struct_fe::config::StructureFile`) written with serde, under a comment saying
+/// what it is.
 pub fn structure_file(spec: &StructureSpec) -> Result<String, String> {
-    match &spec.kind {
-        StructureKind::Rigid { mass_kg } => Ok(rigid_file(spec, *mass_kg)),
-        StructureKind::FeSphere(fe) => fe_sphere_file(spec, fe),
-        StructureKind::FePlate(fe) => Ok(fe_plate_file(spec, fe)),
-    }
+    let (what, file) = match &spec.kind {
+        StructureKind::Rigid { mass_kg } => (
+            "a rigid body translating along the axis".to_string(),
+            rigid_file(spec, *mass_kg),
+        ),
+        StructureKind::FeSphere(fe) => fe_sphere_file(spec, fe)?,
+        StructureKind::FePlate(fe) => (
+            format!(
+                "the elastic centre of a disk, clamped at r = {} m",
+                fe.flexible_radius_m
+            ),
+            fe_plate_file(fe),
+        ),
+    };
+    let text = toml::to_string(&file)
+        .map_err(|e| format!("structure file of body '{}': {e}", spec.name))?;
+    Ok(format!(
+        "# Written by bubblefsi for body \"{}\" ({what}).\n{text}",
+        spec.name
+    ))
 }
 
-/// struct-fe's `[fe.material]` table (`comment` follows the density on its line).
-fn material_table(e: f64, nu: f64, density: f64, comment: &str, ra: f64, rb: f64) -> String {
-    format!(
-        "[fe.material]\nyoungs_modulus_pa = {}\npoisson_ratio = {}\ndensity_kg_m3 = {}{comment}\nrayleigh_alpha_per_s = {}\nrayleigh_beta_s = {}\n",
-        num(e),
-        num(nu),
-        num(density),
-        num(ra),
-        num(rb)
-    )
+/// struct-fe's `[fe.material]` table.
+fn material_table(e: f64, nu: f64, density: f64, ra: f64, rb: f64) -> MaterialTable {
+    MaterialTable {
+        youngs_modulus_pa: e,
+        poisson_ratio: nu,
+        density_kg_m3: density,
+        rayleigh_alpha_per_s: ra,
+        rayleigh_beta_s: rb,
+    }
 }
 
 /// struct-fe's `[fe] scheme` value.
-fn scheme_value(scheme: FeScheme) -> String {
+fn scheme_value(scheme: FeScheme) -> toml::Value {
+    let table = |key: &str, v: f64| {
+        let mut t = toml::value::Table::new();
+        t.insert(key.to_string(), toml::Value::Float(v));
+        toml::Value::Table(t)
+    };
     match scheme {
-        FeScheme::AverageAcceleration => "\"average-acceleration\"".to_string(),
-        FeScheme::Hht { alpha } => format!("{{ hht_alpha = {} }}", num(alpha)),
-        FeScheme::GeneralizedAlpha { rho_inf } => {
-            format!("{{ generalized_alpha_rho_inf = {} }}", num(rho_inf))
-        }
+        FeScheme::AverageAcceleration => toml::Value::String("average-acceleration".into()),
+        FeScheme::Hht { alpha } => table("hht_alpha", alpha),
+        FeScheme::GeneralizedAlpha { rho_inf } => table("generalized_alpha_rho_inf", rho_inf),
+    }
+}
+
+/// An `[fe]` table with nothing but its mesh kind, material, formulation and scheme set.
+fn fe_table(mesh: &str, material: MaterialTable, formulation: &str, scheme: FeScheme) -> FeTable {
+    FeTable {
+        mesh: mesh.to_string(),
+        plate: None,
+        sphere: None,
+        gmsh_file: None,
+        material,
+        rim_material: None,
+        formulation: Some(formulation.to_string()),
+        mass_matrix: None,
+        scheme: Some(scheme_value(scheme)),
+        initial_state: None,
+        wetted_group: None,
+        supports: Vec::new(),
+        rigid_regions: None,
+        internal_pressure_pa: None,
+        internal_pressure_group: None,
+        gravity_m_s2: None,
     }
 }
 
@@ -93,77 +128,80 @@ fn scheme_value(scheme: FeScheme) -> String {
 /// flexible radius, through the thickness), wetted on the body's wetted faces; a dry face
 /// carries its pressure. No gravity: the plate's weight is carried by its supports (linear
 /// elasticity: a static sag that the bubble's loads add to, not change).
-fn fe_plate_file(spec: &StructureSpec, fe: &FePlate) -> String {
+fn fe_plate_file(fe: &FePlate) -> StructureFile {
     let (wetted, dry) = match fe.wetted_faces {
         WettedFaces::Both => ("faces", None),
         WettedFaces::Bottom => ("bottom", Some("top")),
         WettedFaces::Top => ("top", Some("bottom")),
     };
-    let dry = dry
-        .map(|g| {
-            format!(
-                "internal_pressure_pa = {}\ninternal_pressure_group = \"{g}\"\n",
-                num(fe.dry_face_pressure_pa)
-            )
-        })
-        .unwrap_or_default();
-    format!(
-        "# Written by bubblefsi for body \"{name}\" (the elastic centre of a disk, clamped at r = {rf} m).
-kind = \"fe\"
-[fe]
-mesh = \"plate\"
-formulation = \"{formulation}\"
-scheme = {scheme}
-wetted_group = \"{wetted}\"
-{dry}supports = [{{ group = \"edge\", fix_r = true, fix_z = true }}]
-{material}[fe.plate]
-flexible_radius_m = {rf}
-thickness_m = {h}
-radial_elements = {nr}
-thickness_elements = {nt}
-z_bottom_m = {zb}
-",
-        name = spec.name,
-        formulation = fe.formulation,
-        scheme = scheme_value(fe.scheme),
-        material = material_table(
-            fe.youngs_modulus_pa,
-            fe.poisson_ratio,
-            fe.density_kg_m3,
-            "",
-            fe.rayleigh_alpha_per_s,
-            fe.rayleigh_beta_s
-        ),
-        rf = num(fe.flexible_radius_m),
-        h = num(fe.thickness_m),
-        nr = fe.radial_elements,
-        nt = fe.thickness_elements,
-        zb = num(fe.z_bottom_m),
-    )
+    let material = material_table(
+        fe.youngs_modulus_pa,
+        fe.poisson_ratio,
+        fe.density_kg_m3,
+        fe.rayleigh_alpha_per_s,
+        fe.rayleigh_beta_s,
+    );
+    let mut table = fe_table("plate", material, &fe.formulation, fe.scheme);
+    table.wetted_group = Some(wetted.to_string());
+    if let Some(g) = dry {
+        table.internal_pressure_pa = Some(fe.dry_face_pressure_pa);
+        table.internal_pressure_group = Some(g.to_string());
+    }
+    table.supports = vec![SupportTable {
+        group: "edge".into(),
+        fix_r: true,
+        fix_z: true,
+    }];
+    table.plate = Some(PlateTable {
+        flexible_radius_m: fe.flexible_radius_m,
+        thickness_m: fe.thickness_m,
+        radial_elements: fe.radial_elements,
+        thickness_elements: fe.thickness_elements,
+        rigid_outer_radius_m: None,
+        rigid_radial_elements: 0,
+        z_bottom_m: fe.z_bottom_m,
+    });
+    StructureFile {
+        kind: "fe".into(),
+        rigid: None,
+        surface: None,
+        fe: Some(table),
+    }
 }
 
-fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> String {
+fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> StructureFile {
     let a = spec.nodes_m.iter().map(|n| n[0]).fold(0.0, f64::max);
     let i = 0.4 * mass_kg * a * a;
-    let nodes: Vec<String> = spec
-        .nodes_m
-        .iter()
-        .map(|n| format!("[{:e}, {:e}]", n[0], n[1]))
-        .collect();
-    format!(
-        "# Written by bubblefsi for body \"{}\" (a rigid body translating along the axis).\nkind = \"rigid\"\n[rigid]\nmass_kg = {mass_kg:e}\ncentre_of_mass_m = [0.0, 0.0, {:e}]\ninertia_kg_m2 = [[{i:e}, 0.0, 0.0], [0.0, {i:e}, 0.0], [0.0, 0.0, {i:e}]]\ngravity_m_s2 = [0.0, 0.0, {:e}]\ndofs = [\"fixed\", \"fixed\", \"free\", \"fixed\", \"fixed\", \"fixed\"]\n[surface]\ngeometry = \"axisymmetric\"\nnodes_m = [{}]\n",
-        spec.name,
-        spec.centre_z_m,
-        -spec.gravity_m_s2,
-        nodes.join(", ")
-    )
+    let dof = |d: &str| toml::Value::String(d.to_string());
+    StructureFile {
+        kind: "rigid".into(),
+        rigid: Some(RigidTable {
+            mass_kg,
+            centre_of_mass_m: [0.0, 0.0, spec.centre_z_m],
+            inertia_kg_m2: [[i, 0.0, 0.0], [0.0, i, 0.0], [0.0, 0.0, i]],
+            gravity_m_s2: [0.0, 0.0, -spec.gravity_m_s2],
+            dofs: ["fixed", "fixed", "free", "fixed", "fixed", "fixed"]
+                .into_iter()
+                .map(dof)
+                .collect(),
+            initial_velocity_m_s: None,
+            initial_angular_velocity_rad_s: None,
+        }),
+        surface: Some(SurfaceTable {
+            geometry: "axisymmetric".into(),
+            nodes_m: spec.nodes_m.iter().map(|n| n.to_vec()).collect(),
+            triangles: Vec::new(),
+            quads: Vec::new(),
+        }),
+        fe: None,
+    }
 }
 
 /// The hollow sphere of a `kind = "fe"` body: free (no supports), its outer surface the body's
 /// meridian (same polar angles, top pole to bottom pole), the interior pressurised, gravity
 /// on the shell's mass. A total mass becomes the density of the mesh's own volume, so that the
-/// model weighs exactly that mass.
-fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<String, String> {
+/// model weighs exactly that mass. Returns what it is (for the file's comment) and the file.
+fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<(String, StructureFile), String> {
     let mesh = SphereMesh {
         inner_radius_m: fe.radius_m - fe.thickness_m,
         outer_radius_m: fe.radius_m,
@@ -171,8 +209,9 @@ fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<String, String>
         thickness_elements: fe.thickness_elements,
         centre_z_m: spec.centre_z_m,
     };
-    let (density, origin) = match fe.shell {
-        ShellMass::DensityKgM3(d) => (d, String::new()),
+    let mut what = "a free hollow elastic sphere whose outer surface is the body".to_string();
+    let density = match fe.shell {
+        ShellMass::DensityKgM3(d) => d,
         ShellMass::TotalKg(m) => {
             let grid = mesh
                 .generate()
@@ -180,50 +219,37 @@ fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<String, String>
             let volume: f64 = (0..grid.elements.len())
                 .map(|e| struct_fe::element::volume(&grid.element_coordinates(e)))
                 .sum();
-            (
-                m / volume,
-                format!(
-                    "   # total mass {} kg over the mesh volume {} m^3",
-                    num(m),
-                    num(volume)
-                ),
-            )
+            what += &format!(
+                "; its density is the total mass {m} kg over the mesh volume {volume} m^3"
+            );
+            m / volume
         }
     };
-    let scheme = scheme_value(fe.scheme);
-    Ok(format!(
-        "# Written by bubblefsi for body \"{name}\" (a free hollow elastic sphere whose outer surface is the body).
-kind = \"fe\"
-[fe]
-mesh = \"sphere\"
-formulation = \"{formulation}\"
-scheme = {scheme}
-internal_pressure_pa = {pi}
-gravity_m_s2 = [0.0, 0.0, {g}]
-{material}[fe.sphere]
-inner_radius_m = {ri}
-outer_radius_m = {ro}
-circumferential_elements = {nc}
-thickness_elements = {nt}
-centre_z_m = {zc}
-",
-        name = spec.name,
-        formulation = fe.formulation,
-        pi = num(fe.internal_pressure_pa),
-        g = num(-spec.gravity_m_s2),
-        material = material_table(
-            fe.youngs_modulus_pa,
-            fe.poisson_ratio,
-            density,
-            &origin,
-            fe.rayleigh_alpha_per_s,
-            fe.rayleigh_beta_s
-        ),
-        ri = num(mesh.inner_radius_m),
-        ro = num(mesh.outer_radius_m),
-        nc = mesh.circumferential_elements,
-        nt = mesh.thickness_elements,
-        zc = num(mesh.centre_z_m),
+    let material = material_table(
+        fe.youngs_modulus_pa,
+        fe.poisson_ratio,
+        density,
+        fe.rayleigh_alpha_per_s,
+        fe.rayleigh_beta_s,
+    );
+    let mut table = fe_table("sphere", material, &fe.formulation, fe.scheme);
+    table.internal_pressure_pa = Some(fe.internal_pressure_pa);
+    table.gravity_m_s2 = Some([0.0, 0.0, -spec.gravity_m_s2]);
+    table.sphere = Some(SphereTable {
+        inner_radius_m: mesh.inner_radius_m,
+        outer_radius_m: mesh.outer_radius_m,
+        circumferential_elements: mesh.circumferential_elements,
+        thickness_elements: mesh.thickness_elements,
+        centre_z_m: mesh.centre_z_m,
+    });
+    Ok((
+        what,
+        StructureFile {
+            kind: "fe".into(),
+            rigid: None,
+            surface: None,
+            fe: Some(table),
+        },
     ))
 }
 
@@ -240,17 +266,6 @@ pub fn unique_prefix() -> String {
         std::process::id(),
         RUN_COUNTER.fetch_add(1, Ordering::Relaxed)
     )
-}
-
-/// The `struct-fe` binary next to the running executable (or on the PATH).
-pub fn struct_fe_program() -> PathBuf {
-    let here = std::env::current_exe()
-        .ok()
-        .and_then(|p| p.parent().map(Path::to_path_buf));
-    match here.map(|d| d.join("struct-fe")).filter(|p| p.exists()) {
-        Some(p) => p,
-        None => PathBuf::from("struct-fe"),
-    }
 }
 
 /// The endpoint of a structure spec with no transport yet (`label` names it in messages).

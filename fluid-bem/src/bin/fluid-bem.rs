@@ -9,7 +9,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use fluid_bem::input::FluidInput;
 use fluid_bem::io::output::write_summary;
-use fluid_bem::io::progress::{Progress, INTERRUPTED_REASON};
+use fluid_bem::io::progress::{init_logging, Progress, INTERRUPTED_REASON};
 use fluid_bem::io::run::{failed_summary, run_fluid_to_dir};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -43,34 +43,6 @@ enum Command {
     },
 }
 
-/// Log lines to stderr and appended to `log` (the run's run.log, shared with the coordinator).
-fn init_logging(log: &Path) {
-    use tracing_subscriber::prelude::*;
-    let filter = tracing_subscriber::EnvFilter::try_from_env("BUBBLEFSI_LOG")
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    let stderr = tracing_subscriber::fmt::layer()
-        .with_writer(std::io::stderr)
-        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .with_target(false)
-        .without_time();
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(log)
-        .ok()
-        .map(|f| {
-            tracing_subscriber::fmt::layer()
-                .with_writer(std::sync::Mutex::new(f))
-                .with_ansi(false)
-                .with_target(false)
-        });
-    let _ = tracing_subscriber::registry()
-        .with(filter)
-        .with(stderr)
-        .with(file)
-        .try_init();
-}
-
 fn read_input(path: &Path) -> anyhow::Result<FluidInput> {
     let text = std::fs::read_to_string(path).with_context(|| format!("{}", path.display()))?;
     FluidInput::parse(&text).with_context(|| format!("{}", path.display()))
@@ -79,7 +51,7 @@ fn read_input(path: &Path) -> anyhow::Result<FluidInput> {
 /// Runs `input` into `dir`: Ok(true) when the run completed.
 fn run(input: &FluidInput, dir: &Path, quiet: bool) -> anyhow::Result<bool> {
     std::fs::create_dir_all(dir).with_context(|| format!("{}", dir.display()))?;
-    init_logging(&dir.join("run.log"));
+    init_logging(Some(&dir.join("run.log")));
     let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::Relaxed));
     tracing::info!(
         "fluid: {} ({} bodies, {} structures) into {}",

@@ -1,5 +1,6 @@
-//! Progress of a run: a bar on a terminal, plain log lines every few seconds otherwise; and
-//! the stop a signal asks for (SIGINT or SIGTERM sets a flag, the run stops after its step).
+//! Progress of a run: a bar on a terminal, plain log lines every few seconds otherwise; the
+//! stop a signal asks for (SIGINT or SIGTERM sets a flag, the run stops after its step); and
+//! the log both binaries write (stderr, and a run's `run.log`).
 
 use crate::driver::Observer;
 use crate::dynamics::{Diagnostics, Simulation};
@@ -79,4 +80,35 @@ impl Observer for Progress {
         }
         Ok(())
     }
+}
+
+/// Log lines (`BUBBLEFSI_LOG` filter, default `info`) to stderr and, with `log`, appended to
+/// that file: the coordinator and the fluid process write one run's `run.log` together.
+pub fn init_logging(log: Option<&std::path::Path>) {
+    use tracing_subscriber::prelude::*;
+    let filter = tracing_subscriber::EnvFilter::try_from_env("BUBBLEFSI_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let stderr = tracing_subscriber::fmt::layer()
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .with_target(false)
+        .without_time();
+    let file = log.and_then(|p| {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(p)
+            .ok()
+    });
+    let file_layer = file.map(|f| {
+        tracing_subscriber::fmt::layer()
+            .with_writer(std::sync::Mutex::new(f))
+            .with_ansi(false)
+            .with_target(false)
+    });
+    let _ = tracing_subscriber::registry()
+        .with(filter)
+        .with(stderr)
+        .with(file_layer)
+        .try_init();
 }
