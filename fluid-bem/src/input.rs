@@ -130,6 +130,22 @@ pub struct StructureEndpoint {
     pub ipc: Option<IpcEndpoint>,
 }
 
+impl StructureEndpoint {
+    /// The endpoint of a resolved structure spec, with no transport yet (`label` names it in
+    /// messages).
+    pub fn of(spec: &crate::case::StructureSpec, label: String) -> Self {
+        StructureEndpoint {
+            body: spec.body,
+            label,
+            nodes_m: spec.nodes_m.clone(),
+            body_nodes: spec.body_nodes.clone(),
+            body_node_count: spec.body_node_count,
+            centre_z_m: spec.centre_z_m,
+            ipc: None,
+        }
+    }
+}
+
 /// An iceoryx2 service of the coupling protocol (`docs/PROTOCOL.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -274,15 +290,7 @@ impl FluidInput {
             structures: resolved
                 .structures
                 .iter()
-                .map(|s| StructureEndpoint {
-                    body: s.body,
-                    label: format!("'{}'", s.name),
-                    nodes_m: s.nodes_m.clone(),
-                    body_nodes: s.body_nodes.clone(),
-                    body_node_count: s.body_node_count,
-                    centre_z_m: s.centre_z_m,
-                    ipc: None,
-                })
+                .map(|s| StructureEndpoint::of(s, format!("'{}'", s.name)))
                 .collect(),
         })
     }

@@ -4,7 +4,7 @@
 //! stops the structures and removes what the run left of its iceoryx2 domain. It is not in
 //! the per-step exchange: the fluid connects to its structures itself.
 
-use super::structure::{endpoint, structure_file, StructureMode};
+use super::structure::{structure_file, StructureMode};
 use fluid_bem::case::StructureSpec;
 use fluid_bem::input::{IpcEndpoint, StructureEndpoint};
 use protocol::IpcConfig;
@@ -57,23 +57,15 @@ pub struct StructureProcess {
 impl StructureProcess {
     /// Why the fluid should stop waiting for it: it exited before serving.
     pub fn exited_before_serving(&mut self) -> Option<String> {
-        match self.child.try_wait() {
-            Ok(Some(status)) => Some(format!(
-                "structure process {} (pid {}) for body '{}' exited ({}) before serving; see its message above",
-                self.program,
-                self.pid,
-                self.body,
-                describe_status(status)
-            )),
-            _ => None,
-        }
+        self.exited()
+            .map(|m| format!("{m} before serving; see its message above"))
     }
 
     /// Its exit, if it has exited (after the fluid's shutdown, or on its own).
     pub fn exited(&mut self) -> Option<String> {
         match self.child.try_wait() {
             Ok(Some(status)) => Some(format!(
-                "structure process {} (pid {}) for body '{}' {}",
+                "structure process {} (pid {}) for body '{}' exited ({})",
                 self.program,
                 self.pid,
                 self.body,
@@ -175,7 +167,7 @@ fn spawn_structure(
         connect_timeout_s: CONNECT_TIMEOUT_S,
     };
     let cfg = fluid_bem::link::ipc_config(&ipc);
-    let mut ep = endpoint(
+    let mut ep = StructureEndpoint::of(
         spec,
         format!("'{}' (process {program}, pid {pid})", spec.name),
     );

@@ -268,19 +268,6 @@ pub fn unique_prefix() -> String {
     )
 }
 
-/// The endpoint of a structure spec with no transport yet (`label` names it in messages).
-pub fn endpoint(spec: &StructureSpec, label: String) -> StructureEndpoint {
-    StructureEndpoint {
-        body: spec.body,
-        label,
-        nodes_m: spec.nodes_m.clone(),
-        body_nodes: spec.body_nodes.clone(),
-        body_node_count: spec.body_node_count,
-        centre_z_m: spec.centre_z_m,
-        ipc: None,
-    }
-}
-
 /// A structure link together with the process that serves it: dropping it ends the session,
 /// then waits for the process (2 s after an acknowledged shutdown, none after a failed one),
 /// kills it if it is still there and removes what it left of the run's iceoryx2 domain.
@@ -356,7 +343,7 @@ pub fn open_links(
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
     if *mode == StructureMode::InProcess {
         for spec in specs {
-            let ep = endpoint(spec, format!("'{}'", spec.name));
+            let ep = StructureEndpoint::of(spec, format!("'{}'", spec.name));
             links.push(match in_process_structure(spec)? {
                 Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales)?,
                 Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales)?,
