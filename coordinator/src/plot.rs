@@ -12,10 +12,26 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::OnceLock;
 
-use anyhow::{anyhow, Context};
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+
+/// Why a figure could not be written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlotError {
+    /// The file's extension is neither `.svg` nor `.png`.
+    #[error("{path}: figures are .svg or .png files")]
+    Format { path: String },
+    /// plotters refused the bundled font.
+    #[error("the bundled font DejaVu Sans was rejected")]
+    Font,
+    /// plotters could not lay out or draw the figure.
+    #[error("drawing figure {title:?}: {message}")]
+    Draw { title: String, message: String },
+    /// The backend could not write the file.
+    #[error("writing {path}: {message}")]
+    Write { path: String, message: String },
+}
 
 /// One named curve of a [`Figure`].
 pub struct Series {
@@ -52,19 +68,26 @@ enum Format {
     Png,
 }
 
-fn format_of(path: &Path) -> anyhow::Result<Format> {
+fn format_of(path: &Path) -> Result<Format, PlotError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some(e) if e.eq_ignore_ascii_case("svg") => Ok(Format::Svg),
         Some(e) if e.eq_ignore_ascii_case("png") => Ok(Format::Png),
-        _ => Err(anyhow!(
-            "{}: figures are .svg or .png files",
-            path.display()
-        )),
+        _ => Err(PlotError::Format {
+            path: path.display().to_string(),
+        }),
+    }
+}
+
+/// The error of a backend that could not write `path`.
+fn write_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
+    PlotError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
     }
 }
 
 /// Registers the bundled DejaVu Sans as `sans-serif` (once per process).
-fn ensure_font() -> anyhow::Result<()> {
+fn ensure_font() -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
     let ok = *REGISTERED.get_or_init(|| {
         plotters::style::register_font("sans-serif", FontStyle::Normal, DEJAVU_SANS).is_ok()
@@ -72,12 +95,12 @@ fn ensure_font() -> anyhow::Result<()> {
     if ok {
         Ok(())
     } else {
-        Err(anyhow!("the bundled font DejaVu Sans was rejected"))
+        Err(PlotError::Font)
     }
 }
 
 /// Writes an SVG line plot (800x600); see [`write_plot`].
-pub fn write_svg(path: &Path, fig: &Figure) -> anyhow::Result<()> {
+pub fn write_svg(path: &Path, fig: &Figure) -> Result<(), PlotError> {
     write_plot(path, fig)
 }
 
@@ -85,21 +108,19 @@ pub fn write_svg(path: &Path, fig: &Figure) -> anyhow::Result<()> {
 /// `path`. Non-finite points and (on log axes) non-positive values are skipped; empty input
 /// still gives a valid figure with the axes. Axis ranges: data min/max with 5 % padding (on
 /// log axes, padding in log space).
-pub fn write_plot(path: &Path, fig: &Figure) -> anyhow::Result<()> {
+pub fn write_plot(path: &Path, fig: &Figure) -> Result<(), PlotError> {
     let format = format_of(path)?;
     ensure_font()?;
     match format {
         Format::Svg => {
             let root = SVGBackend::new(path, SIZE).into_drawing_area();
-            line_plot(&root, fig)?;
-            root.present()
-                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+            line_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            root.present().map_err(|e| write_err(path, e))
         }
         Format::Png => {
             let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-            line_plot(&root, fig)?;
-            root.present()
-                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+            line_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            root.present().map_err(|e| write_err(path, e))
         }
     }
 }
@@ -107,7 +128,7 @@ pub fn write_plot(path: &Path, fig: &Figure) -> anyhow::Result<()> {
 fn line_plot<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &Figure,
-) -> anyhow::Result<()> {
+) -> Result<(), String> {
     // Points that can be drawn on these axes, per series.
     let kept: Vec<Vec<(f64, f64)>> = fig
         .series
@@ -138,11 +159,18 @@ fn line_plot<DB: DrawingBackend>(
             zero,
         ),
     }
-    .with_context(|| format!("drawing figure {:?}", fig.title))
 }
 
-fn area_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> anyhow::Error {
-    anyhow!("{e}")
+/// plotters' error, as text (the figure's title is added by [`draw_err`]).
+fn area_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
+    e.to_string()
+}
+
+fn draw_err(title: &str, message: String) -> PlotError {
+    PlotError::Draw {
+        title: title.to_string(),
+        message,
+    }
 }
 
 /// Draws axes, series and legend; generic over the backend and over linear (`Range<f64>`) and
@@ -154,7 +182,7 @@ fn draw<DB: DrawingBackend, X, Y>(
     x_spec: X,
     y_spec: Y,
     zero: (f64, f64),
-) -> anyhow::Result<()>
+) -> Result<(), String>
 where
     X: AsRangedCoord<Value = f64>,
     Y: AsRangedCoord<Value = f64>,
@@ -280,21 +308,19 @@ const X_LABEL_AREA: u32 = 50;
 const Y_LABEL_AREA: u32 = 80;
 
 /// Writes a [`ShapeFigure`] as SVG or PNG by the extension of `path`.
-pub fn write_shapes(path: &Path, fig: &ShapeFigure) -> anyhow::Result<()> {
+pub fn write_shapes(path: &Path, fig: &ShapeFigure) -> Result<(), PlotError> {
     let format = format_of(path)?;
     ensure_font()?;
     match format {
         Format::Svg => {
             let root = SVGBackend::new(path, SHAPE_SIZE).into_drawing_area();
-            shape_plot(&root, fig)?;
-            root.present()
-                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+            shape_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            root.present().map_err(|e| write_err(path, e))
         }
         Format::Png => {
             let root = BitMapBackend::new(path, SHAPE_SIZE).into_drawing_area();
-            shape_plot(&root, fig)?;
-            root.present()
-                .map_err(|e| anyhow!("writing {}: {e}", path.display()))
+            shape_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            root.present().map_err(|e| write_err(path, e))
         }
     }
 }
@@ -302,7 +328,7 @@ pub fn write_shapes(path: &Path, fig: &ShapeFigure) -> anyhow::Result<()> {
 fn shape_plot<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &ShapeFigure,
-) -> anyhow::Result<()> {
+) -> Result<(), String> {
     root.fill(&WHITE).map_err(area_err)?;
     let body = root
         .titled(fig.title, ("sans-serif", 24))

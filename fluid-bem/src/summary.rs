@@ -7,10 +7,18 @@ use crate::dynamics::Event;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// How a run ended, the `status` key of summary.json: "completed" (its end time or an event
+/// ended it) or "failed" (`error` says why).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    Completed,
+    Failed,
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
-    /// "completed" or "failed".
-    pub status: String,
+    pub status: RunStatus,
     pub error: Option<String>,
     pub case: String,
     /// "end-time", "jet-impact", "contact", "pinch-off" or null when failed.
@@ -134,8 +142,8 @@ pub struct RunFacts<'a> {
 pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Summary {
     let s = f.scales;
     let (status, error) = match outcome {
-        Ok(_) => ("completed".to_string(), None),
-        Err(e) => ("failed".to_string(), Some(e.describe(f.scales.time_s))),
+        Ok(_) => (RunStatus::Completed, None),
+        Err(e) => (RunStatus::Failed, Some(e.describe(f.scales.time_s))),
     };
     let stop_reason = match outcome {
         Ok(Stop::EndTime) => Some("end-time"),

@@ -16,7 +16,7 @@ use fluid_bem::input::FluidInput;
 use fluid_bem::io::output::{write_resolved_case, write_summary};
 use fluid_bem::io::progress::{Progress, INTERRUPTED_REASON};
 use fluid_bem::io::run::{failed_summary, run_coupled_to_dir};
-use fluid_bem::summary::Summary;
+use fluid_bem::summary::{RunStatus, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
@@ -103,7 +103,7 @@ pub fn run_resolved(
         Err(e) => tracing::warn!("figures not written: {e}"),
     }
     let s = outcome.summary;
-    if s.status == "completed" {
+    if s.status == RunStatus::Completed {
         let ms = |v: Option<f64>| v.map_or("-".to_string(), |t| format!("{:.3} ms", t * 1e3));
         tracing::info!(
             "completed ({}): {} steps in {:.3} s; R_max {} at {}, jet impact {}",
@@ -277,7 +277,7 @@ fn run_processes(
         .ok()
         .and_then(|t| serde_json::from_str::<Summary>(&t).ok());
     let summary = match (written_summary, &end.structure_exit) {
-        (Some(mut s), Some(why)) if s.status != "completed" => {
+        (Some(mut s), Some(why)) if s.status != RunStatus::Completed => {
             // the structure's end is the cause the fluid could not see
             s.error = Some(format!(
                 "{why}; the fluid then: {}",
@@ -286,7 +286,7 @@ fn run_processes(
             write_summary(dir, &s).map_err(failed)?;
             s
         }
-        (Some(s), _) if end.status.success() || s.status != "completed" => s,
+        (Some(s), _) if end.status.success() || s.status != RunStatus::Completed => s,
         (_, why) => {
             let mut error = format!("the {} ended ({})", end.label, describe_status(end.status));
             if end.status.success() {

@@ -12,6 +12,7 @@ use fluid_bem::case::{resolve, CaseFile};
 use fluid_bem::coupling::CouplingError;
 use fluid_bem::driver::{Observer, RunError};
 use fluid_bem::io::run::run_coupled_to_dir;
+use fluid_bem::summary::RunStatus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -328,7 +329,7 @@ fn one_run(case: CaseFile, variant: &str, scheme: &str, dir: &Path, mode: &Struc
         }
     };
     let s = &report.summary;
-    let (status, reason) = classify(&report.outcome, s.status == "completed");
+    let (status, reason) = classify(&report.outcome, s.status == RunStatus::Completed);
     row.status = status.into();
     row.reason = reason.into();
     let finite = |x: f64| x.is_finite().then_some(x);

@@ -20,6 +20,7 @@ use fluid_bem::driver::Observer;
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::io::run::run_to_dir;
 use fluid_bem::rayleigh_plesset::{RayleighPlesset, RpSolution};
+use fluid_bem::summary::RunStatus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -123,7 +124,7 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
         }
         .map_err(CommandError::Failed)?;
         let s = report.summary;
-        if s.status != "completed" {
+        if s.status != RunStatus::Completed {
             return Err(CommandError::Failed(format!(
                 "level {i} failed: {}",
                 s.error.unwrap_or_default()
@@ -409,7 +410,7 @@ fn coupled_study(
         )
         .map_err(|e| CommandError::Failed(format!("level {i}: {e}")))?;
         let s = report.summary;
-        if s.status != "completed" {
+        if s.status != RunStatus::Completed {
             return Err(CommandError::Failed(format!(
                 "level {i} failed: {}",
                 s.error.unwrap_or_default()

@@ -11,6 +11,7 @@ use fluid_bem::input::FluidInput;
 use fluid_bem::io::output::write_summary;
 use fluid_bem::io::progress::{init_logging, Progress, INTERRUPTED_REASON};
 use fluid_bem::io::run::{failed_summary, run_fluid_to_dir};
+use fluid_bem::summary::RunStatus;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -86,7 +87,7 @@ fn run(input: &FluidInput, dir: &Path, quiet: bool) -> anyhow::Result<bool> {
     let report = run_fluid_to_dir(input, dir, &mut progress, links).map_err(anyhow::Error::msg)?;
     progress.finish();
     let s = &report.summary;
-    if s.status == "completed" {
+    if s.status == RunStatus::Completed {
         tracing::info!(
             "fluid: completed ({}) in {} steps, {:.2} s",
             s.stop_reason.as_deref().unwrap_or("?"),

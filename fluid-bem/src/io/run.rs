@@ -8,7 +8,7 @@ use crate::driver::{drive_coupled, Observer, RunError, Stop, Tracker};
 use crate::dynamics::{Diagnostics, Simulation};
 use crate::input::FluidInput;
 use crate::scene::Scene;
-use crate::summary::{build, RunFacts, Summary};
+use crate::summary::{build, RunFacts, RunStatus, Summary};
 use std::path::Path;
 use std::time::Instant;
 
@@ -193,7 +193,7 @@ pub fn run_fluid_to_dir(
         summary.run.exchange_s = solve_s.map(|s| (round_trip_s - s).max(0.0));
     }
     if let Err(e) = &finish {
-        summary.status = "failed".into();
+        summary.status = RunStatus::Failed;
         summary.error = Some(format!("output: {e}"));
     }
     write_summary(dir, &summary)?;

@@ -3,7 +3,7 @@
 
 Written from ``docs/PROTOCOL.md`` (protocol version 1) to show that a structure can be served
 from another language: iceoryx2 0.10.0 Python bindings (PyPI ``iceoryx2==0.10.0``) and numpy,
-no Rust code. ``protocol/tests/python_peer.rs`` drives it with the Rust fluid client and checks
+no Rust code. ``protocol/tests/unit/python_peer.rs`` drives it with the Rust fluid client and checks
 every reply against the same model integrated in Rust.
 
 Usage::

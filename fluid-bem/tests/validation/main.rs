@@ -1,0 +1,6 @@
+//! fluid-bem's validation tests against analytic values, one binary.
+//!
+//! Grouped in one binary so that the workspace links a handful of test executables, not forty;
+//! each module is one former test file.
+
+mod body_pressure;
