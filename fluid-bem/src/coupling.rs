@@ -7,7 +7,7 @@
 //! Units: everything here is nondimensional (R_max, P_o, T); a [`StructureLink`] converts at
 //! the process boundary.
 
-use crate::dynamics::{Event, SimError, Simulation};
+use crate::dynamics::{stepper::step_factor, Discretisation, Event, SimError, Simulation};
 use crate::scene::{BodyGeometry, BodyMotion, Kinematics};
 
 /// End-of-window state of a structure's wetted nodes: (r, z) pairs per node.
@@ -782,8 +782,8 @@ struct Retry {
 /// motion (a quarter), when its first attempt's local error is above the tolerance (the step
 /// controller's factor) and when the coupling has not converged (half, up to
 /// `non_convergence_retries` times); below 1e-12 T the run stops.
-pub fn coupled_step(
-    sim: &mut Simulation,
+pub fn coupled_step<S: Discretisation>(
+    sim: &mut Simulation<S>,
     bodies: &mut [CoupledBody],
     opts: &CouplingOptions,
     stats: &mut CouplingStats,
@@ -878,8 +878,8 @@ enum WindowOutcome {
 
 /// One window from its start: the coupling iterations until the structures' end states are
 /// a fixed point (one exchange when explicit), then the commit of fluid and structures.
-fn try_window(
-    sim: &mut Simulation,
+fn try_window<S: Discretisation>(
+    sim: &mut Simulation<S>,
     bodies: &mut [CoupledBody],
     opts: &CouplingOptions,
     stats: &mut CouplingStats,
@@ -929,7 +929,7 @@ fn try_window(
                 attempt.error
             );
             return Ok(WindowOutcome::Retry(Retry {
-                factor: Simulation::step_factor(attempt.error),
+                factor: step_factor(attempt.error),
                 problem: format!("local error {:.3e} times the tolerance", attempt.error),
             }));
         }

@@ -3,12 +3,13 @@
 //! parabolic refinement). Pure: output goes through the [`Observer`] the caller supplies.
 
 use crate::coupling::{coupled_step, CoupledBody, CouplingError, CouplingOptions, CouplingStats};
-use crate::dynamics::{Diagnostics, Event, SimError, Simulation};
+use crate::dynamics::{Diagnostics, Discretisation, Event, SimError, Simulation};
 use std::f64::consts::PI;
 
-/// Receives every accepted step (and the initial state as step 0).
-pub trait Observer {
-    fn on_step(&mut self, sim: &Simulation, diagnostics: &Diagnostics) -> Result<(), String>;
+/// Receives every accepted step (and the initial state as step 0) of a simulation on the
+/// discretisation `S`.
+pub trait Observer<S: Discretisation = crate::axisym::Axisymmetric> {
+    fn on_step(&mut self, sim: &Simulation<S>, diagnostics: &Diagnostics) -> Result<(), String>;
     /// Asked after every step: a reason to stop the run now (the user interrupted it).
     fn stop_requested(&self) -> Option<String> {
         None
@@ -18,8 +19,8 @@ pub trait Observer {
 /// An observer that does nothing.
 pub struct NoObserver;
 
-impl Observer for NoObserver {
-    fn on_step(&mut self, _: &Simulation, _: &Diagnostics) -> Result<(), String> {
+impl<S: Discretisation> Observer<S> for NoObserver {
+    fn on_step(&mut self, _: &Simulation<S>, _: &Diagnostics) -> Result<(), String> {
         Ok(())
     }
 }
@@ -133,7 +134,7 @@ pub fn hermite_extremum(t0: f64, f0: f64, d0: f64, t1: f64, f1: f64, d1: f64) ->
 }
 
 impl Tracker {
-    fn new(sim: &Simulation, d0: &Diagnostics) -> Self {
+    fn new<S: Discretisation>(sim: &Simulation<S>, d0: &Diagnostics) -> Self {
         Tracker {
             min_radius_seen: d0.equivalent_radius,
             max_radius_seen: d0.equivalent_radius,
@@ -271,18 +272,18 @@ fn parabola_peak(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f6
 
 /// Steps `sim` to its end time or first event, reporting every step to `observer`.
 /// The tracker is returned in every case, so a failed run still reports what it reached.
-pub fn drive(
-    sim: &mut Simulation,
-    observer: &mut dyn Observer,
+pub fn drive<S: Discretisation>(
+    sim: &mut Simulation<S>,
+    observer: &mut dyn Observer<S>,
 ) -> (Result<Stop, RunError>, Tracker) {
     drive_with(sim, observer, |sim| sim.step().map_err(RunError::from))
 }
 
 /// Like [`drive`], with the bodies in `coupled` moved by their structures through the
 /// partitioned coupling of [`crate::coupling`].
-pub fn drive_coupled(
-    sim: &mut Simulation,
-    observer: &mut dyn Observer,
+pub fn drive_coupled<S: Discretisation>(
+    sim: &mut Simulation<S>,
+    observer: &mut dyn Observer<S>,
     coupled: &mut [CoupledBody],
     options: &CouplingOptions,
     stats: &mut CouplingStats,
@@ -295,10 +296,10 @@ pub fn drive_coupled(
     })
 }
 
-fn drive_with(
-    sim: &mut Simulation,
-    observer: &mut dyn Observer,
-    mut step: impl FnMut(&mut Simulation) -> Result<Option<Event>, RunError>,
+fn drive_with<S: Discretisation>(
+    sim: &mut Simulation<S>,
+    observer: &mut dyn Observer<S>,
+    mut step: impl FnMut(&mut Simulation<S>) -> Result<Option<Event>, RunError>,
 ) -> (Result<Stop, RunError>, Tracker) {
     let d0 = sim.diagnostics();
     let mut tracker = Tracker::new(sim, &d0);

@@ -141,13 +141,16 @@ impl RunWriter {
             .iter()
             .map(|v| v * s.length_m * s.velocity_m_s())
             .collect();
-        let vn: Vec<f64> = snap.psi[0].iter().map(|v| v * s.velocity_m_s()).collect();
+        let vn: Vec<f64> = snap.solution.psi[0]
+            .iter()
+            .map(|v| v * s.velocity_m_s())
+            .collect();
         // per body: r, z, potential, pressure
         type BodyFields = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
         let mut body_data: Vec<BodyFields> = Vec::new();
         for (bi, kin) in snap.bodies.iter().enumerate() {
             let pot_b: Vec<f64> = (0..kin.r.len())
-                .map(|j| snap.phi[sim.body_node(bi, j)] * s.length_m * s.velocity_m_s())
+                .map(|j| snap.solution.phi[sim.body_node(bi, j)] * s.length_m * s.velocity_m_s())
                 .collect();
             let pres: Vec<f64> = match sim.pressures() {
                 Some(p) => p.bodies[bi].iter().map(|v| v * s.pressure_pa).collect(),
