@@ -10,8 +10,8 @@
 
 use crate::bem::{assemble, potential_at, MixedSystem, Operators, StaticBlocks, Wall};
 use crate::dynamics::{
-    Discretisation, Event, Pole, Pressures, SimError, Simulation, Snapshot, SurfaceIntegrals,
-    SurfaceMotion,
+    physics, Discretisation, Event, Pole, Pressures, SimError, Simulation, Snapshot,
+    SurfaceIntegrals, SurfaceMotion,
 };
 use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, Piece, Topology};
 use crate::scene::{Kinematics, Numerics, ProbeLocation, Scene};
@@ -312,7 +312,7 @@ impl Discretisation for Axisymmetric {
                 let n_dot_vs = dvr * f.nr + dvz * f.nz;
                 // d/dt (v . n) following the surface = a . n + v . ndot, ndot = -(n . v_s) t
                 psit[p][j] = an - n_dot_vs * (vt - phis) - (vt * hnt + vn * hnn);
-                base[p][j] = sc.hydrostatic_pressure(f.z) - 0.5 * (phis * phis + ps * ps);
+                base[p][j] = physics::pressure_less_phi_t(sc, f.z, phis * phis + ps * ps);
             }
         }
         sol.system
@@ -332,6 +332,7 @@ impl Discretisation for Axisymmetric {
             }
             let bi = piece.surface - 1;
             let off = self.body_offsets[bi];
+            // p = (the pressure less phi_t) - phi_t
             let pl: Vec<f64> = (0..piece.len())
                 .map(|j| base[p][j] - phit[piece.node(j)])
                 .collect();
@@ -383,7 +384,7 @@ impl Discretisation for Axisymmetric {
                     } else {
                         0.0
                     };
-                    sc.hydrostatic_pressure(z) - pt - 0.5 * (dr * dr + dz * dz)
+                    physics::liquid_pressure(sc, z, pt, dr * dr + dz * dz)
                 }
             };
             probes.push(v);

@@ -1,9 +1,10 @@
 //! The bubble's physics at its surface, independent of how the surface is discretised: the
 //! gas law, the liquid's pressure at the surface (gas, vapour, surface tension), the unsteady
-//! Bernoulli equation for D phi / D t following a surface node, and the gas's stored energy.
+//! Bernoulli equation for D phi / D t following a surface node and for the liquid's pressure
+//! (on the bodies, at the probes), and the gas's stored energy.
 //! Nondimensional (pressures in P_o, lengths in R_max).
 
-use crate::scene::BubbleSpec;
+use crate::scene::{BubbleSpec, Scene};
 
 /// Volume of the initial sphere, the gas law's reference volume.
 pub fn initial_volume(bubble: &BubbleSpec) -> f64 {
@@ -34,6 +35,20 @@ pub fn bernoulli_dphi_dt(
 /// `phi_t = D phi / D t - |u|^2` at a surface node.
 pub fn eulerian_phi_t(dphi_dt: f64, speed_squared: f64) -> f64 {
     dphi_dt - speed_squared
+}
+
+/// The liquid's pressure less phi_t at height `z` where the liquid's speed squared is
+/// `speed_squared`: `1 - gravity (z - z_c) - |grad phi|^2 / 2`; the pressure is this less
+/// phi_t (on the bodies: `pressure_less_phi_t(..) - phi_t`).
+pub fn pressure_less_phi_t(scene: &Scene, z: f64, speed_squared: f64) -> f64 {
+    scene.hydrostatic_pressure(z) - 0.5 * speed_squared
+}
+
+/// The liquid's pressure (unsteady Bernoulli) at height `z` where phi_t is `phi_t`:
+/// `1 - gravity (z - z_c) - phi_t - |grad phi|^2 / 2`, evaluated in that order (at the
+/// liquid probes).
+pub fn liquid_pressure(scene: &Scene, z: f64, phi_t: f64, speed_squared: f64) -> f64 {
+    scene.hydrostatic_pressure(z) - phi_t - 0.5 * speed_squared
 }
 
 /// Energy stored in the gas at volume `volume` (the work it can do expanding to infinity),
