@@ -1,13 +1,12 @@
 #!/usr/bin/env bash
-# The seed paper's Figure 3b against the plate's first wet period (issue 5, acceptance 2;
-# cases/README.md, "The deforming plate against the seed paper"): runs
-# cases/plate-steel-resonant.toml (both faces wetted, clamped at R_f = 2.5 R_max, no damping)
-# with steel plates of 12 to 20 mm through `bubblefsi run --structure in-process`, takes each
-# plate's first wet period from `bubblefsi modes`, and prints, for the plate's centre, its
-# turning points, its largest displacement away from the bubble and whether the run shows the
-# whole of Figure 3b: pushed away first, moving toward the bubble at its maximum volume, pushed
-# away again in the collapse, the largest displacement away from the bubble in the last tenth
-# of the time to touchdown.
+# The seed paper's Figure 3b against the plate's first wet period (cases/README.md, "The deforming
+# plate against the seed paper"): runs cases/plate-steel-resonant.toml (both faces wetted, clamped
+# at R_f = 2.5 R_max, no damping) with steel plates of 12 to 20 mm through `bubblefsi run
+# --structure in-process`, takes each plate's first wet period from `bubblefsi modes`, and prints,
+# for the plate's centre, its turning points, its largest displacement away from the bubble and
+# whether the run shows the whole of Figure 3b: pushed away first, moving toward the bubble at its
+# maximum volume, pushed away again in the collapse, the largest displacement away from the bubble
+# in the last tenth of the time to touchdown.
 # Usage: bash cases/plate-thickness-sweep.sh   (from the repository root; about 6 minutes)
 set -euo pipefail
 source "$(dirname "$0")/sweep-lib.sh"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# What moves the jet touchdown time of Seneca Lake shot 1 (issue 2, acceptance 5): runs
-# variants of cases/seneca-shot1.toml through `bubblefsi run` and prints a table.
+# What moves the jet touchdown time of Seneca Lake shot 1: runs variants of cases/seneca-shot1.toml
+# through `bubblefsi run` and prints a table.
 # Usage: bash cases/seneca-sensitivity.sh   (from the repository root; about a minute)
 set -euo pipefail
 source "$(dirname "$0")/sweep-lib.sh"

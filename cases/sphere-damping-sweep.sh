@@ -1,12 +1,11 @@
 #!/usr/bin/env bash
-# The order of the bubble periods next to the moving and the flexible sphere against the
-# shell's structural damping (issue 5, acceptance 2; cases/README.md, "The spheres against the
-# seed paper"): runs cases/sphere-1.5-flexible.toml through `bubblefsi run --structure
-# in-process` with stiffness-proportional Rayleigh damping (`rayleigh_beta_s`) set to a
-# fraction zeta of critical at the shell's n = 3 wet mode (the mode `bubblefsi modes` lists
-# with the wet shape `n = 3`), and prints the period (first volume minimum) and
-# the peak overpressure at the sphere's top against the fixed sphere's, with the moving
-# sphere's for comparison.
+# The order of the bubble periods next to the moving and the flexible sphere against the shell's
+# structural damping (cases/README.md, "The spheres against the seed paper"): runs
+# cases/sphere-1.5-flexible.toml through `bubblefsi run --structure in-process` with
+# stiffness-proportional Rayleigh damping (`rayleigh_beta_s`) set to a fraction zeta of critical at
+# the shell's n = 3 wet mode (the mode `bubblefsi modes` lists with the wet shape `n = 3`), and
+# prints the period (first volume minimum) and the peak overpressure at the sphere's top against the
+# fixed sphere's, with the moving sphere's for comparison.
 # Usage: bash cases/sphere-damping-sweep.sh   (from the repository root; about a minute)
 set -euo pipefail
 source "$(dirname "$0")/sweep-lib.sh"

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# The order of the bubble periods next to the moving and the flexible sphere against the
-# sphere's mass (issue 5, acceptance 2; cases/README.md, "The spheres against the seed paper"):
-# runs cases/sphere-1.5-{fixed,moving,flexible}.toml through `bubblefsi run --structure
-# in-process` with only `mass_kg` scaled (the same for the moving and the flexible sphere) and
-# prints the period (first volume minimum) and the peak overpressure at the sphere's top
-# against the fixed sphere's, as a table.
+# The order of the bubble periods next to the moving and the flexible sphere against the sphere's
+# mass (cases/README.md, "The spheres against the seed paper"): runs
+# cases/sphere-1.5-{fixed,moving,flexible}.toml through `bubblefsi run --structure in-process` with
+# only `mass_kg` scaled (the same for the moving and the flexible sphere) and prints the period
+# (first volume minimum) and the peak overpressure at the sphere's top against the fixed sphere's,
+# as a table.
 # Usage: bash cases/sphere-mass-sweep.sh   (from the repository root; a few minutes)
 set -euo pipefail
 source "$(dirname "$0")/sweep-lib.sh"

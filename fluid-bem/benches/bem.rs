@@ -1,4 +1,4 @@
-//! Speed of the axisymmetric BEM (issue 2, acceptance 9):
+//! Speed of the axisymmetric BEM:
 //! - `kernel`: one ring-kernel evaluation (G and dG/dn, elliptic integrals by AGM);
 //! - `assemble/N`: the operators for a sphere of N segments (N + 1 collocation nodes);
 //! - `lu/N`: the dense LU of the mixed system;

@@ -1657,7 +1657,7 @@ end_s = 0.02
     #[test]
     fn minimal_case_resolves_with_the_energy_balance_scale() {
         let r = resolve_str(MINIMAL).unwrap();
-        // R0 = 0.1485 m, eps = 100, k = 1.25 gives R_max = 1.000 m (references, section 1)
+        // R0 = 0.1485 m, eps = 100, k = 1.25 gives R_max = 1.000 m (docs/REFERENCES.md s. 1)
         assert!(
             (r.scales.length_m - 1.0).abs() < 2e-4,
             "{}",

@@ -257,7 +257,7 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
-    /// Values from ../shared/references/fluid.md section 1 (verified there by quadrature).
+    /// Values from docs/REFERENCES.md s. 1 (computed there by quadrature).
     #[test]
     fn reproduces_the_reference_table() {
         for (eps, k, r0, tmax) in [
@@ -284,7 +284,7 @@ mod tests {
 
     #[test]
     fn rayleigh_collapse_time() {
-        // empty cavity from rest at R = 1: collapse time 0.9146813565 (reference section 1)
+        // empty cavity from rest at R = 1: collapse time 0.9146813565 (docs/REFERENCES.md s. 1)
         let rp = RayleighPlesset {
             strength: 0.0,
             polytropic_index: 1.4,

@@ -21,7 +21,7 @@ pub struct Explosive {
 }
 
 /// TNT: J = 12.6 ft^(4/3) lb^(-1/3) = 3.364 m^(4/3) kg^(-1/3), K = 4.36 s ft^(5/6) lb^(-1/3) =
-/// 2.108 s m^(5/6) kg^(-1/3) (Cole 1948, as collected in ../shared/references/fluid.md).
+/// 2.108 s m^(5/6) kg^(-1/3) (Cole 1948, docs/REFERENCES.md s. 2).
 pub const TNT: Explosive = Explosive {
     name: "TNT",
     radius_constant: 3.364,
@@ -116,7 +116,7 @@ mod tests {
         // 10.3 g CH-6 at 166.5 ft: R_max = 0.62 ft by construction (seed paper)
         let (rmax, _t) = free_field(&CH6, 0.0103, 166.5 * 0.3048);
         assert_relative_eq!(rmax / 0.3048, 0.62, max_relative = 2e-3);
-        // with TNT's constants, 0.611 ft and about 14.9 ms (references, section 3)
+        // with TNT's constants, 0.611 ft and about 14.9 ms (docs/REFERENCES.md s. 2)
         let (r, t) = free_field(&TNT, 0.0103, 166.5 * 0.3048);
         assert_relative_eq!(r / 0.3048, 0.611, max_relative = 3e-3);
         assert!((0.0147..0.0151).contains(&t), "{t}");
@@ -124,8 +124,8 @@ mod tests {
 
     #[test]
     fn calibration_matches_the_reference_strengths() {
-        // references: T1 / (R_max sqrt(rho/P)) of about 1.955 calibrates eps about 83 (k = 1.4)
-        // and about 188 (k = 1.25)
+        // docs/REFERENCES.md s. 2: T1 / (R_max sqrt(rho/P)) of about 1.955 calibrates eps about
+        // 83 (k = 1.4) and about 188 (k = 1.25)
         let (_, eps14) = calibrate(1.955, 1.4).unwrap();
         assert!((75.0..92.0).contains(&eps14), "{eps14}");
         let (r0, eps125) = calibrate(1.955, 1.25).unwrap();

@@ -61,7 +61,7 @@ pub struct SchemeParameters {
 }
 
 impl TimeScheme {
-    /// The parameters (formulas of ../shared/references/structures.md section 3).
+    /// The parameters (formulas of docs/REFERENCES.md s. 8).
     pub fn parameters(&self) -> Result<SchemeParameters> {
         match *self {
             TimeScheme::AverageAcceleration => Ok(SchemeParameters {

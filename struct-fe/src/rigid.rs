@@ -701,7 +701,7 @@ mod tests {
 
     /// Torque-free asymmetric top, I = diag(1, 2, 3), omega0 = (1, 0, 1) rad/s: energy and
     /// angular momentum to 1e-10, omega(10 s) = (-0.921070, 0.389397, 0.974401) and period
-    /// 6.935668 s (references/structures.md, section 2).
+    /// 6.935668 s (docs/REFERENCES.md s. 7).
     #[test]
     fn torque_free_top_conserves_invariants_and_matches_the_analytic_motion() {
         let mut b = top();
@@ -777,7 +777,7 @@ mod tests {
     }
 
     /// A closed faceted surface: a uniform pressure gives no net force, a hydrostatic one the
-    /// buoyancy rho g V of the faceted volume, both to round-off (references/structures.md s. 2).
+    /// buoyancy rho g V of the faceted volume, both to round-off (docs/REFERENCES.md s. 7).
     #[test]
     fn uniform_and_hydrostatic_pressure_on_closed_surfaces() {
         let (rho, g) = (1000.0, 9.81);

@@ -1,6 +1,6 @@
-//! Issue 3 from the command line: the seed paper's rigidly moving sphere with the rigid body
-//! in the fluid process and in the `struct-fe` process (acceptance 1), and a structure process
-//! killed mid-run (acceptance 4).
+//! Coupled runs from the command line: the seed paper's rigidly moving sphere with the rigid
+//! body in the fluid process and in the `struct-fe` process, and a structure process killed
+//! mid-run.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -66,9 +66,9 @@ fn wait_for_child(child: &std::process::Child, run_dir: &Path, name: &str) -> St
     }
 }
 
-/// Issue 15, acceptance 1: the three-process run (coordinator, `fluid-bem`, `struct-fe`), the
-/// fluid in the coordinator with the structure in `struct-fe`, and everything in one process
-/// write the same history.csv, byte for byte.
+/// The three-process run (coordinator, `fluid-bem`, `struct-fe`), the fluid in the coordinator with
+/// the structure in `struct-fe`, and everything in one process write the same history.csv, byte for
+/// byte.
 #[test]
 fn moving_sphere_in_one_two_and_three_processes_agree_bitwise() {
     ensure_struct_fe();
@@ -115,7 +115,7 @@ fn moving_sphere_in_one_two_and_three_processes_agree_bitwise() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("process/summary.json")).unwrap())
             .unwrap();
     assert!(summary["run"]["coupling_iterations"].as_f64().unwrap() >= 1.0);
-    // issue 5, acceptance 5: the wall time split between fluid, structure and exchange
+    // the wall time split between fluid, structure and exchange
     let run = &summary["run"];
     let get = |k: &str| {
         run[k]
@@ -218,9 +218,8 @@ fn short_moving_case(dir: &Path, end_s: f64) -> PathBuf {
     case
 }
 
-/// Issue 3, acceptance 5: two coupled runs at the same time on the machine do not interfere
-/// (each has its own iceoryx2 prefix and service names): both complete, with identical
-/// histories.
+/// Two coupled runs at the same time on the machine do not interfere (each has its own
+/// iceoryx2 prefix and service names): both complete, with identical histories.
 #[test]
 fn two_coupled_runs_at_the_same_time_do_not_interfere() {
     ensure_struct_fe();
@@ -248,8 +247,8 @@ fn two_coupled_runs_at_the_same_time_do_not_interfere() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 3, acceptance 4: Ctrl-C (SIGINT) stops the coordinator and its structure process
-/// cleanly, the outputs written so far stay readable, and nothing of the run stays in /dev/shm.
+/// Ctrl-C (SIGINT) stops the coordinator and its structure process cleanly, the outputs
+/// written so far stay readable, and nothing of the run stays in /dev/shm.
 #[test]
 fn sigint_stops_the_run_and_the_structure_cleanly() {
     ensure_struct_fe();
@@ -290,7 +289,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 3, acceptance 1 (Python): the moving sphere with the structure written in Python from
+/// A structure written in Python: the moving sphere with the structure written from
 /// docs/PROTOCOL.md (`protocol/examples/python/mass_spring_structure.py`, no spring, the body's
 /// weight) agrees with struct-fe's rigid body: every history column within 1e-8 of its own
 /// largest magnitude (coupling tolerance 1e-12, so that the two structures' different rounding
@@ -368,11 +367,11 @@ fn python_structure_agrees_with_struct_fe_on_the_moving_sphere() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 3, acceptance 3 through the struct-fe process: the added-mass-aware mode
-/// (`[coupling] added_mass = true`: the fluid's added-mass operator goes with the pressures
-/// and struct-fe's rigid body takes it into its solve) on the moving sphere. Implicit with
-/// the operator ends in the same state as IQN-ILS (coupling tolerance 1e-6 relative); with
-/// one exchange per window (explicit) it stays stable and close.
+/// The added-mass-aware mode through the struct-fe process (`[coupling] added_mass = true`: the
+/// fluid's added-mass operator goes with the pressures and struct-fe's rigid body takes it into its
+/// solve) on the moving sphere. Implicit with the operator ends in the same state as IQN-ILS
+/// (coupling tolerance 1e-6 relative); with one exchange per window (explicit) it stays stable and
+/// close.
 #[test]
 fn added_mass_coupling_through_struct_fe_agrees_with_iqn_ils() {
     ensure_struct_fe();
@@ -457,10 +456,10 @@ fn added_mass_coupling_through_struct_fe_agrees_with_iqn_ils() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 15, acceptance 3: the fluid is a process of its own (the coordinator's child beside
-/// the structure); SIGKILLed mid-run, the coordinator stops within 0.5 s with a non-zero
-/// status and a message naming the fluid process, the structure process is shut down, nothing
-/// of the run stays in /dev/shm, and the outputs written so far stay readable.
+/// The fluid is a process of its own (the coordinator's child beside the structure); SIGKILLed
+/// mid-run, the coordinator stops within 0.5 s with a non-zero status and a message naming the
+/// fluid process, the structure process is shut down, nothing of the run stays in /dev/shm, and the
+/// outputs written so far stay readable.
 #[test]
 fn a_killed_fluid_process_stops_the_run_and_its_structure() {
     ensure_struct_fe();
@@ -513,8 +512,8 @@ fn a_killed_fluid_process_stops_the_run_and_its_structure() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// Issue 15, acceptance 3: `--fluid-cmd` swaps the fluid program (here a wrapper script that
-/// records its arguments and starts `fluid-bem`), as `--structure-cmd` swaps the structure.
+/// `--fluid-cmd` swaps the fluid program (here a wrapper script that records its arguments and
+/// starts `fluid-bem`), as `--structure-cmd` swaps the structure.
 #[test]
 fn fluid_cmd_swaps_the_fluid_program() {
     ensure_struct_fe();

@@ -1,7 +1,6 @@
-//! Issue 3, acceptance 4 at the coordinator level: a structure process that is alive but
-//! hangs mid-run stops `bubblefsi run` at the case's `[coupling] step_timeout_s` with a clear
-//! error, the outputs written so far stay readable, and nothing of the run's iceoryx2 domain
-//! stays behind.
+//! A hung structure, at the coordinator level: a structure process that is alive but hangs mid-run
+//! stops `bubblefsi run` at the case's `[coupling] step_timeout_s` with a clear error, the outputs
+//! written so far stay readable, and nothing of the run's iceoryx2 domain stays behind.
 //!
 //! The structure is the protocol's test peer `protocol-test-structure --fixed` (zero
 //! kinematics: the sphere held in place, a run the fluid can make) with `--mode hang:STEP`
@@ -148,10 +147,10 @@ fn run_with_hung_structure(name: &str) -> HungRun {
     }
 }
 
-/// Issue 3, acceptance 4: a structure that hangs mid-run (alive, silent) stops the run at the
-/// step timeout (plus the coordinator's wait for the structure process to end, up to 2 s,
-/// before it kills it) with an error naming the structure and the timeout; summary.json says
-/// failed and history.csv holds the steps before.
+/// A structure that hangs mid-run (alive, silent) stops the run at the step timeout (plus the
+/// coordinator's wait for the structure process to end, up to 2 s, before it kills it) with an
+/// error naming the structure and the timeout; summary.json says failed and history.csv holds the
+/// steps before.
 #[test]
 fn a_hung_structure_stops_the_run_at_the_step_timeout_with_a_clear_error() {
     let r = run_with_hung_structure("hung");
@@ -198,8 +197,8 @@ fn a_hung_structure_stops_the_run_at_the_step_timeout_with_a_clear_error() {
     let _ = std::fs::remove_dir_all(&r.dir);
 }
 
-/// Issue 3, acceptance 4 (clean-up): after a hung structure, nothing of the run's iceoryx2
-/// domain stays in /dev/shm or under the iceoryx2 root folder.
+/// After a hung structure, nothing of the run's iceoryx2 domain stays in /dev/shm or under
+/// the iceoryx2 root folder.
 #[test]
 fn a_hung_structure_leaves_nothing_of_its_run_behind() {
     let r = run_with_hung_structure("hung-clean");

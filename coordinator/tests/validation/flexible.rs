@@ -1,7 +1,7 @@
-//! Issue 5: the seed paper's flexible sphere and deforming plate (`kind = "fe"` in the case
-//! file) from the command line, with the finite-element structure in the fluid process and in
-//! the `struct-fe` process (identical histories, bit for bit), and a structure program whose
-//! mesh does not match the body refused by name.
+//! The seed paper's flexible sphere and deforming plate (`kind = "fe"` in the case file) from the
+//! command line, with the finite-element structure in the fluid process and in the `struct-fe`
+//! process (identical histories, bit for bit), and a structure program whose mesh does not match
+//! the body refused by name.
 
 use std::path::{Path, PathBuf};
 

@@ -1,7 +1,7 @@
-//! Issue 5, acceptance 3: `bubblefsi stability` writes the stability table of the coupling
-//! schemes. On the moving sphere made 100 times lighter (added-mass ratio about 7) plain
-//! explicit coupling is reported unstable (the added-mass instability) and IQN-ILS stable; the
-//! command still exits 0 (the instability is the result). A rigid body has no `stiff` variant.
+//! `bubblefsi stability` writes the stability table of the coupling schemes. On the moving sphere
+//! made 100 times lighter (added-mass ratio about 7) plain explicit coupling is reported unstable
+//! (the added-mass instability) and IQN-ILS stable; the command still exits 0 (the instability is
+//! the result). A rigid body has no `stiff` variant.
 
 use crate::common::{bubblefsi, bubblefsi_ok, path_str, Table};
 

@@ -1,6 +1,5 @@
-//! Issue 2, acceptance 2: `bubblefsi study cases/rayleigh-free-field.toml` shows convergence
-//! (the error against Rayleigh-Plesset falls with resolution at a measured order) and writes
-//! its CSV and plot.
+//! `bubblefsi study cases/rayleigh-free-field.toml` shows convergence (the error against
+//! Rayleigh-Plesset falls with resolution at a measured order) and writes its CSV and plot.
 
 use crate::common::{bubblefsi_ok, path_str, Table};
 

@@ -1,7 +1,6 @@
-//! Issue 5, acceptance 4: `bubblefsi study` on a coupled case (the moving sphere, its rigid
-//! structure in process) runs a ladder refining the fluid, the DP tolerance and the coupling
-//! tolerances together, writes study.csv with the coupled columns, the plot and study.md naming
-//! the recommended level.
+//! `bubblefsi study` on a coupled case (the moving sphere, its rigid structure in process) runs a
+//! ladder refining the fluid, the DP tolerance and the coupling tolerances together, writes
+//! study.csv with the coupled columns, the plot and study.md naming the recommended level.
 
 use crate::common;
 
@@ -102,11 +101,11 @@ fn coupled_study_writes_the_table_and_names_a_level() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
-/// Acceptance 4 on the plate: with its high modes damped (`cases/plate-flexible-damped.toml`,
+/// The same study on the plate: with its high modes damped (`cases/plate-flexible-damped.toml`,
 /// whose ringing after the impulsive start no longer carries an unconverged phase into the
-/// touchdown pressure), `bubblefsi study --levels 3` resolves both peak pressures and the
-/// touchdown time to 1 % at the case's resolution (level 1) and recommends it. The four-level
-/// study in BENCHMARKS.md has levels 1-3 within 0.42 % of one another.
+/// touchdown pressure), `bubblefsi study --levels 3` resolves both peak pressures and the touchdown
+/// time to 1 % at the case's resolution (level 1) and recommends it. The four-level study in
+/// BENCHMARKS.md has levels 1-3 within 0.42 % of one another.
 #[test]
 fn damped_plate_study_resolves_its_peak_pressures_at_the_case_resolution() {
     let dir = common::temp("study-coupled", "damped-plate");

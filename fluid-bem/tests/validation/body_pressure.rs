@@ -1,9 +1,9 @@
-//! Acceptance (issue 2, point 4): pressure on body surfaces from the auxiliary BEM solve for
-//! the time derivative of the potential.
+//! Pressure on body surfaces from the auxiliary BEM solve for the time derivative of the
+//! potential.
 //! - a rigid sphere translating with a prescribed acceleration in still liquid feels the
-//!   added-mass force -(rho V / 2) a (classical potential-flow result, references/fluid.md s. 5);
+//!   added-mass force -(rho V / 2) a (classical potential-flow result, docs/REFERENCES.md s. 4);
 //! - a sphere pulsating radially feels p(R) = P_o + rho (R R'' + 3/2 R'^2) on its surface
-//!   (references/fluid.md s. 5).
+//!   (docs/REFERENCES.md s. 4).
 //!
 //! The bubble (radius 0.1) is held in equilibrium (P_g0 = P_o, no surface tension) 200 sphere
 //! radii away, so that its response to the body's field is below 1e-6 P_o at the body.

@@ -766,7 +766,7 @@ class StructureServer:
         """One request, exactly one reply; returns True after a shutdown."""
         h = copy_header(StepRequestHeader, active.user_header_ptr)
         # The element count of the payload comes from iceoryx2's own request header
-        # (`Slice.len()` counts bytes for f64 in the 0.10.0 bindings, issue #1533).
+        # (`Slice.len()` counts bytes for f64 in the 0.10.0 bindings, iceoryx2 issue #1533).
         payload_len = active.header.number_of_elements
         loads = None
         if payload_len:

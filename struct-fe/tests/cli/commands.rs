@@ -1,5 +1,5 @@
 //! The binary: `--protocol-version` keeps working; `modes` prints the frequencies of a Gmsh
-//! plate (reference: clamped plate lambda^2 = 10.2158, Leissa 1969, structures.md section 2)
+//! plate (reference: clamped plate lambda^2 = 10.2158, Leissa 1969, docs/REFERENCES.md s. 5)
 //! and reports bad input with exit status 2.
 
 use std::process::Command;

@@ -1,4 +1,4 @@
-//! Shared builders for the acceptance tests.
+//! Shared builders for the validation tests.
 #![allow(dead_code)]
 
 use struct_fe::*;

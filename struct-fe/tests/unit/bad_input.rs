@@ -1,5 +1,5 @@
-//! Acceptance 6: bad input gives a clear error (naming the element, group or value), never a
-//! panic. (No reference values: these are error-path checks.)
+//! Bad input gives a clear error (naming the element, group or value), never a panic. (No reference
+//! values: these are error-path checks.)
 
 use struct_fe::io::gmsh;
 use struct_fe::*;

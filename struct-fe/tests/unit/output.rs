@@ -1,5 +1,5 @@
 //! Output: structure.pvd and .vtu steps, probe histories. (Format checks against the VTK XML
-//! description quoted in ../shared/references/structures.md section 5.)
+//! description in docs/REFERENCES.md s. 12.)
 
 use struct_fe::io::vtk::PvdWriter;
 use struct_fe::*;

@@ -1,6 +1,6 @@
-//! Acceptance 4: time integration. Formulas and reference values:
-//! ../shared/references/structures.md section 3 (Newmark energy conservation, HHT and
-//! generalised-alpha parameters and spectral radius, Rayleigh damping ratio).
+//! Time integration. Formulas and reference values: docs/REFERENCES.md s. 8 (Newmark energy
+//! conservation, HHT and generalised-alpha parameters and spectral radius, Rayleigh damping
+//! ratio).
 
 use crate::common::*;
 use nalgebra::Matrix3;
@@ -149,8 +149,9 @@ fn energy_drift(model: Model, first_mode: usize) -> (f64, usize) {
 
 #[test]
 fn average_acceleration_conserves_energy_with_variable_steps() {
-    // Undamped, unloaded: (1/2) v'Mv + (1/2) u'Ku is conserved exactly (structures.md 3),
-    // i.e. to the round-off of evaluating u'Ku, about eps times the condition number of K.
+    // Undamped, unloaded: (1/2) v'Mv + (1/2) u'Ku is conserved exactly (docs/REFERENCES.md
+    // s. 8), i.e. to the round-off of evaluating u'Ku, about eps times the condition number of
+    // K.
     // Thick free sphere (b/a = 2, 8 x 4 elements, condition number ~1e3): 1e-12.
     let mesh = SphereMesh {
         inner_radius_m: 1.0,
@@ -187,7 +188,7 @@ fn modal_coordinate(s: &TransientSolver, phi: &[f64]) -> f64 {
 
 #[test]
 fn rayleigh_damping_ratio_on_a_single_mode() {
-    // zeta(omega) = alpha / (2 omega) + beta omega / 2 (structures.md section 3).
+    // zeta(omega) = alpha / (2 omega) + beta omega / 2 (docs/REFERENCES.md s. 8).
     let omega1 = natural_modes(&plate_with_damping(0.0, 0.0), 1).unwrap()[0].omega_rad_s;
     let (alpha, beta) = (0.02 * omega1, 0.01 / omega1);
     let zeta_expected = alpha / (2.0 * omega1) + beta * omega1 / 2.0; // 0.015

@@ -1,6 +1,6 @@
-//! Acceptance 1: circular plate, radius/thickness 80, 20 x 1 elements, nu = 0.3.
-//! Reference values: ../shared/references/structures.md section 2 (Kirchhoff static
-//! deflections with the solid-model shear correction; Leissa 1969 frequency parameters).
+//! Circular plate, radius/thickness 80, 20 x 1 elements, nu = 0.3: static deflection and
+//! frequencies. Reference values: docs/REFERENCES.md s. 5 (Kirchhoff static deflections with
+//! the solid-model shear correction; Leissa 1969 frequency parameters).
 
 use crate::common::*;
 use struct_fe::*;
@@ -11,7 +11,8 @@ const H_M: f64 = 1.0 / 80.0;
 const P_PA: f64 = 1.0e3;
 
 /// Shear correction for a solid model: 1 + 8 (h/a)^2 / (3 (1 - nu) kappa), kappa = 5/6
-/// (structures.md section 2), added as the absolute term p a^4/(64 D) * 8 (h/a)^2/(3(1-nu)kappa).
+/// (docs/REFERENCES.md s. 5), added as the absolute term
+/// p a^4/(64 D) * 8 (h/a)^2/(3(1-nu)kappa).
 fn shear_term() -> f64 {
     8.0 * (H_M / A_M).powi(2) / (3.0 * (1.0 - NU) * (5.0 / 6.0))
 }
@@ -91,7 +92,7 @@ fn simply_supported_plate_deflection_and_frequency() {
 
 #[test]
 fn plain_and_bbar_elements_shear_lock_on_the_thin_plate() {
-    // structures.md section 1: at 20 x 1, plain Q4 gives w/w_K = 0.240 and B-bar 0.305.
+    // docs/REFERENCES.md s. 9: at 20 x 1, plain Q4 gives w/w_K = 0.240 and B-bar 0.305.
     let reference = kirchhoff_unit();
     for (form, expected) in [
         (Formulation::Plain, 0.240),

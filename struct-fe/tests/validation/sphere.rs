@@ -1,5 +1,5 @@
-//! Acceptance 2 and 3: thick sphere under internal pressure (Lamé) and the breathing mode of a
-//! thin sphere in vacuum. Reference values: ../shared/references/structures.md section 2.
+//! Thick sphere under internal pressure (Lamé) and the breathing mode of a thin sphere in
+//! vacuum. Reference values: docs/REFERENCES.md s. 6 (and s. 9 for the locking figures).
 
 use struct_fe::*;
 
@@ -76,11 +76,11 @@ fn inner_radial_displacement(model: &Model, p: f64) -> f64 {
 #[test]
 fn lame_thick_sphere_bbar_and_locking() {
     // a = 1 m, b = 2 m, p = 1 MPa, 16 elements along the meridian x 8 through the thickness
-    // (the "8 x 16" mesh of the brief read as 8 through x 16 around; with 8 around the
-    // faceting alone costs 0.8 %). Tolerances: B-bar 1 % (brief); incompatible modes 1 % at
-    // nu = 0.3 and no more than 10 % low at 0.4999 (they partly lock in axisymmetry, the
-    // hoop strain having no enhanced mode); plain within 1 % at 0.3 and locked below 0.2 of
-    // the exact value at 0.4999 (structures.md: 0.02-0.07).
+    // (an "8 x 16" mesh read as 8 through x 16 around; with 8 around the faceting alone costs
+    // 0.8 %). Tolerances: B-bar 1 %; incompatible modes 1 % at nu = 0.3 and no more than 10 %
+    // low at 0.4999 (they partly lock in axisymmetry, the hoop strain having no enhanced mode);
+    // plain within 1 % at 0.3 and locked below 0.2 of the exact value at 0.4999
+    // (docs/REFERENCES.md s. 9: 0.02-0.07).
     let (a, b, p) = (1.0, 2.0, 1.0e6);
     for nu in [0.3, 0.4999] {
         let exact = lame_u(p, a, b, nu, a);
@@ -163,7 +163,8 @@ fn breathing(around: usize, mass: MassMatrix) -> (f64, f64) {
 
 #[test]
 fn thin_sphere_breathing_mode_in_vacuum() {
-    // Exact 3D elasticity at h/a = 0.01875: omega a sqrt(rho/E) = 1.69037 (structures.md).
+    // Exact 3D elasticity at h/a = 0.01875: omega a sqrt(rho/E) = 1.69037 (docs/REFERENCES.md
+    // s. 6).
     // 16 elements around, 1 through. The lumped mass sits on the nodes, which lie on the true
     // sphere, and meets 0.1 %; the consistent mass also weighs the chords, which lie inside
     // the sphere (faceting), and is within 0.5 % at 16 and 0.1 % at 32 elements.

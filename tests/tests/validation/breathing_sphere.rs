@@ -1,6 +1,6 @@
-//! Issue 5, acceptance 1 (first point): a submerged hollow elastic sphere, no bubble, breathes
-//! at omega0^2 = 2 E h / ((1 - nu) a^2 (rho_s h + rho_f a)) within 1 % (references/structures.md,
-//! section 2), through the whole coupled system: `cases/breathing-sphere.toml` run as
+//! A submerged hollow elastic sphere, no bubble, breathes at
+//! omega0^2 = 2 E h / ((1 - nu) a^2 (rho_s h + rho_f a)) within 1 % (docs/REFERENCES.md s. 6),
+//! through the whole coupled system: `cases/breathing-sphere.toml` run as
 //! `bubblefsi run --structure in-process` runs it (the BEM liquid, struct-fe's FE shell built
 //! from the case's structure file, the implicit coupling), its period measured from the
 //! sphere's volume history.
@@ -163,7 +163,7 @@ fn submerged_hollow_sphere_breathes_at_the_thin_shell_frequency() {
         period(omega_lame),
         100.0 * (measured / period(omega_lame) - 1.0),
     );
-    // the acceptance: the thin-shell formula within 1 %, with either radius
+    // the thin-shell formula within 1 %, with either radius
     for omega in [omega_outer, omega_mid] {
         assert!((measured / period(omega) - 1.0).abs() < 0.01);
         assert!((fitted / period(omega) - 1.0).abs() < 0.01);

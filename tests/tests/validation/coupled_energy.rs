@@ -1,11 +1,11 @@
-//! Issue 5, acceptance 1 (third point): undamped coupled runs keep the total energy of liquid,
-//! gas and structure over the first bubble cycle. The fluid's balance (kinetic energy, ambient
-//! work and hydrostatic potential of the bubble and of the liquid the bodies displace, gas and
-//! surface energy, minus the work the liquid does on the bodies) is conserved when the work
-//! received by the structure is what the fluid delivered, which the converged coupling makes
-//! so. Runs `cases/sphere-1.5-moving.toml` (rigid) and `cases/sphere-1.5-flexible.toml`
-//! (hollow elastic FE sphere, no damping) with the structure in process, as `bubblefsi run
-//! --structure in-process` does, and asserts a drift under 0.5 % of the initial energy.
+//! Undamped coupled runs keep the total energy of liquid, gas and structure over the first bubble
+//! cycle. The fluid's balance (kinetic energy, ambient work and hydrostatic potential of the bubble
+//! and of the liquid the bodies displace, gas and surface energy, minus the work the liquid does on
+//! the bodies) is conserved when the work received by the structure is what the fluid delivered,
+//! which the converged coupling makes so. Runs `cases/sphere-1.5-moving.toml` (rigid) and
+//! `cases/sphere-1.5-flexible.toml` (hollow elastic FE sphere, no damping) with the structure in
+//! process, as `bubblefsi run --structure in-process` does, and asserts a drift under 0.5 % of the
+//! initial energy.
 
 use bubblefsi_tests::{case_text, run_in_process};
 use fluid_bem::case::resolve_str;

@@ -1,4 +1,4 @@
-//! Issue 3 (fluid side), acceptance 2 and 3, with the rigid body of `struct_fe::rigid` linked
+//! Rigid bodies coupled on the fluid side, with the rigid body of `struct_fe::rigid` linked
 //! in this process: a sphere released from rest in still liquid, a neutrally buoyant body, and
 //! the added-mass stability of explicit and implicit coupling for light spheres, and the
 //! added-mass-aware coupling (the fluid's added-mass operator in the structure's solve).
@@ -179,7 +179,7 @@ fn implicit_iqn() -> CouplingOptions {
     }
 }
 
-/// a0 = (rho_f V - m) g / (m + rho_f V / 2) (references/structures.md s. 2: +4.905, -3.924 and
+/// a0 = (rho_f V - m) g / (m + rho_f V / 2) (docs/REFERENCES.md s. 7: +4.905, -3.924 and
 /// -8.048 m/s^2 at 500, 2000 and 7850 kg/m^3 in water).
 #[test]
 fn sphere_released_from_rest_starts_with_the_added_mass_acceleration() {

@@ -1,5 +1,5 @@
-//! Issue 2, acceptance 7: extreme cases finish, or stop with a clear diagnosis; never NaN,
-//! never a hang (every run is bounded by `numerics.max_steps`).
+//! Extreme cases finish, or stop with a clear diagnosis; never NaN, never a hang (every run is
+//! bounded by `numerics.max_steps`).
 
 use fluid_bem::case::resolve_str;
 use fluid_bem::driver::{drive, NoObserver, Stop};
@@ -47,7 +47,7 @@ max_steps = 5000
 
 #[test]
 fn extreme_scenes_finish_or_stop_cleanly() {
-    // R0 for R_max = 1 m from references/fluid.md s. 1 (eps = 10, 100, 1000 with k = 1.4)
+    // R0 for R_max = 1 m from docs/REFERENCES.md s. 1 (eps = 10, 100, 1000 with k = 1.4)
     let scenes = [
         Scene {
             name: "eps10",

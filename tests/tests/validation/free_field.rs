@@ -1,6 +1,6 @@
-//! Issue 2, acceptance 1: the free-field bubble at the default resolution against the
-//! Rayleigh-Plesset solution (integrated independently in `fluid_bem::rayleigh_plesset`, and
-//! checked there against the table of references/fluid.md section 1).
+//! The free-field bubble at the default resolution against the Rayleigh-Plesset solution
+//! (integrated independently in `fluid_bem::rayleigh_plesset`, and checked there against the
+//! table of docs/REFERENCES.md s. 1).
 
 use bubblefsi_tests::case_text;
 use fluid_bem::driver::{drive, Observer, Stop};

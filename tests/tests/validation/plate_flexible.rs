@@ -1,21 +1,20 @@
-//! Issue 5 on the seed paper's deforming plate, `cases/plate-flexible.toml` run as
-//! `bubblefsi run --structure in-process` runs it (the BEM liquid, struct-fe's clamped plate
-//! built from the case's structure file, implicit coupling with the added-mass operator, no
-//! Rayleigh damping):
+//! The seed paper's deforming plate, `cases/plate-flexible.toml` run as `bubblefsi run --structure
+//! in-process` runs it (the BEM liquid, struct-fe's clamped plate built from the case's structure
+//! file, implicit coupling with the added-mass operator, no Rayleigh damping):
 //!
-//! - acceptance 3: it runs undamped to jet touchdown;
-//! - acceptance 1 (third point): the total energy of liquid, gas and plate drifts by less
-//!   than 0.5 % of the initial energy up to touchdown;
-//! - acceptance 2 (the plate's trend, the paper's Figure 3b): the plate's centre and the point
-//!   at half the flexible radius are first pushed away from the growing bubble, and turn
-//!   toward it near the bubble's maximum size (above 90 % of the largest volume); the centre's
-//!   displacement in the collapse is largest at touchdown. The paper then finds the plate
-//!   pushed away again during the collapse, its largest displacement at touchdown away from
-//!   the bubble; this plate (97 lbm/ft^2 over R_max / 32: about ten times steel's density,
-//!   its wet period about five bubble periods) is drawn toward the collapsing bubble up to
-//!   touchdown instead, because its displacement follows the time integral of the impulse of
-//!   the liquid's pressure, not the pressure itself (cases/README.md, the issue note). The
-//!   test states what the model gives, so that a change in it is seen.
+//! - it runs undamped to jet touchdown;
+//! - the total energy of liquid, gas and plate drifts by less than 0.5 % of the initial energy
+//!   up to touchdown;
+//! - the plate's trend (the paper's Figure 3b): the plate's centre and the point at half the
+//!   flexible radius are first pushed away from the growing bubble, and turn toward it near the
+//!   bubble's maximum size (above 90 % of the largest volume); the centre's displacement in the
+//!   collapse is largest at touchdown. The paper then finds the plate pushed away again during the
+//!   collapse, its largest displacement at touchdown away from the bubble; this plate (97 lbm/ft^2
+//!   over R_max / 32: about ten times steel's density, its wet period about five bubble periods) is
+//!   drawn toward the collapsing bubble up to touchdown instead, because its displacement follows
+//!   the time integral of the impulse of the liquid's pressure, not the pressure itself
+//!   (cases/README.md, "The deforming plate against the seed paper"). The test states what the
+//!   model gives, so that a change in it is seen.
 //!
 //! And `cases/plate-steel-damped.toml`, the paper's 97 lbm/ft^2 read as steel (60.3 mm thick,
 //! its wet period about 2 ms, an eighth of the time to touchdown) with its ringing damped:
@@ -376,7 +375,7 @@ fn steel_plate_ringing_at_the_bubbles_period_gives_the_whole_of_figure_3b() {
         "{RESONANT}: {:?}",
         report.outcome
     );
-    // acceptance 1: an undamped coupled run keeps its energy to 0.5 %
+    // an undamped coupled run keeps its energy to 0.5 %
     let drift = report.summary.energy.max_relative_drift;
     println!("energy drift {drift:.2e}");
     assert!(drift.abs() < 5e-3, "{RESONANT}: energy drift {drift}");

@@ -1,4 +1,4 @@
-//! Issue 2, acceptance 5 and 6: the seed paper's rigid scenes run from their case files.
+//! The seed paper's rigid scenes run from their case files.
 
 use bubblefsi_tests::case_text;
 use fluid_bem::case::resolve_str;
@@ -60,8 +60,8 @@ fn seneca_shot_one_charge_plate_and_touchdown() {
     }
 }
 
-/// The acceptance point as stated (touchdown within 5 % of the measured 15.5 ms). It does not
-/// hold yet: the model gives 16.7 ms (see the issue note for what moves it). Run with
+/// Touchdown within 5 % of the measured 15.5 ms. It does not hold yet: the model gives 16.7 ms
+/// (`cases/seneca-sensitivity.sh` shows what moves it). Run with
 /// `cargo test -- --ignored`.
 #[test]
 #[ignore = "open: touchdown at 16.7 ms against 15.5 ms measured (7.7 %)"]

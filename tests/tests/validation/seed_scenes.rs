@@ -1,11 +1,11 @@
-//! Issue 5, acceptance 3 for the seed paper's other sphere scenes: every case runs with zero
-//! Rayleigh damping to the end of the first cycle (its first volume minimum) or to jet
-//! touchdown, whichever comes first, with the structure in process as `bubblefsi run
-//! --structure in-process` runs it: `sphere-0.75-{fixed,moving,flexible}` (Figure 8) and
-//! `tnt-sphere-{fixed,moving,flexible}` (Figure 9). (`sphere-1.5-*` are run by
-//! tests/tests/validation/sphere_trends.rs and coupled_energy.rs, `plate-flexible` by plate_flexible.rs.)
-//! Each run's energy drift is printed and bounded (see `ENERGY_BOUND`), and the order of the
-//! three structures' periods is the paper's (Figures 8 and 9).
+//! The seed paper's other sphere scenes: every case runs with zero Rayleigh damping to the end of
+//! the first cycle (its first volume minimum) or to jet touchdown, whichever comes first, with the
+//! structure in process as `bubblefsi run --structure in-process` runs it:
+//! `sphere-0.75-{fixed,moving,flexible}` (Figure 8) and `tnt-sphere-{fixed,moving,flexible}`
+//! (Figure 9). (`sphere-1.5-*` are run by tests/tests/validation/sphere_trends.rs and
+//! coupled_energy.rs, `plate-flexible` by plate_flexible.rs.) Each run's energy drift is printed
+//! and bounded (see `ENERGY_BOUND`), and the order of the three structures' periods is the paper's
+//! (Figures 8 and 9).
 
 use bubblefsi_tests::{case_text, run_in_process};
 use fluid_bem::case::resolve_str;

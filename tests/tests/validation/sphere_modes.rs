@@ -1,8 +1,8 @@
 //! The seed paper's flexible sphere (`cases/sphere-1.5-flexible.toml`) in the water: its
 //! axisymmetric natural modes, dry and wet, against thin-shell theory, and where they lie
-//! against the bubble's period as the sphere's mass changes (issue 5, acceptance 2: the order
-//! of the moving and the flexible sphere's periods; cases/README.md, "The spheres against the
-//! seed paper").
+//! against the bubble's period as the sphere's mass changes (they decide the order of the
+//! moving and the flexible sphere's periods; cases/README.md, "The spheres against the seed
+//! paper").
 //!
 //! Wet modes: the BEM's added-mass operator on the shell's wetted nodes (the operator the
 //! coupled runs hand the structure) in struct-fe's mass matrix, as tests/tests/validation/wetted_plate.rs
@@ -19,7 +19,7 @@
 //!     + beta^2 b (b^2 - 4 b + 5 - nu^2) + (1 - nu^2) (b - 2 (1 + beta^2)) = 0,
 //! whose tangential diagonal is (1 + beta^2) (b - 1 + nu) (Junger & Feit, Sound, Structures
 //! and Their Interaction, section 7); the liquid adds rho_f a / (n + 1) per unit area to the
-//! radial motion of mode n (references/structures.md, section 2).
+//! radial motion of mode n (docs/REFERENCES.md s. 6).
 
 use bubblefsi_tests::{case_text, wetted_added_mass_operator};
 use coordinator::io::modes::{

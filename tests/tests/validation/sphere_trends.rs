@@ -1,7 +1,7 @@
-//! Issue 5, acceptance 2 (the spheres): the seed paper's Figure 5 trends for the sphere at
-//! 1.5 R_max, from `cases/sphere-1.5-{fixed,moving,flexible}.toml` run as `bubblefsi run
-//! --structure in-process` runs them (`bubblefsi plot` of the three run directories writes the
-//! same numbers into `comparison.md`):
+//! The seed paper's Figure 5 trends for the sphere at 1.5 R_max, from
+//! `cases/sphere-1.5-{fixed,moving,flexible}.toml` run as `bubblefsi run --structure in-process`
+//! runs them (`bubblefsi plot` of the three run directories writes the same numbers into
+//! `comparison.md`):
 //!
 //! - the peak pressure at the sphere's top (the structure node nearest the bubble, after the
 //!   first volume maximum) is lower for the flexible sphere than for the fixed one "by about
@@ -14,17 +14,17 @@
 //!   overpressure) with the paper's Rayleigh damping, `sphere-1.5-flexible-damped`;
 //! - the rigidly moving sphere's is slightly lower than the fixed one's (below, by less than
 //!   5 %, absolute and as overpressure);
-//! - the bubble period (first volume minimum) is shorter for the moving sphere and for the
-//!   flexible one than for the fixed sphere, as the paper says ("shortened by both rigid body
-//!   motion and by structural flexibility"). The issue reads the paper as "shorter still for
-//!   flexible". Undamped (`sphere-1.5-flexible`), the flexible sphere's period lies between the
-//!   two (-0.10 % against -0.24 % for the moving one), which the test states so that a change
-//!   is seen: the shell's n = 2-4 wet modes straddle the bubble's period
-//!   (tests/tests/validation/sphere_modes.rs) and it answers resonantly. The paper ran its flexible
-//!   sphere damped; with a structure's usual few per cent of critical damping in those modes
-//!   (`sphere-1.5-flexible-damped-5pct`: 5 % at n = 3) the period is the shortest of the three
-//!   (-0.36 %), the paper's order, and its peak overpressure about a quarter below the fixed
-//!   sphere's (27.6 %; `cases/sphere-damping-sweep.sh`: the order turns at 2-3 %);
+//! - the bubble period (first volume minimum) is shorter for the moving sphere and for the flexible
+//!   one than for the fixed sphere, as the paper says ("shortened by both rigid body motion and by
+//!   structural flexibility"); its conclusions make the flexible one's shorter still (a rigid but
+//!   movable structure gives "a smaller amount of shortening"). Undamped (`sphere-1.5-flexible`),
+//!   the flexible sphere's period lies between the two (-0.10 % against -0.24 % for the moving
+//!   one), which the test states so that a change is seen: the shell's n = 2-4 wet modes straddle
+//!   the bubble's period (tests/tests/validation/sphere_modes.rs) and it answers resonantly. The
+//!   paper ran its flexible sphere damped; with a structure's usual few per cent of critical
+//!   damping in those modes (`sphere-1.5-flexible-damped-5pct`: 5 % at n = 3) the period is the
+//!   shortest of the three (-0.36 %), the paper's order, and its peak overpressure about a quarter
+//!   below the fixed sphere's (27.6 %; `cases/sphere-damping-sweep.sh`: the order turns at 2-3 %);
 //! - the paper's Figure 7: the flexible sphere's top is pushed away from the bubble during the
 //!   early growth (7.8 mm, turning at 8.3 ms), drawn toward it between (to +7.6 mm at 24.3 ms)
 //!   and pushed away again at the collapse (-12.7 mm at the end), as `displacements.md` of the

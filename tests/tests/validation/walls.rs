@@ -1,6 +1,6 @@
-//! Issue 2, acceptance 3: a bubble near a rigid wall.
+//! A bubble near a rigid wall (docs/REFERENCES.md s. 3).
 //! - Plesset & Chapman (1971, JFM 47): a cavity collapsing from rest at R_max with the wall at
-//!   1.0 and 1.5 R_max reaches jet speeds of about 13 and 17 sqrt(dp / rho) (references/fluid.md s. 4);
+//!   1.0 and 1.5 R_max reaches jet speeds of about 13 and 17 sqrt(dp / rho);
 //! - Rattray (1951): far from the wall the collapse time is lengthened by 1 + 0.205 / gamma;
 //! - bubbles grown from a small high-pressure start at 0.75, 1.0 and 1.5 R_max converge under
 //!   refinement in jet impact time and speed;
@@ -127,7 +127,7 @@ fn kelvin_impulse_of_a_collapse_near_a_wall() {
 
 #[test]
 fn collapse_lengthening_far_from_the_wall() {
-    const RAYLEIGH_COLLAPSE: f64 = 0.9146813565; // references/fluid.md s. 1
+    const RAYLEIGH_COLLAPSE: f64 = 0.9146813565; // docs/REFERENCES.md s. 1
     for gamma in [2.0, 3.0] {
         let (_, last) = run(&scene_text(gamma, 1.0, 0.0, 1.4, true, 0.0, 24, 1e-7));
         // empty cavity: V ~ (t_c - t)^(6/5) near the end, so V^(5/6) is linear in t
@@ -143,7 +143,7 @@ fn collapse_lengthening_far_from_the_wall() {
 
 #[test]
 fn grown_bubbles_converge_in_jet_impact_time_and_speed() {
-    // eps = 100, k = 1.25, R0 = 0.1485 R_max (R_max = 1 m, references/fluid.md s. 1)
+    // eps = 100, k = 1.25, R0 = 0.1485 R_max (R_max = 1 m, docs/REFERENCES.md s. 1)
     for gamma in [0.75, 1.0, 1.5] {
         let results: Vec<(f64, f64, f64)> = [(24, 1e-7), (32, 1e-8)]
             .iter()
@@ -156,10 +156,11 @@ fn grown_bubbles_converge_in_jet_impact_time_and_speed() {
         println!("gamma {gamma}: impact t = {t0:.5} / {t1:.5} T, jet {v0:.3} / {v1:.3}, circulation {c0:.3} / {c1:.3}");
         assert!(((t1 - t0) / t1).abs() < 5e-3);
         assert!(((v1 - v0) / v1).abs() < 3e-2);
-        // circulation at impact of order 4-5 R_max sqrt(dp / rho) (references/fluid.md s. 4)
+        // circulation at impact of order 4-5 R_max sqrt(dp / rho) (docs/REFERENCES.md s. 3)
         assert!((3.0..6.0).contains(&c1), "circulation {c1}");
         if gamma == 0.75 {
-            // the reference's infinite-wall value for this case: impact near 2.23-2.27 T
+            // the infinite-wall value for this case (docs/REFERENCES.md s. 3): impact near
+            // 2.23-2.27 T
             assert!((2.20..2.30).contains(&t1), "{t1}");
         }
     }

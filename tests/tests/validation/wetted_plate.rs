@@ -1,7 +1,7 @@
-//! Issue 5, acceptance 1 (second point): a clamped circular plate wetted on one side in a rigid
-//! baffle has f_wet / f_dry = 1 / sqrt(1 + Gamma rho_f a / (rho_s h)), Gamma = 0.6538 for the
-//! first axisymmetric mode (references/structures.md, section 2: the exact clamped mode shape;
-//! Lamb's 1920 value 0.6689 assumes (1 - r^2)^2), within 2 %. `cases/wetted-plate.toml`: a
+//! A clamped circular plate wetted on one side in a rigid baffle has
+//! f_wet / f_dry = 1 / sqrt(1 + Gamma rho_f a / (rho_s h)), Gamma = 0.6538 for the first
+//! axisymmetric mode (docs/REFERENCES.md s. 5: the exact clamped mode shape; Lamb's 1920 value
+//! 0.6689 assumes (1 - r^2)^2), within 2 %. `cases/wetted-plate.toml`: a
 //! steel plate, a / h = 80, closing a dry cavity in the bottom face of a thick rigid disk.
 //!
 //! Two ways through the coupled system's own parts:
@@ -29,7 +29,7 @@ use struct_fe::natural_modes;
 
 const CASE: &str = "wetted-plate.toml";
 /// The added-virtual-mass factor of the first axisymmetric mode of a clamped plate in a rigid
-/// baffle, one side wetted (references/structures.md, section 2).
+/// baffle, one side wetted (docs/REFERENCES.md s. 5).
 const GAMMA: f64 = 0.6538;
 
 fn plate(resolved: &Resolved) -> FePlate {
@@ -154,7 +154,7 @@ fn baffled_plate_rings_in_the_water_at_the_wet_frequency() {
 }
 
 /// The added-virtual-mass factors of the first three axisymmetric modes of the clamped plate
-/// in a rigid baffle, one side wetted (references/structures.md, section 2; they take each
+/// in a rigid baffle, one side wetted (docs/REFERENCES.md s. 5; they take each
 /// wet mode to keep its dry shape, which is exact as the liquid's mass goes to zero).
 const GAMMAS: [f64; 3] = [GAMMA, 0.2761, 0.1651];
 
