@@ -202,7 +202,7 @@ mod tests {
         }
     }
 
-    /// The reference bubble of references/fluid.md section 1 (eps = 100, k = 1.25,
+    /// The reference bubble of docs/REFERENCES.md s. 1 (eps = 100, k = 1.25,
     /// R0 = 0.148509: R_max = 1 at t = 0.994327, the minimum R0 at twice that), through the
     /// shared core, against the independent Rayleigh-Plesset integration of
     /// `rayleigh_plesset` (its own Dormand-Prince on (R, R'), tolerance 1e-13, checked there
@@ -246,7 +246,7 @@ mod tests {
         assert!(rel(radius(bv_min), r_min) < 1e-8);
         assert!(rel(bt_max, t_max) < 1e-6);
         assert!(rel(bt_min, t_min) < 1e-6);
-        // the period of references/fluid.md section 1
+        // the period of docs/REFERENCES.md s. 1
         assert!(rel(bt_min, 2.0 * 0.994327) < 2e-5);
         assert!(tracker.max_energy_drift < 1e-8);
     }
