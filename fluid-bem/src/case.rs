@@ -13,13 +13,114 @@ use crate::scene::{
 use crate::similitude;
 use serde::{Deserialize, Serialize};
 
+/// `geometry`: how the liquid's boundary is discretised.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum GeometryKind {
+    /// Axisymmetric boundary elements (meridians about the z axis).
+    Axisymmetric,
+}
+
+/// `[wall] kind`.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallKind {
+    /// The plane z = 0 with the liquid above it (image method, no panels).
+    RigidPlane,
+}
+
+/// `[[body]] shape`.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyShape {
+    Sphere,
+    Disk,
+    /// A meridian given point by point (`points_m`).
+    Meridian,
+}
+
+impl BodyShape {
+    /// The key's value, as the case file writes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BodyShape::Sphere => "sphere",
+            BodyShape::Disk => "disk",
+            BodyShape::Meridian => "meridian",
+        }
+    }
+}
+
+/// `[[body]] motion`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum MotionKind {
+    #[default]
+    Fixed,
+    /// A translation along the axis at given velocities (`[body.prescribed]`).
+    Prescribed,
+    /// Moved by a structure (`[body.structure]`).
+    Structure,
+}
+
+/// `[body.structure] kind`.
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum StructureModel {
+    /// A rigid body translating along the axis.
+    Rigid,
+    /// Finite elements: a hollow elastic sphere, or a plate in a disk.
+    Fe,
+}
+
+/// `[body.structure] formulation` of the axisymmetric 4-node elements.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum FeFormulation {
+    #[default]
+    IncompatibleModes,
+    BBar,
+    Plain,
+}
+
+impl FeFormulation {
+    /// The key's value, as struct-fe's structure file takes it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FeFormulation::IncompatibleModes => "incompatible-modes",
+            FeFormulation::BBar => "b-bar",
+            FeFormulation::Plain => "plain",
+        }
+    }
+}
+
+/// `[coupling] scheme`.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum CouplingSchemeKind {
+    /// Iterated to convergence in every window.
+    #[default]
+    Implicit,
+    /// One exchange per window.
+    Explicit,
+}
+
+/// `[coupling] acceleration` of the implicit scheme.
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum AccelerationKind {
+    #[default]
+    IqnIls,
+    Aitken,
+    Constant,
+}
+
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CaseFile {
     pub name: String,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
-    pub geometry: String,
+    pub geometry: GeometryKind,
     pub liquid: Liquid,
     pub bubble: BubbleInput,
     pub time: TimeInput,
@@ -77,16 +178,14 @@ pub struct TimeInput {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WallInput {
-    /// Only "rigid-plane": the plane z = 0 with the liquid above it (image method, no panels).
-    pub kind: String,
+    pub kind: WallKind,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct BodyInput {
     pub name: String,
-    /// "sphere", "disk" or "meridian".
-    pub shape: String,
+    pub shape: BodyShape,
     /// Centre on the axis ([x, y, z] with x = y = 0, or [r, z] with r = 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center_m: Option<Vec<f64>>,
@@ -110,9 +209,9 @@ pub struct BodyInput {
     /// Disk: segments across the rim.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub edge_segments: Option<usize>,
-    /// "fixed" (default) or "prescribed".
-    #[serde(default = "default_motion")]
-    pub motion: String,
+    /// Fixed by default.
+    #[serde(default)]
+    pub motion: MotionKind,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prescribed: Option<PrescribedInput>,
     /// For motion = "structure": the structure that moves this body.
@@ -127,7 +226,7 @@ pub struct BodyInput {
 pub struct StructureInput {
     /// "rigid": a rigid body translating along the axis (the only free DOF in axisymmetry);
     /// "fe": a hollow elastic sphere (finite elements) whose outer surface is the body.
-    pub kind: String,
+    pub kind: StructureModel,
     /// Rigid: the body's mass. FE: the shell's total mass (or `density_kg_m3`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
@@ -148,9 +247,9 @@ pub struct StructureInput {
     /// FE: elements through the thickness (default 1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness_elements: Option<usize>,
-    /// FE: "incompatible-modes" (default), "b-bar" or "plain".
+    /// FE: incompatible modes by default.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub formulation: Option<String>,
+    pub formulation: Option<FeFormulation>,
     /// FE: "average-acceleration" (default), `{ hht_alpha = A }` or
     /// `{ generalized_alpha_rho_inf = R }`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -174,7 +273,7 @@ pub struct StructureInput {
     /// FE disk: the faces in the liquid, "both" (default), "bottom" or "top"; a dry face
     /// carries `internal_pressure_pa` (default: the ambient pressure at the plate's depth).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub wetted_faces: Option<String>,
+    pub wetted_faces: Option<WettedFaces>,
     /// Rigid body or FE sphere: its weight is taken equal to the buoyancy of the liquid it
     /// displaces (a ballasted or supported body, in equilibrium before the bubble acts), its
     /// mass and inertia unchanged (default false: it sinks or rises under its weight and the
@@ -187,10 +286,9 @@ pub struct StructureInput {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct CouplingInput {
-    /// "implicit" (default) or "explicit".
-    pub scheme: String,
-    /// Implicit: "iqn-ils" (default), "aitken" or "constant".
-    pub acceleration: String,
+    pub scheme: CouplingSchemeKind,
+    /// Implicit: IQN-ILS by default.
+    pub acceleration: AccelerationKind,
     /// Relaxation factor of the first iteration (and of every one with "constant").
     pub relaxation: f64,
     /// IQN-ILS: windows whose columns are reused.
@@ -213,8 +311,8 @@ pub struct CouplingInput {
 impl Default for CouplingInput {
     fn default() -> Self {
         CouplingInput {
-            scheme: "implicit".into(),
-            acceleration: "iqn-ils".into(),
+            scheme: CouplingSchemeKind::Implicit,
+            acceleration: AccelerationKind::IqnIls,
             relaxation: 0.1,
             reuse: 0,
             relative_tolerance: 1e-6,
@@ -226,10 +324,6 @@ impl Default for CouplingInput {
             structure_tolerance_m: None,
         }
     }
-}
-
-fn default_motion() -> String {
-    "fixed".into()
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
@@ -434,9 +528,11 @@ pub struct FePlate {
     pub rayleigh_beta_s: f64,
 }
 
-/// The faces of a plate in the liquid.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The faces of a plate in the liquid (`[body.structure] wetted_faces`).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
 pub enum WettedFaces {
+    #[default]
     Both,
     Bottom,
     Top,
@@ -592,15 +688,7 @@ pub fn resolve_str(text: &str) -> Result<Resolved, CaseError> {
 
 /// Validates a parsed case and builds the nondimensional scene.
 pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
-    if case.geometry != "axisymmetric" {
-        return Err(invalid(
-            "geometry",
-            format!(
-                "only \"axisymmetric\" is available (got \"{}\")",
-                case.geometry
-            ),
-        ));
-    }
+    // `geometry` has one value so far (GeometryKind): serde refuses any other
     if case.name.trim().is_empty() || case.name.contains(['/', '\\']) {
         return Err(invalid(
             "name",
@@ -696,13 +784,9 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
 
     let wall = match &case.wall {
         None => Wall::None,
-        Some(w) if w.kind == "rigid-plane" => Wall::PlaneZ0,
-        Some(w) => {
-            return Err(invalid(
-                "wall.kind",
-                format!("only \"rigid-plane\" is available (got \"{}\")", w.kind),
-            ))
-        }
+        Some(WallInput {
+            kind: WallKind::RigidPlane,
+        }) => Wall::PlaneZ0,
     };
     if wall == Wall::PlaneZ0 && zc_m - r0_m < -1e-12 * length {
         return Err(invalid("bubble.center_m", format!("the bubble (radius {r0_m} m) overlaps the wall z = 0: its centre is at z = {zc_m} m")));
@@ -781,8 +865,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         }
         // a disk's plate: its flexible radius (m) and segments, validated once
         let mut plate_layout_m: Option<(f64, usize)> = None;
-        let geometry = match bi.shape.as_str() {
-            "sphere" => {
+        let geometry = match bi.shape {
+            BodyShape::Sphere => {
                 let (zc, a) = centre_and_radius(bi, &key)?;
                 let n = bi.segments.unwrap_or(48);
                 if n < 8 {
@@ -790,7 +874,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                 }
                 BodyGeometry::sphere(zc / length, a / length, n)
             }
-            "disk" => {
+            BodyShape::Disk => {
                 let (zc, a) = centre_and_radius(bi, &key)?;
                 let h = positive(
                     &key("thickness_m"),
@@ -809,8 +893,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         "a disk needs at least 4 face segments and 1 edge segment",
                     ));
                 }
-                plate_layout_m = match (bi.motion.as_str(), &bi.structure) {
-                    ("structure", Some(st)) if st.kind == "fe" => {
+                plate_layout_m = match (bi.motion, &bi.structure) {
+                    (MotionKind::Structure, Some(st)) if st.kind == StructureModel::Fe => {
                         Some(plate_layout(st, &|k| key(&format!("structure.{k}")), a, n)?)
                     }
                     _ => None,
@@ -846,7 +930,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                     ),
                 }
             }
-            "meridian" => {
+            BodyShape::Meridian => {
                 let pts = bi
                     .points_m
                     .as_ref()
@@ -885,12 +969,6 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                     corners,
                 }
             }
-            other => {
-                return Err(invalid(
-                    &key("shape"),
-                    format!("unknown shape \"{other}\" (sphere, disk, meridian)"),
-                ))
-            }
         };
         if geometry.polygon_volume() <= 0.0 {
             return Err(invalid(&key("points_m"), "the meridian must run from the top axis point down to the bottom one (it encloses a negative volume)"));
@@ -915,8 +993,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         if dmin <= rb || point_in_meridian((0.0, zb), &geometry) {
             return Err(invalid(&key("name"), format!("the bubble overlaps body \"{}\" (clearance {:.4} m from the bubble centre, radius {r0_m} m)", bi.name, dmin * length)));
         }
-        let motion: Box<dyn BodyMotion> = match bi.motion.as_str() {
-            "fixed" => {
+        let motion: Box<dyn BodyMotion> = match bi.motion {
+            MotionKind::Fixed => {
                 if bi.prescribed.is_some() {
                     return Err(invalid(
                         &key("prescribed"),
@@ -925,7 +1003,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                 }
                 Box::new(Fixed)
             }
-            "prescribed" => {
+            MotionKind::Prescribed => {
                 let p = bi.prescribed.as_ref().ok_or_else(|| {
                     invalid(
                         &key("prescribed"),
@@ -957,7 +1035,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                         .collect(),
                 })
             }
-            "structure" => {
+            MotionKind::Structure => {
                 let st = bi.structure.as_ref().ok_or_else(|| {
                     invalid(
                         &key("structure"),
@@ -968,8 +1046,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                     Some(c) => on_axis(&key("center_m"), c)?,
                     None => 0.5 * (geometry.z[0] + geometry.z[geometry.len() - 1]) * length,
                 };
-                let kind = match st.kind.as_str() {
-                    "rigid" => {
+                let kind = match st.kind {
+                    StructureModel::Rigid => {
                         if let Some(k) = fe_only_keys(st).first() {
                             return Err(invalid(
                                 &key(&format!("structure.{k}")),
@@ -983,7 +1061,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                             mass_kg: positive(&key("structure.mass_kg"), m)?,
                         }
                     }
-                    "fe" if bi.shape == "disk" => {
+                    StructureModel::Fe if bi.shape == BodyShape::Disk => {
                         let (zc_disk, _) = centre_and_radius(bi, &key)?;
                         let h = bi.thickness_m.unwrap_or(0.0);
                         StructureKind::FePlate(fe_plate(
@@ -995,13 +1073,13 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                             &|z| p0 + rho * g * (zc_m - z),
                         )?)
                     }
-                    "fe" => {
-                        if bi.shape != "sphere" {
+                    StructureModel::Fe => {
+                        if bi.shape != BodyShape::Sphere {
                             return Err(invalid(
                                 &key("structure.kind"),
                                 format!(
                                     "kind = \"fe\" is available for shape = \"sphere\" or \"disk\" bodies only (got shape = \"{}\")",
-                                    bi.shape
+                                    bi.shape.as_str()
                                 ),
                             ));
                         }
@@ -1016,12 +1094,6 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                             bi.segments.unwrap_or(48),
                             ambient_at_centre,
                         )?)
-                    }
-                    other => {
-                        return Err(invalid(
-                            &key("structure.kind"),
-                            format!("unknown structure \"{other}\" (rigid, fe)"),
-                        ))
                     }
                 };
                 let body_nodes: Vec<usize> = match &kind {
@@ -1081,14 +1153,8 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                     end: rest,
                 })
             }
-            other => {
-                return Err(invalid(
-                    &key("motion"),
-                    format!("unknown motion \"{other}\" (fixed, prescribed, structure)"),
-                ))
-            }
         };
-        if bi.structure.is_some() && bi.motion != "structure" {
+        if bi.structure.is_some() && bi.motion != MotionKind::Structure {
             return Err(invalid(
                 &key("structure"),
                 "only allowed with motion = \"structure\"",
@@ -1229,16 +1295,7 @@ fn fe_common(st: &StructureInput, key: &dyn Fn(&str) -> String) -> Result<FeComm
             format!("must lie between 1 and 64 (got {thickness_elements})"),
         ));
     }
-    let formulation = st
-        .formulation
-        .clone()
-        .unwrap_or_else(|| "incompatible-modes".into());
-    if !["incompatible-modes", "b-bar", "plain"].contains(&formulation.as_str()) {
-        return Err(invalid(
-            &key("formulation"),
-            format!("unknown \"{formulation}\" (incompatible-modes, b-bar, plain)"),
-        ));
-    }
+    let formulation = st.formulation.unwrap_or_default().as_str().to_string();
     let scheme = match &st.scheme {
         None => FeScheme::AverageAcceleration,
         Some(toml::Value::String(s)) if s == "average-acceleration" => {
@@ -1458,17 +1515,7 @@ fn fe_plate(
         ));
     }
     let common = fe_common(st, key)?;
-    let wetted_faces = match st.wetted_faces.as_deref() {
-        None | Some("both") => WettedFaces::Both,
-        Some("bottom") => WettedFaces::Bottom,
-        Some("top") => WettedFaces::Top,
-        Some(other) => {
-            return Err(invalid(
-                &key("wetted_faces"),
-                format!("unknown \"{other}\" (both, bottom, top)"),
-            ))
-        }
-    };
+    let wetted_faces = st.wetted_faces.unwrap_or_default();
     // a plate wetted on one face may be thinner than the disk: it lies against that face, the
     // rest of the disk a rigid backing with a dry cavity behind the plate
     let disk_thickness_m = thickness_m;
@@ -1582,30 +1629,18 @@ fn coupling_options(c: &CouplingInput, length_m: f64) -> Result<CouplingOptions,
     if omega > 1.0 {
         return Err(invalid("coupling.relaxation", "must lie in (0, 1]"));
     }
-    let scheme = match c.scheme.as_str() {
-        "explicit" => Scheme::Explicit,
-        "implicit" => Scheme::Implicit(match c.acceleration.as_str() {
-            "iqn-ils" => Acceleration::IqnIls {
+    let scheme = match c.scheme {
+        CouplingSchemeKind::Explicit => Scheme::Explicit,
+        CouplingSchemeKind::Implicit => Scheme::Implicit(match c.acceleration {
+            AccelerationKind::IqnIls => Acceleration::IqnIls {
                 initial_omega: omega,
                 reuse: c.reuse,
             },
-            "aitken" => Acceleration::Aitken {
+            AccelerationKind::Aitken => Acceleration::Aitken {
                 initial_omega: omega,
             },
-            "constant" => Acceleration::Constant { omega },
-            other => {
-                return Err(invalid(
-                    "coupling.acceleration",
-                    format!("unknown \"{other}\" (iqn-ils, aitken, constant)"),
-                ))
-            }
+            AccelerationKind::Constant => Acceleration::Constant { omega },
         }),
-        other => {
-            return Err(invalid(
-                "coupling.scheme",
-                format!("unknown \"{other}\" (implicit, explicit)"),
-            ))
-        }
     };
     positive("coupling.step_timeout_s", c.step_timeout_s)?;
     if c.max_iterations == 0 {
@@ -1683,6 +1718,82 @@ end_s = 0.02
         match parse("name = \n") {
             Err(CaseError::Syntax { line: 1, .. }) => {}
             other => panic!("{other:?}"),
+        }
+    }
+
+    /// Every enumerated key (serde enums): an unknown value is an error at its line and column
+    /// that names the allowed values.
+    #[test]
+    fn unknown_enumerated_values_name_the_line_and_the_allowed_values() {
+        let sphere_fe = |key: &str, value: &str| {
+            FE_SPHERE.replace(
+                "mass_kg = 82251.0",
+                &format!("mass_kg = 82251.0\n{key} = {value}"),
+            )
+        };
+        let with_wall = format!("{MINIMAL}\n[wall]\nkind = \"rigid-plane\"\n");
+        let with_coupling = |key: &str| format!("{FE_SPHERE}\n[coupling]\n{key} = \"newton\"\n");
+        let cases: Vec<(String, &str, &[&str])> = vec![
+            (
+                MINIMAL.replace("\"axisymmetric\"", "\"3d-panels\""),
+                "3d-panels",
+                &["axisymmetric"],
+            ),
+            (
+                with_wall.replace("\"rigid-plane\"", "\"elastic\""),
+                "elastic",
+                &["rigid-plane"],
+            ),
+            (
+                FE_SPHERE.replace("shape = \"sphere\"", "shape = \"cube\""),
+                "cube",
+                &["sphere", "disk", "meridian"],
+            ),
+            (
+                FE_SPHERE.replace("motion = \"structure\"", "motion = \"drifting\""),
+                "drifting",
+                &["fixed", "prescribed", "structure"],
+            ),
+            (
+                FE_SPHERE.replace("kind = \"fe\"", "kind = \"shell\""),
+                "shell",
+                &["rigid", "fe"],
+            ),
+            (
+                sphere_fe("formulation", "\"q4\""),
+                "q4",
+                &["incompatible-modes", "b-bar", "plain"],
+            ),
+            (
+                sphere_fe("wetted_faces", "\"left\""),
+                "left",
+                &["both", "bottom", "top"],
+            ),
+            (with_coupling("scheme"), "newton", &["implicit", "explicit"]),
+            (
+                with_coupling("acceleration"),
+                "newton",
+                &["iqn-ils", "aitken", "constant"],
+            ),
+        ];
+        for (text, value, allowed) in cases {
+            match parse(&text) {
+                Err(CaseError::Syntax { line, message, .. }) => {
+                    let key_line = text.lines().nth(line - 1).unwrap_or("");
+                    assert!(
+                        key_line.contains(value),
+                        "line {line} is {key_line:?}: {message}"
+                    );
+                    assert!(
+                        message.contains(&format!("unknown variant `{value}`")),
+                        "{message}"
+                    );
+                    for a in allowed {
+                        assert!(message.contains(&format!("`{a}`")), "{a}: {message}");
+                    }
+                }
+                other => panic!("{value}: {other:?}"),
+            }
         }
     }
 
@@ -1879,11 +1990,6 @@ end_s = 0.0365
             ("flexible_segments = 20", "", "flexible_segments"),
             (
                 "wetted_faces = \"both\"",
-                "wetted_faces = \"left\"",
-                "wetted_faces",
-            ),
-            (
-                "wetted_faces = \"both\"",
                 "internal_pressure_pa = 1e5",
                 "internal_pressure_pa",
             ),
@@ -2038,11 +2144,6 @@ end_s = 0.0365
             ),
             (
                 "mass_kg = 82251.0",
-                "mass_kg = 82251.0\nformulation = \"q4\"",
-                "formulation",
-            ),
-            (
-                "mass_kg = 82251.0",
                 "mass_kg = 82251.0\nscheme = \"central\"",
                 "scheme",
             ),
@@ -2061,7 +2162,6 @@ end_s = 0.0365
                 "mass_kg = 82251.0\nrayleigh_beta_s = -1.0",
                 "rayleigh_beta_s",
             ),
-            ("kind = \"fe\"", "kind = \"shell\"", "kind"),
             // keys of the other kind
             ("kind = \"fe\"", "kind = \"rigid\"", "thickness_m"),
         ] {

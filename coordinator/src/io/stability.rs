@@ -8,7 +8,9 @@
 use super::load_case;
 use super::structure::{open_links, StructureMode};
 use crate::CommandError;
-use fluid_bem::case::{resolve, CaseFile};
+use fluid_bem::case::{
+    resolve, AccelerationKind, CaseFile, CouplingSchemeKind, MotionKind, StructureModel,
+};
 use fluid_bem::coupling::CouplingError;
 use fluid_bem::driver::{Observer, RunError};
 use fluid_bem::io::run::run_coupled_to_dir;
@@ -90,7 +92,7 @@ pub fn parse_keys(list: &str, allowed: &[&str], what: &str) -> Result<Vec<String
 fn structure_body(case: &CaseFile) -> Option<usize> {
     case.bodies
         .iter()
-        .position(|b| b.motion == "structure" && b.structure.is_some())
+        .position(|b| b.motion == MotionKind::Structure && b.structure.is_some())
 }
 
 /// Lowest and highest z of a body (m).
@@ -121,15 +123,15 @@ pub fn variant_case(
         "base" => "the case as it is".to_string(),
         "stiff" => {
             let s = c.bodies[ib].structure.as_mut().expect("structure");
-            match (s.kind.as_str(), s.youngs_modulus_pa.as_mut()) {
-                ("fe", Some(e)) => {
+            match (s.kind, s.youngs_modulus_pa.as_mut()) {
+                (StructureModel::Fe, Some(e)) => {
                     *e *= 100.0;
                     format!("Young's modulus of '{body_name}' x 100 ({:.4e} Pa)", *e)
                 }
                 _ => {
                     return Ok((
                         None,
-                        format!("skipped: '{body_name}' is a {} body (no stiffness)", s.kind),
+                        format!("skipped: '{body_name}' has no Young's modulus (a rigid body)"),
                     ))
                 }
             }
@@ -193,18 +195,20 @@ pub fn variant_case(
 /// Sets the coupling scheme of a case.
 pub fn apply_scheme(case: &mut CaseFile, scheme: &str) -> Result<(), String> {
     let c = &mut case.coupling;
+    use AccelerationKind::{Aitken, Constant, IqnIls};
+    use CouplingSchemeKind::{Explicit, Implicit};
     let (s, acc, am) = match scheme {
-        "explicit" => ("explicit", None, false),
-        "explicit-am" => ("explicit", None, true),
-        "constant" => ("implicit", Some("constant"), false),
-        "aitken" => ("implicit", Some("aitken"), false),
-        "iqn-ils" => ("implicit", Some("iqn-ils"), false),
-        "iqn-ils-am" => ("implicit", Some("iqn-ils"), true),
+        "explicit" => (Explicit, None, false),
+        "explicit-am" => (Explicit, None, true),
+        "constant" => (Implicit, Some(Constant), false),
+        "aitken" => (Implicit, Some(Aitken), false),
+        "iqn-ils" => (Implicit, Some(IqnIls), false),
+        "iqn-ils-am" => (Implicit, Some(IqnIls), true),
         other => return Err(format!("unknown scheme \"{other}\"")),
     };
-    c.scheme = s.into();
+    c.scheme = s;
     if let Some(a) = acc {
-        c.acceleration = a.into();
+        c.acceleration = a;
     }
     if scheme == "constant" {
         c.relaxation = 0.5;
@@ -606,15 +610,15 @@ mod tests {
         let (mut c, _) = case("sphere-1.5-moving.toml");
         apply_scheme(&mut c, "constant").unwrap();
         assert_eq!(
-            (c.coupling.scheme.as_str(), c.coupling.acceleration.as_str()),
-            ("implicit", "constant")
+            (c.coupling.scheme, c.coupling.acceleration),
+            (CouplingSchemeKind::Implicit, AccelerationKind::Constant)
         );
         assert_eq!(c.coupling.relaxation, 0.5);
         apply_scheme(&mut c, "explicit-am").unwrap();
-        assert_eq!(c.coupling.scheme, "explicit");
+        assert_eq!(c.coupling.scheme, CouplingSchemeKind::Explicit);
         assert!(c.coupling.added_mass);
         apply_scheme(&mut c, "iqn-ils").unwrap();
-        assert_eq!(c.coupling.acceleration, "iqn-ils");
+        assert_eq!(c.coupling.acceleration, AccelerationKind::IqnIls);
         assert!(!c.coupling.added_mass);
         assert!(apply_scheme(&mut c, "newton").is_err());
         assert!(parse_keys("light, base", &VARIANTS, "variants").is_ok());
