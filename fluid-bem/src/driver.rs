@@ -207,7 +207,7 @@ impl Tracker {
                 if let Some((v, t)) = *peak {
                     if t == b.t && pb >= pa && pb >= pc {
                         *peak = Some(
-                            parabola_peak((a.t, pa), (b.t, pb), (c.t, pc))
+                            parabola_peak([a.t, b.t, c.t], [pa, pb, pc])
                                 .filter(|x| x.0 >= v)
                                 .unwrap_or((v, t)),
                         );
@@ -250,24 +250,35 @@ impl Tracker {
     }
 }
 
-/// Vertex of the parabola through three points (value, time).
-fn parabola_peak(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> Option<(f64, f64)> {
-    let (x0, y0, x1, y1, x2, y2) = (a.0, a.1, b.0, b.1, c.0, c.1);
-    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
-    if d == 0.0 {
+/// The vertex of the parabola through three samples `(t[i], v[i])`, `t[0] < t[1] < t[2]`,
+/// when it lies between the outer two: `(time, value, a)` with `a` the parabola's leading
+/// coefficient (negative at a maximum, positive at a minimum). None for coincident times or a
+/// straight line.
+pub fn parabola_vertex(t: [f64; 3], v: [f64; 3]) -> Option<(f64, f64, f64)> {
+    let d = (t[0] - t[1]) * (t[0] - t[2]) * (t[1] - t[2]);
+    if d == 0.0 || !d.is_finite() {
         return None;
     }
-    let aa = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
-    let bb = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
-    if aa >= 0.0 {
+    let a = (t[2] * (v[1] - v[0]) + t[1] * (v[0] - v[2]) + t[0] * (v[2] - v[1])) / d;
+    let b =
+        (t[2] * t[2] * (v[0] - v[1]) + t[1] * t[1] * (v[2] - v[0]) + t[0] * t[0] * (v[1] - v[2]))
+            / d;
+    if a == 0.0 {
         return None;
     }
-    let xv = -bb / (2.0 * aa);
-    if !(xv >= x0 && xv <= x2) {
+    let tv = -b / (2.0 * a);
+    if !(tv >= t[0] && tv <= t[2]) {
         return None;
     }
-    let cc = y0 - aa * x0 * x0 - bb * x0;
-    Some((aa * xv * xv + bb * xv + cc, xv))
+    let c = v[0] - a * t[0] * t[0] - b * t[0];
+    Some((tv, a * tv * tv + b * tv + c, a))
+}
+
+/// The peak (value, time) of the parabola through three samples, if it has one between them.
+fn parabola_peak(t: [f64; 3], v: [f64; 3]) -> Option<(f64, f64)> {
+    parabola_vertex(t, v)
+        .filter(|&(_, _, a)| a < 0.0)
+        .map(|(tv, value, _)| (value, tv))
 }
 
 /// Steps `sim` to its end time or first event, reporting every step to `observer`.
@@ -384,7 +395,12 @@ mod tests {
         let (t, v) = hermite_extremum(-1.3, f(-1.3), d(-1.3), -0.8, f(-0.8), d(-0.8));
         assert_relative_eq!(t, -1.0, epsilon = 1e-12);
         assert_relative_eq!(v, 2.0, epsilon = 1e-12);
-        let p = parabola_peak((0.0, 0.0), (1.0, 1.0), (2.0, 0.0)).unwrap();
+        let p = parabola_peak([0.0, 1.0, 2.0], [0.0, 1.0, 0.0]).unwrap();
         assert_relative_eq!(p.1, 1.0);
+        // a minimum is a vertex, not a peak
+        let (tv, value, a) = parabola_vertex([0.0, 1.0, 3.0], [1.0, 0.0, 4.0]).unwrap();
+        assert!(a > 0.0 && value < 0.0 && tv > 0.0 && tv < 3.0);
+        assert!(parabola_peak([0.0, 1.0, 3.0], [1.0, 0.0, 4.0]).is_none());
+        assert!(parabola_vertex([0.0, 1.0, 2.0], [0.0, 1.0, 2.0]).is_none());
     }
 }

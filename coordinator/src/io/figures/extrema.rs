@@ -1,33 +1,13 @@
 //! Maxima, minima and peaks of sampled histories, refined by a parabola through three samples.
 
-/// Vertex (time, value) of the parabola through three samples, if it lies between the outer
-/// two.
-fn parabola_vertex(t: [f64; 3], v: [f64; 3]) -> Option<(f64, f64)> {
-    let d = (t[0] - t[1]) * (t[0] - t[2]) * (t[1] - t[2]);
-    if d == 0.0 || !d.is_finite() {
-        return None;
-    }
-    let a = (t[2] * (v[1] - v[0]) + t[1] * (v[0] - v[2]) + t[0] * (v[2] - v[1])) / d;
-    let b =
-        (t[2] * t[2] * (v[0] - v[1]) + t[1] * t[1] * (v[2] - v[0]) + t[0] * t[0] * (v[1] - v[2]))
-            / d;
-    if a == 0.0 {
-        return None;
-    }
-    let tv = -b / (2.0 * a);
-    if !(tv >= t[0] && tv <= t[2]) {
-        return None;
-    }
-    let c = v[0] - a * t[0] * t[0] - b * t[0];
-    Some((tv, a * tv * tv + b * tv + c))
-}
+use fluid_bem::driver::parabola_vertex;
 
 /// (time, value) at sample `i`, refined by the parabola through its neighbours when it is an
 /// interior sample and the vertex is at least as extreme (`sign` +1 for a maximum, -1 for a
 /// minimum).
 fn refined(t: &[f64], v: &[f64], i: usize, sign: f64) -> (f64, f64) {
     if i > 0 && i + 1 < v.len() {
-        if let Some((tv, vv)) =
+        if let Some((tv, vv, _)) =
             parabola_vertex([t[i - 1], t[i], t[i + 1]], [v[i - 1], v[i], v[i + 1]])
         {
             if sign * vv >= sign * v[i] {
