@@ -1,10 +1,11 @@
 //! Cross-crate validation tests (in `tests/tests/`), with a few shared helpers.
 
+use coordinator::case::{resolve_str, Resolved};
+use coordinator::io::in_process::run_coupled_to_dir;
 use coordinator::io::structure::{open_links, StructureMode};
-use fluid_bem::case::{resolve_str, Resolved};
 use fluid_bem::driver::Observer;
 use fluid_bem::dynamics::{Diagnostics, Simulation};
-use fluid_bem::io::run::{run_coupled_to_dir, RunReport};
+use fluid_bem::io::run::RunReport;
 use std::path::PathBuf;
 
 /// Path of a file under the repository's `cases/` directory.

@@ -2,6 +2,7 @@
 //! implementations live in `io` (they read case files and write run directories); the
 //! numerical work is in `fluid_bem`.
 
+pub mod case;
 pub mod io;
 pub mod plot;
 

@@ -12,6 +12,7 @@ use fluid_bem::bem::{assemble, MixedSystem, QuadratureOptions, Wall};
 use fluid_bem::dynamics::Simulation;
 use fluid_bem::kernels::{ring, SourcePoint};
 use fluid_bem::mesh::{BoundaryKind, Geometry, Topology};
+use fluid_bem::scene::{BubbleSpec, Numerics, Scene};
 use std::f64::consts::PI;
 
 fn sphere(n_seg: usize) -> (Topology, Geometry) {
@@ -28,13 +29,28 @@ fn sphere(n_seg: usize) -> (Topology, Geometry) {
     (t, g)
 }
 
-fn free_field_case(segments: usize) -> String {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../cases/rayleigh-free-field.toml"
-    ))
-    .unwrap();
-    format!("{text}\n[numerics]\nbubble_segments = {segments}\n")
+/// `cases/rayleigh-free-field.toml` as a scene, built here (the case schema is the
+/// coordinator's): R0 = 0.1485 R_max (its R_max is 1.000 m), P_g0 = 100 P_o, k = 1.25, to
+/// 0.21 s = 2.1 T (T = R_max sqrt(rho / P_o) = 0.1 s), on `segments` bubble segments.
+fn free_field_scene(segments: usize) -> Scene {
+    Scene {
+        bubble: BubbleSpec {
+            initial_radius: 0.1485,
+            center_z: 0.0,
+            strength: 100.0,
+            polytropic_index: 1.25,
+            vapour_pressure: 0.0,
+            surface_tension: 0.0,
+            segments,
+            initial_potential: 0.0,
+        },
+        gravity: 0.0,
+        wall: Wall::None,
+        bodies: Vec::new(),
+        probes: Vec::new(),
+        numerics: Numerics::default(),
+        end_time: 2.1,
+    }
 }
 
 fn benches(c: &mut Criterion) {
@@ -68,10 +84,9 @@ fn benches(c: &mut Criterion) {
     let mut g = c.benchmark_group("step");
     g.sample_size(20);
     for n in [16usize, 24, 32, 48, 64] {
-        let text = free_field_case(n);
         g.bench_function(BenchmarkId::from_parameter(n), |b| {
             b.iter_batched(
-                || Simulation::new(fluid_bem::case::resolve_str(&text).unwrap().scene).unwrap(),
+                || Simulation::new(free_field_scene(n)).unwrap(),
                 |mut sim| sim.step().unwrap(),
                 criterion::BatchSize::LargeInput,
             )
@@ -80,15 +95,9 @@ fn benches(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("cycle");
     g.sample_size(10);
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../cases/rayleigh-free-field.toml"
-    ))
-    .unwrap();
     g.bench_function("free_field_cycle", |b| {
         b.iter(|| {
-            let mut sim =
-                Simulation::new(fluid_bem::case::resolve_str(&text).unwrap().scene).unwrap();
+            let mut sim = Simulation::new(free_field_scene(24)).unwrap();
             fluid_bem::driver::drive(&mut sim, &mut fluid_bem::driver::NoObserver)
                 .0
                 .unwrap()

@@ -63,7 +63,6 @@
 
 pub mod axisym;
 pub mod bem;
-pub mod case;
 pub mod coupling;
 pub mod driver;
 pub mod dynamics;
@@ -76,6 +75,7 @@ pub mod mesh;
 pub mod ode;
 pub mod quadrature;
 pub mod rayleigh_plesset;
+pub mod scales;
 pub mod scene;
 pub mod similitude;
 pub mod spline;

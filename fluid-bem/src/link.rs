@@ -3,9 +3,9 @@
 //! messages either way. Converts between the fluid's nondimensional variables and the wire's
 //! SI, and checks that a structure serves the body's own wetted nodes.
 
-use crate::case::Scales;
 use crate::coupling::{InterfaceState, StructureLink, SubsetLink};
 use crate::input::{IpcEndpoint, StructureEndpoint};
+use crate::scales::Scales;
 use protocol::{
     Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
     LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,

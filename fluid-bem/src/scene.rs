@@ -1,6 +1,6 @@
 //! The nondimensional problem: bubble, liquid, wall, bodies, probes and numerical settings.
 //! Lengths are in R_max, pressures in P_o (ambient at the initial bubble centre), time in
-//! R_max sqrt(rho / P_o). The case file is resolved into a `Scene` by `crate::case`.
+//! R_max sqrt(rho / P_o). The coordinator resolves the user's case file into a `Scene`.
 
 use crate::bem::{QuadratureOptions, Wall};
 

@@ -1,9 +1,9 @@
 //! `summary.json`: the user-facing numbers of a run, in SI. The key names are a contract
 //! (scripts and papers depend on them): extend, never rename.
 
-use crate::case::{ChargeResolution, Scales};
 use crate::driver::{RunError, Stop, Tracker};
 use crate::dynamics::Event;
+use crate::scales::{ChargeResolution, Scales};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 

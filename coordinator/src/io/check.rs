@@ -1,9 +1,9 @@
 //! `bubblefsi check`: validates a case and prints the resolved scene.
 
 use super::load_case;
+use crate::case::{Resolved, StructureKind};
 use crate::CommandError;
 use fluid_bem::bem::Wall;
-use fluid_bem::case::{Resolved, StructureKind};
 use fluid_bem::coupling::{Acceleration, CouplingOptions, Scheme};
 use fluid_bem::scene::ProbeLocation;
 use std::fmt::Write;
@@ -214,7 +214,7 @@ mod tests {
                 "mass_kg = 82251.0\nneutrally_buoyant = true",
             );
         let neutral = describe(
-            &fluid_bem::case::resolve_str(&text).unwrap(),
+            &crate::case::resolve_str(&text).unwrap(),
             "sphere-1.5-flexible, neutrally buoyant",
         );
         assert!(

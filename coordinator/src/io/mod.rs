@@ -2,6 +2,7 @@
 
 pub mod check;
 pub mod figures;
+pub mod in_process;
 pub mod modes;
 pub mod processes;
 pub mod run;
@@ -9,13 +10,13 @@ pub mod stability;
 pub mod structure;
 pub mod study;
 
+use crate::case::Resolved;
 use crate::CommandError;
-use fluid_bem::case::Resolved;
 use std::path::Path;
 
 /// Reads and resolves a case file; every problem is an input error naming the file.
 pub fn load_case(path: &Path) -> Result<Resolved, CommandError> {
     let text = fluid_bem::io::output::read_case(path).map_err(CommandError::Input)?;
-    fluid_bem::case::resolve_str(&text)
+    crate::case::resolve_str(&text)
         .map_err(|e| CommandError::Input(format!("{}: {e}", path.display())))
 }

@@ -11,8 +11,8 @@
 
 use super::load_case;
 use super::structure::in_process_structure;
+use crate::case::{Resolved, Scales, StructureKind, StructureSpec};
 use crate::CommandError;
-use fluid_bem::case::{Resolved, Scales, StructureKind, StructureSpec};
 use fluid_bem::coupling::restrict_operator;
 use fluid_bem::dynamics::Simulation;
 use fluid_bem::rayleigh_plesset::RayleighPlesset;

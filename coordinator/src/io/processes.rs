@@ -5,7 +5,7 @@
 //! the per-step exchange: the fluid connects to its structures itself.
 
 use super::structure::{structure_file, StructureMode};
-use fluid_bem::case::StructureSpec;
+use crate::case::StructureSpec;
 use fluid_bem::input::{IpcEndpoint, StructureEndpoint};
 use protocol::IpcConfig;
 use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -167,7 +167,7 @@ fn spawn_structure(
         connect_timeout_s: CONNECT_TIMEOUT_S,
     };
     let cfg = fluid_bem::link::ipc_config(&ipc);
-    let mut ep = StructureEndpoint::of(
+    let mut ep = crate::case::structure_endpoint(
         spec,
         format!("'{}' (process {program}, pid {pid})", spec.name),
     );

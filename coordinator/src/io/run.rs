@@ -4,18 +4,19 @@
 //! them and draws the figures afterwards; `--fluid in-process` (or `--structure in-process`,
 //! everything in one process) runs the fluid in this process instead, with the same results.
 
+use super::in_process::{run_coupled_to_dir, write_resolved_case};
 use super::load_case;
 use super::processes::{
     describe_status, run_fluid_process, sibling_program, spawn_structures, split_command, FluidEnd,
     StructureProcess,
 };
 use super::structure::{open_links, unique_prefix, StructureMode};
+use crate::case::Resolved;
 use crate::CommandError;
-use fluid_bem::case::Resolved;
 use fluid_bem::input::FluidInput;
-use fluid_bem::io::output::{write_resolved_case, write_summary};
+use fluid_bem::io::output::write_summary;
 use fluid_bem::io::progress::{Progress, INTERRUPTED_REASON};
-use fluid_bem::io::run::{failed_summary, run_coupled_to_dir};
+use fluid_bem::io::run::failed_summary;
 use fluid_bem::summary::{RunStatus, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -205,7 +206,7 @@ fn run_processes(
             Vec::new(),
         ),
     };
-    let mut input = FluidInput::from_resolved(&resolved)
+    let mut input = crate::case::fluid_input(&resolved)
         .ok_or_else(|| failed("a body's motion cannot be written to the fluid's input".into()))?;
     write_resolved_case(dir, &resolved).map_err(failed)?;
     // a stale summary must not pass for this run's

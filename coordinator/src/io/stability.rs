@@ -7,13 +7,13 @@
 
 use super::load_case;
 use super::structure::{open_links, StructureMode};
-use crate::CommandError;
-use fluid_bem::case::{
+use crate::case::{
     resolve, AccelerationKind, CaseFile, CouplingSchemeKind, MotionKind, StructureModel,
 };
+use crate::io::in_process::run_coupled_to_dir;
+use crate::CommandError;
 use fluid_bem::coupling::CouplingError;
 use fluid_bem::driver::{Observer, RunError};
-use fluid_bem::io::run::run_coupled_to_dir;
 use fluid_bem::summary::RunStatus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -96,7 +96,7 @@ fn structure_body(case: &CaseFile) -> Option<usize> {
 }
 
 /// Lowest and highest z of a body (m).
-fn body_extent_z(body: &fluid_bem::case::BodyInput) -> Option<(f64, f64)> {
+fn body_extent_z(body: &crate::case::BodyInput) -> Option<(f64, f64)> {
     let cz = body.center_m.as_ref().and_then(|c| c.last().copied());
     match body.shape.as_str() {
         "sphere" => Some((cz? - body.radius_m?, cz? + body.radius_m?)),
@@ -158,7 +158,7 @@ pub fn variant_case(
             let p = 1000.0 * c.liquid.ambient_pressure_pa;
             if c.bubble.charge.take().is_some() {
                 // keep the charge's initial radius
-                let r0 = fluid_bem::case::resolve(base.clone())
+                let r0 = crate::case::resolve(base.clone())
                     .map_err(|e| e.to_string())?
                     .charge
                     .map(|ch| ch.initial_radius_m)

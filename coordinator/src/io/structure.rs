@@ -5,7 +5,7 @@
 //! file (`docs/STRUCTURE.md`) from the case's structure spec.
 
 use super::processes::{spawn_structures, StructureProcess};
-use fluid_bem::case::{
+use crate::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
 use fluid_bem::coupling::{InterfaceState, StructureLink};
@@ -343,7 +343,7 @@ pub fn open_links(
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
     if *mode == StructureMode::InProcess {
         for spec in specs {
-            let ep = StructureEndpoint::of(spec, format!("'{}'", spec.name));
+            let ep = crate::case::structure_endpoint(spec, format!("'{}'", spec.name));
             links.push(match in_process_structure(spec)? {
                 Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales)?,
                 Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales)?,

@@ -12,13 +12,13 @@
 //! whose errors are all under 1 %.
 
 use super::load_case;
+use crate::case::resolve;
+use crate::io::in_process::run_to_dir;
 use crate::plot::{Figure, Series};
 use crate::CommandError;
 use fluid_bem::bem::Wall;
-use fluid_bem::case::resolve;
 use fluid_bem::driver::Observer;
 use fluid_bem::dynamics::{Diagnostics, Simulation};
-use fluid_bem::io::run::run_to_dir;
 use fluid_bem::rayleigh_plesset::{RayleighPlesset, RpSolution};
 use fluid_bem::summary::RunStatus;
 use std::fmt::Write as _;
@@ -296,7 +296,7 @@ fn recommended_level(worst: &[Option<f64>]) -> Option<usize> {
 
 /// Segments of a body's meridian (sphere) or faces (disk) at a ladder factor; `None` for shapes
 /// without a `segments` key (meridian). Even, and at least 8.
-fn scaled_body_segments(b: &fluid_bem::case::BodyInput, f: f64) -> Option<usize> {
+fn scaled_body_segments(b: &crate::case::BodyInput, f: f64) -> Option<usize> {
     let default = match b.shape.as_str() {
         "sphere" => 48,
         "disk" => 40,
@@ -320,12 +320,12 @@ struct CoupledLevel {
 }
 
 fn coupled_study(
-    base: &fluid_bem::case::Resolved,
+    base: &crate::case::Resolved,
     dir: &Path,
     levels: usize,
 ) -> Result<PathBuf, CommandError> {
     use super::structure::{open_links, StructureMode};
-    use fluid_bem::io::run::run_coupled_to_dir;
+    use crate::io::in_process::run_coupled_to_dir;
     let mut names: Vec<String> = QUANTITIES.iter().map(|s| s.to_string()).collect();
     for p in &base.case.probes {
         names.push(format!("peak_pressure_pa:{}", p.name));

@@ -1,40 +1,18 @@
 //! The run directory: `history.csv` (one row per step, flushed as it goes), `bubble.pvd` with
-//! `.vtp` surfaces and `contours.csv` (the same meridians as plain rows, for plots),
-//! `case.resolved.toml` and `summary.json` (written atomically, also on failure). Whatever was
+//! `.vtp` surfaces and `contours.csv` (the same meridians as plain rows, for plots) and
+//! `summary.json` (written atomically, also on failure). Whatever was
 //! written before a failure stays readable.
 
 use super::vtk::{write_vtp, MeridianSurface, PvdWriter};
-use crate::case::{Resolved, Scales};
 use crate::driver::Observer;
 use crate::dynamics::{Diagnostics, Simulation};
 use crate::input::FluidInput;
+use crate::scales::Scales;
 use crate::scene::ProbeLocation;
 use crate::summary::Summary;
 use std::fs::{self, File};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
-
-/// Writes `case.resolved.toml`: the case as run, with its defaults filled in and its scales.
-pub fn write_resolved_case(dir: &Path, resolved: &Resolved) -> Result<(), String> {
-    fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
-    let s = resolved.scales;
-    let mut toml_text = format!(
-        "# Resolved by bubblefsi {}: the case as run, with defaults filled in.\n# Scales: R_max = {:.6e} m, P_o = {:.6e} Pa, T = R_max sqrt(rho/P_o) = {:.6e} s\n",
-        env!("CARGO_PKG_VERSION"),
-        s.length_m,
-        s.pressure_pa,
-        s.time_s
-    );
-    if let Some(c) = &resolved.charge {
-        toml_text += &format!(
-            "# Charge {}: similitude R_max = {:.6e} m, period = {:.6e} s; initial radius {:.6e} m, gas pressure {:.6e} Pa\n",
-            c.explosive, c.similitude_max_radius_m, c.similitude_period_s, c.initial_radius_m, c.initial_gas_pressure_pa
-        );
-    }
-    toml_text += &toml::to_string(&resolved.case).map_err(|e| e.to_string())?;
-    let p = dir.join("case.resolved.toml");
-    fs::write(&p, toml_text).map_err(|e| io_err(&p, e))
-}
 
 /// Writes the per-step outputs of a run.
 pub struct RunWriter {

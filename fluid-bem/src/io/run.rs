@@ -1,8 +1,7 @@
-//! Runs a resolved case into a run directory: the one place where a simulation, its outputs
-//! and its summary meet. Used by the `bubblefsi` coordinator and by the `fluid-bem` binary.
+//! Runs a fluid input into a run directory: the one place where a simulation, its outputs
+//! and its summary meet. Used by the `fluid-bem` binary and, in process, by the coordinator.
 
-use super::output::{write_resolved_case, write_summary, RunWriter};
-use crate::case::Resolved;
+use super::output::{write_summary, RunWriter};
 use crate::coupling::{CoupledBody, CouplingError, CouplingStats, StructureLink};
 use crate::driver::{drive_coupled, Observer, RunError, Stop, Tracker};
 use crate::dynamics::{Diagnostics, Simulation};
@@ -35,16 +34,6 @@ pub struct RunReport {
     pub tracker: Tracker,
 }
 
-/// Runs `resolved`, writing every output into `dir`; `extra` sees every step too (progress).
-/// Returns Err only when the run directory itself cannot be written.
-pub fn run_to_dir(
-    resolved: Resolved,
-    dir: &Path,
-    extra: &mut dyn Observer,
-) -> Result<RunReport, String> {
-    run_coupled_to_dir(resolved, dir, extra, Vec::new())
-}
-
 /// The facts of a run of `input` before its first step.
 fn facts<'a>(input: &'a FluidInput, scene: &Scene) -> RunFacts<'a> {
     let probe_names: Vec<String> = scene.probes.iter().map(|p| p.name.clone()).collect();
@@ -74,22 +63,6 @@ pub fn failed_summary(input: &FluidInput, error: String) -> Summary {
         &Tracker::default(),
         &facts(input, &scene),
     )
-}
-
-/// Like [`run_to_dir`], with one structure link per structure-driven body of the case (in
-/// the order of `resolved.structures`). Writes `case.resolved.toml`, then runs the fluid's
-/// input of the case ([`FluidInput::from_resolved`]), as the `fluid-bem` process would.
-pub fn run_coupled_to_dir(
-    resolved: Resolved,
-    dir: &Path,
-    extra: &mut dyn Observer,
-    links: Vec<Box<dyn StructureLink>>,
-) -> Result<RunReport, String> {
-    let input = FluidInput::from_resolved(&resolved).ok_or_else(|| {
-        "a body's motion has no description in a fluid input (a motion written in code)".to_string()
-    })?;
-    write_resolved_case(dir, &resolved)?;
-    run_fluid_to_dir(&input, dir, extra, links)
 }
 
 /// Runs a fluid input, writing every output but `case.resolved.toml` into `dir`, with one

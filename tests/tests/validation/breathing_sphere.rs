@@ -6,7 +6,7 @@
 //! sphere's volume history.
 
 use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_process};
-use fluid_bem::case::{resolve_str, Resolved, ShellMass, StructureKind};
+use coordinator::case::{resolve_str, Resolved, ShellMass, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::scene::BodyGeometry;

@@ -8,7 +8,7 @@
 //! initial energy.
 
 use bubblefsi_tests::{case_text, run_in_process};
-use fluid_bem::case::resolve_str;
+use coordinator::case::resolve_str;
 use fluid_bem::driver::{NoObserver, Stop};
 
 fn energy_drift(case: &str) -> (f64, f64, u64) {

@@ -1,7 +1,7 @@
 //! Extreme cases finish, or stop with a clear diagnosis; never NaN, never a hang (every run is
 //! bounded by `numerics.max_steps`).
 
-use fluid_bem::case::resolve_str;
+use coordinator::case::resolve_str;
 use fluid_bem::driver::{drive, NoObserver, Stop};
 use fluid_bem::dynamics::{Event, Simulation};
 

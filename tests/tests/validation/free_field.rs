@@ -27,7 +27,7 @@ impl Observer for Compare<'_> {
 
 #[test]
 fn free_field_bubble_follows_rayleigh_plesset_through_the_first_cycle() {
-    let resolved = fluid_bem::case::resolve_str(&case_text("rayleigh-free-field.toml")).unwrap();
+    let resolved = coordinator::case::resolve_str(&case_text("rayleigh-free-field.toml")).unwrap();
     let b = &resolved.scene.bubble;
     let rp = RayleighPlesset {
         strength: b.strength,

@@ -7,7 +7,7 @@
 //! neutral one moves 5.5e-8 m).
 
 use bubblefsi_tests::{run_in_process, NodeTracks};
-use fluid_bem::case::resolve_str;
+use coordinator::case::resolve_str;
 use fluid_bem::driver::Stop;
 use std::f64::consts::PI;
 

@@ -26,8 +26,8 @@
 //! displacement away from the bubble at touchdown.
 
 use bubblefsi_tests::{case_text, run_in_process, NodeTracks};
+use coordinator::case::resolve_str;
 use coordinator::io::figures::{displacement_events, DisplacementEvent};
-use fluid_bem::case::resolve_str;
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Event, Simulation};
 use fluid_bem::scene::ProbeLocation;
@@ -36,7 +36,7 @@ use std::f64::consts::PI;
 const CASE: &str = "plate-flexible.toml";
 
 /// Tracks of the probes' nodes of `resolved` (the plate's centre and r = R_f / 2).
-fn probe_tracks(resolved: &fluid_bem::case::Resolved, case: &str) -> NodeTracks {
+fn probe_tracks(resolved: &coordinator::case::Resolved, case: &str) -> NodeTracks {
     let names: Vec<String> = resolved
         .scene
         .probes

@@ -1,7 +1,7 @@
 //! The seed paper's rigid scenes run from their case files.
 
 use bubblefsi_tests::case_text;
-use fluid_bem::case::resolve_str;
+use coordinator::case::resolve_str;
 use fluid_bem::driver::{drive, NoObserver, Stop};
 use fluid_bem::dynamics::{Event, Simulation};
 use fluid_bem::rayleigh_plesset::RayleighPlesset;

@@ -8,7 +8,7 @@
 //! (Figures 8 and 9).
 
 use bubblefsi_tests::{case_text, run_in_process};
-use fluid_bem::case::resolve_str;
+use coordinator::case::resolve_str;
 use fluid_bem::driver::{NoObserver, Stop};
 use fluid_bem::dynamics::Event;
 

@@ -22,10 +22,10 @@
 //! radial motion of mode n (docs/REFERENCES.md s. 6).
 
 use bubblefsi_tests::{case_text, wetted_added_mass_operator};
+use coordinator::case::{resolve_str, ShellMass, StructureKind};
 use coordinator::io::modes::{
     add_liquid_mass, bubble_period_s, dominant_order, fe_model, wetted_displacements,
 };
-use fluid_bem::case::{resolve_str, ShellMass, StructureKind};
 use std::f64::consts::PI;
 use struct_fe::{natural_modes, Model};
 

@@ -32,8 +32,8 @@
 
 use approx::assert_relative_eq;
 use bubblefsi_tests::{case_text, run_in_process, NodeTracks};
+use coordinator::case::resolve_str;
 use coordinator::io::figures::displacement_events;
-use fluid_bem::case::resolve_str;
 use fluid_bem::summary::Summary;
 
 /// Runs `case`, `top` tracking the sphere's top node (its body's node 0).

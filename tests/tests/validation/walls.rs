@@ -7,7 +7,7 @@
 //! - the image-wall solution and a large discretised disk agree in the impact time.
 
 use bubblefsi_tests::case_text;
-use fluid_bem::case::resolve_str;
+use coordinator::case::resolve_str;
 use fluid_bem::driver::{drive, Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Event, Simulation};
 

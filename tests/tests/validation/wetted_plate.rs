@@ -19,8 +19,8 @@
 use bubblefsi_tests::{
     case_text, fitted_omega, period_from_crossings, run_in_process, wetted_added_mass_operator,
 };
+use coordinator::case::{resolve_str, FePlate, Resolved, StructureKind};
 use coordinator::io::modes::{add_liquid_mass, fe_model, nodal_circles, wetted_displacements};
-use fluid_bem::case::{resolve_str, FePlate, Resolved, StructureKind};
 use fluid_bem::driver::{Observer, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::scene::BodyGeometry;

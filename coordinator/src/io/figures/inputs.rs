@@ -1,6 +1,6 @@
 //! What the figures read of a run directory besides its histories, typed: the part of
 //! `summary.json` ([`fluid_bem::summary::Summary`]) and of `case.resolved.toml` (the case
-//! schema, [`fluid_bem::case::CaseFile`]) that they use. Every key is optional, so that the
+//! schema, [`crate::case::CaseFile`]) that they use. Every key is optional, so that the
 //! summary of a failed run, or of a run by an older version, still gives what it holds; a file
 //! that is missing or unreadable gives nothing (the figures then fall back on the histories).
 

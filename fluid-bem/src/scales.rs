@@ -1,0 +1,53 @@
+//! The reference scales of a run (R_max, P_o, R_max sqrt(rho / P_o)) and what a charge resolved
+//! to: the fluid's only link to SI. The case file that defines them is the coordinator's.
+
+use serde::{Deserialize, Serialize};
+
+/// Reference scales: length R_max (free-field maximum radius from the energy balance),
+/// pressure P_o, time R_max sqrt(rho / P_o).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scales {
+    pub length_m: f64,
+    pub pressure_pa: f64,
+    pub time_s: f64,
+    pub density_kg_m3: f64,
+}
+
+impl Scales {
+    pub fn velocity_m_s(&self) -> f64 {
+        self.length_m / self.time_s
+    }
+    pub fn energy_j(&self) -> f64 {
+        self.pressure_pa * self.length_m.powi(3)
+    }
+    pub fn volume_m3(&self) -> f64 {
+        self.length_m.powi(3)
+    }
+    /// Impulse rho R^3 (R/T) = R^3 sqrt(rho P_o)... in N s: pressure * length^2 * time.
+    pub fn impulse_n_s(&self) -> f64 {
+        self.pressure_pa * self.length_m.powi(2) * self.time_s
+    }
+    pub fn force_n(&self) -> f64 {
+        self.pressure_pa * self.length_m.powi(2)
+    }
+    /// Acceleration R_max / T^2 in m/s^2.
+    pub fn acceleration_m_s2(&self) -> f64 {
+        self.length_m / (self.time_s * self.time_s)
+    }
+    /// The added-mass operator's unit (pressure per acceleration), rho R_max = P_o T^2 /
+    /// R_max, in Pa per m/s^2.
+    pub fn added_mass_pa_s2_m(&self) -> f64 {
+        self.pressure_pa * self.time_s * self.time_s / self.length_m
+    }
+}
+
+/// What a charge resolves to.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ChargeResolution {
+    pub explosive: String,
+    pub similitude_max_radius_m: f64,
+    pub similitude_period_s: f64,
+    pub initial_radius_m: f64,
+    pub initial_gas_pressure_pa: f64,
+    pub source: String,
+}
