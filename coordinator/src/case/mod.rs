@@ -55,6 +55,23 @@ impl BodyShape {
     }
 }
 
+/// Segments along a sphere body's meridian when `segments` is not given.
+pub const SPHERE_SEGMENTS: usize = 48;
+/// Segments across each face of a disk body when `segments` is not given.
+pub const DISK_SEGMENTS: usize = 40;
+
+impl BodyInput {
+    /// `segments`, or its shape's default ([`SPHERE_SEGMENTS`], [`DISK_SEGMENTS`]); `None` for
+    /// a meridian body, which has its points instead.
+    pub fn segments_or_default(&self) -> Option<usize> {
+        match self.shape {
+            BodyShape::Sphere => Some(self.segments.unwrap_or(SPHERE_SEGMENTS)),
+            BodyShape::Disk => Some(self.segments.unwrap_or(DISK_SEGMENTS)),
+            BodyShape::Meridian => None,
+        }
+    }
+}
+
 /// `[[body]] motion`.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
@@ -313,19 +330,30 @@ pub struct CouplingInput {
     pub structure_tolerance_m: Option<f64>,
 }
 
+/// The defaults are the fluid's own (`fluid_bem::coupling::CouplingOptions::default`), written
+/// once there.
 impl Default for CouplingInput {
     fn default() -> Self {
+        use fluid_bem::coupling::{Acceleration, CouplingOptions, Scheme};
+        let o = CouplingOptions::default();
+        let Scheme::Implicit(Acceleration::IqnIls {
+            initial_omega,
+            reuse,
+        }) = o.scheme
+        else {
+            unreachable!("the fluid's default coupling is implicit IQN-ILS")
+        };
         CouplingInput {
             scheme: CouplingSchemeKind::Implicit,
             acceleration: AccelerationKind::IqnIls,
-            relaxation: 0.1,
-            reuse: 0,
-            relative_tolerance: 1e-6,
-            absolute_tolerance: 1e-10,
-            max_iterations: 50,
-            non_convergence_retries: 2,
+            relaxation: initial_omega,
+            reuse,
+            relative_tolerance: o.relative_tolerance,
+            absolute_tolerance: o.absolute_tolerance,
+            max_iterations: o.max_iterations,
+            non_convergence_retries: o.non_convergence_retries,
             step_timeout_s: 600.0,
-            added_mass: false,
+            added_mass: o.added_mass,
             structure_tolerance_m: None,
         }
     }

@@ -198,7 +198,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         let geometry = match bi.shape {
             BodyShape::Sphere => {
                 let (zc, a) = centre_and_radius(bi, &key)?;
-                let n = bi.segments.unwrap_or(48);
+                let n = bi.segments_or_default().unwrap_or(SPHERE_SEGMENTS);
                 if n < 8 {
                     return Err(invalid(&key("segments"), "must be at least 8"));
                 }
@@ -211,7 +211,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                     bi.thickness_m
                         .ok_or_else(|| invalid(&key("thickness_m"), "missing"))?,
                 )?;
-                let n = bi.segments.unwrap_or(40);
+                let n = bi.segments_or_default().unwrap_or(DISK_SEGMENTS);
                 let ne = bi.edge_segments.unwrap_or(2);
                 let axis_spacing = match bi.axis_spacing_m {
                     Some(v) => Some(positive(&key("axis_spacing_m"), v)? / length),
@@ -421,7 +421,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
                             st,
                             &|k| key(&format!("structure.{k}")),
                             radius_m,
-                            bi.segments.unwrap_or(48),
+                            bi.segments_or_default().unwrap_or(SPHERE_SEGMENTS),
                             ambient_at_centre,
                         )?)
                     }
@@ -559,6 +559,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         end_time: end,
     };
     let coupling = coupling_options(&case.coupling, length)?;
+    let step_timeout_s = positive("coupling.step_timeout_s", case.coupling.step_timeout_s)?;
     Ok(Resolved {
         case,
         scene,
@@ -567,6 +568,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         body_names: names,
         structures,
         coupling,
+        step_timeout_s,
     })
 }
 
@@ -972,7 +974,6 @@ fn coupling_options(c: &CouplingInput, length_m: f64) -> Result<CouplingOptions,
             AccelerationKind::Constant => Acceleration::Constant { omega },
         }),
     };
-    positive("coupling.step_timeout_s", c.step_timeout_s)?;
     if c.max_iterations == 0 {
         return Err(invalid("coupling.max_iterations", "must be at least 1"));
     }

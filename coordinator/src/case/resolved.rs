@@ -19,6 +19,9 @@ pub struct Resolved {
     /// Bodies moved by a structure, in body order.
     pub structures: Vec<StructureSpec>,
     pub coupling: CouplingOptions,
+    /// `[coupling] step_timeout_s`: how long one step of a structure process may take before
+    /// an alive structure counts as hung, s.
+    pub step_timeout_s: f64,
 }
 
 /// A structure-driven body, SI.

@@ -164,7 +164,7 @@ fn run_in_process(
             resolved.scales,
             mode,
             dir,
-            resolved.case.coupling.step_timeout_s,
+            resolved.step_timeout_s,
         )
         .map_err(CommandError::Failed)?
     };
@@ -220,7 +220,7 @@ fn run_processes(
                 &resolved.structures,
                 mode,
                 dir,
-                resolved.case.coupling.step_timeout_s,
+                resolved.step_timeout_s,
                 &unique_prefix(),
             )?
         };

@@ -315,7 +315,7 @@ fn one_run(case: CaseFile, variant: &str, scheme: &str, dir: &Path, mode: &Struc
         resolved.scales,
         mode,
         dir,
-        resolved.case.coupling.step_timeout_s,
+        resolved.step_timeout_s,
     ) {
         Ok(l) => l,
         Err(e) => {

@@ -297,12 +297,7 @@ fn recommended_level(worst: &[Option<f64>]) -> Option<usize> {
 /// Segments of a body's meridian (sphere) or faces (disk) at a ladder factor; `None` for shapes
 /// without a `segments` key (meridian). Even, and at least 8.
 fn scaled_body_segments(b: &crate::case::BodyInput, f: f64) -> Option<usize> {
-    let default = match b.shape.as_str() {
-        "sphere" => 48,
-        "disk" => 40,
-        _ => return None,
-    };
-    let n = b.segments.unwrap_or(default) as f64 * f;
+    let n = b.segments_or_default()? as f64 * f;
     Some((((n / 2.0).round() as usize) * 2).max(8))
 }
 
@@ -355,7 +350,9 @@ fn coupled_study(
             let n = scaled_body_segments(b, f);
             if let Some(scaled) = n {
                 // a plate's flexible centre keeps its share of the face segments
-                let base_n = b.segments.unwrap_or(40);
+                let base_n = b
+                    .segments_or_default()
+                    .unwrap_or(crate::case::DISK_SEGMENTS);
                 if let Some(nf) = b
                     .structure
                     .as_mut()
@@ -399,7 +396,7 @@ fn coupled_study(
             resolved.scales,
             &StructureMode::InProcess,
             &level_dir,
-            resolved.case.coupling.step_timeout_s,
+            resolved.step_timeout_s,
         )
         .map_err(|e| CommandError::Failed(format!("level {i}: structure: {e}")))?;
         let report = run_coupled_to_dir(
