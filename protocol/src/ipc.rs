@@ -353,6 +353,23 @@ struct SpinState {
     skip: u32,
 }
 
+/// The shortest wait handed to iceoryx2. Its unix-datagram waiter sets the wait as the socket's
+/// `SO_RCVTIMEO` in whole microseconds, and a zero timeout there means "never time out"
+/// (socket(7)): a slice of under a microsecond, which the remainder of a deadline can be, would
+/// block for ever. A millisecond is well above that and well below any timeout of ours.
+const MIN_SLICE: Duration = Duration::from_millis(1);
+
+/// The next blocking wait: a slice of at most `slice`, ending at `deadline` if that comes first,
+/// and never shorter than [`MIN_SLICE`] (so a deadline already reached overshoots by at most
+/// that, instead of a wait that never ends).
+fn wait_slice(deadline: Option<Instant>, now: Instant, slice: Duration) -> Duration {
+    match deadline {
+        Some(d) => d.saturating_duration_since(now).min(slice),
+        None => slice,
+    }
+    .max(MIN_SLICE)
+}
+
 impl Base {
     fn peer_name(&self) -> String {
         match &self.peer {
@@ -427,12 +444,7 @@ impl Base {
             if let Some(r) = poll()? {
                 return Ok(Waited::Got(r));
             }
-            let slice = match deadline {
-                Some(d) => d
-                    .saturating_duration_since(Instant::now())
-                    .min(self.cfg.slice),
-                None => self.cfg.slice,
-            };
+            let slice = wait_slice(deadline, Instant::now(), self.cfg.slice);
             listener
                 .timed_wait(|_| {}, slice)
                 .map_err(|e| ProtocolError::ipc("wait for a wake-up event", e))?;
@@ -1073,5 +1085,30 @@ impl Drop for IpcServerTransport {
         if self.ports.take().is_some() {
             self.base.remove_domain(Duration::from_millis(100));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deadline reached, or less than a microsecond away, must not become a zero wait
+    /// (iceoryx2 would block for ever): the slice is at least `MIN_SLICE`, and otherwise the
+    /// time left or the configured slice, whichever is shorter.
+    #[test]
+    fn a_wait_slice_is_never_shorter_than_a_millisecond() {
+        let now = Instant::now();
+        let slice = Duration::from_millis(20);
+        for left in [Duration::ZERO, Duration::from_nanos(1), Duration::from_nanos(999)] {
+            assert_eq!(wait_slice(Some(now + left), now, slice), MIN_SLICE);
+        }
+        // a deadline in the past
+        assert_eq!(wait_slice(Some(now), now + slice, slice), MIN_SLICE);
+        assert_eq!(
+            wait_slice(Some(now + Duration::from_millis(5)), now, slice),
+            Duration::from_millis(5)
+        );
+        assert_eq!(wait_slice(Some(now + Duration::from_secs(5)), now, slice), slice);
+        assert_eq!(wait_slice(None, now, slice), slice);
     }
 }
