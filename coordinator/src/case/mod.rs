@@ -15,7 +15,7 @@ pub use participants::{fluid_input, structure_endpoint};
 pub use resolve::{resolve, resolve_str};
 pub use resolved::*;
 
-use fluid_bem::scene::Scene;
+use fluid_bem::scene::{Numerics, Scene};
 use serde::{Deserialize, Serialize};
 
 /// `geometry`: how the liquid's boundary is discretised.

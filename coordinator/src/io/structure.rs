@@ -9,7 +9,6 @@ use crate::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
 use fluid_bem::coupling::{InterfaceState, StructureLink};
-use fluid_bem::input::StructureEndpoint;
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
