@@ -259,7 +259,7 @@ fn a_neutrally_buoyant_structure_weighs_what_it_displaces() {
     );
 }
 
-const PLATE: &str = include_str!("../../cases/plate-flexible.toml");
+const PLATE: &str = include_str!("../../../cases/plate-flexible.toml");
 
 #[test]
 fn fe_plate_resolves_its_flexible_centre_onto_the_disk_nodes() {
