@@ -1099,7 +1099,11 @@ mod tests {
     fn a_wait_slice_is_never_shorter_than_a_millisecond() {
         let now = Instant::now();
         let slice = Duration::from_millis(20);
-        for left in [Duration::ZERO, Duration::from_nanos(1), Duration::from_nanos(999)] {
+        for left in [
+            Duration::ZERO,
+            Duration::from_nanos(1),
+            Duration::from_nanos(999),
+        ] {
             assert_eq!(wait_slice(Some(now + left), now, slice), MIN_SLICE);
         }
         // a deadline in the past
@@ -1108,7 +1112,10 @@ mod tests {
             wait_slice(Some(now + Duration::from_millis(5)), now, slice),
             Duration::from_millis(5)
         );
-        assert_eq!(wait_slice(Some(now + Duration::from_secs(5)), now, slice), slice);
+        assert_eq!(
+            wait_slice(Some(now + Duration::from_secs(5)), now, slice),
+            slice
+        );
         assert_eq!(wait_slice(None, now, slice), slice);
     }
 }
