@@ -397,10 +397,12 @@ mod tests {
         assert_relative_eq!(v, 2.0, epsilon = 1e-12);
         let p = parabola_peak([0.0, 1.0, 2.0], [0.0, 1.0, 0.0]).unwrap();
         assert_relative_eq!(p.1, 1.0);
-        // a minimum is a vertex, not a peak
-        let (tv, value, a) = parabola_vertex([0.0, 1.0, 3.0], [1.0, 0.0, 4.0]).unwrap();
-        assert!(a > 0.0 && value < 0.0 && tv > 0.0 && tv < 3.0);
-        assert!(parabola_peak([0.0, 1.0, 3.0], [1.0, 0.0, 4.0]).is_none());
+        // v = 1.25 t^2 - 2.75 t + 1: a minimum, -0.5125 at t = 1.1, is a vertex, not a peak
+        let (tv, value, a) = parabola_vertex([0.0, 1.0, 3.0], [1.0, -0.5, 4.0]).unwrap();
+        assert_relative_eq!(a, 1.25, epsilon = 1e-12);
+        assert_relative_eq!(tv, 1.1, epsilon = 1e-12);
+        assert_relative_eq!(value, -0.5125, epsilon = 1e-12);
+        assert!(parabola_peak([0.0, 1.0, 3.0], [1.0, -0.5, 4.0]).is_none());
         assert!(parabola_vertex([0.0, 1.0, 2.0], [0.0, 1.0, 2.0]).is_none());
     }
 }
