@@ -110,6 +110,15 @@ pub fn bubblefsi_command() -> Command {
     Command::new(env!("CARGO_BIN_EXE_bubblefsi"))
 }
 
+/// The `/dev/shm` entries of one run: those whose name starts with `prefix`
+/// ("bfsi<coordinator pid>x", a run's iceoryx2 prefix).
+pub fn shm_entries_of(prefix: &str) -> Vec<String> {
+    shm_entries()
+        .into_iter()
+        .filter(|n| n.starts_with(prefix))
+        .collect()
+}
+
 /// The iceoryx2 entries of bubblefsi runs in /dev/shm (their prefixes start with "bfsi").
 pub fn shm_entries() -> Vec<String> {
     std::fs::read_dir("/dev/shm")

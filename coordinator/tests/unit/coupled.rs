@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use crate::common;
 
-use crate::common::{root, shm_entries};
+use crate::common::{root, shm_entries_of};
 
 fn temp(name: &str) -> PathBuf {
     common::temp("coupled", name)
@@ -64,6 +64,27 @@ fn wait_for_child(child: &std::process::Child, run_dir: &Path, name: &str) -> St
         );
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+/// What a stopped run under `dir/run` must leave: its structure process (pid
+/// `structure_pid`) gone, a `summary.json` saying "failed" (returned), the history written so
+/// far readable, and nothing of its iceoryx2 domain (`run_prefix`) in /dev/shm.
+fn stopped_cleanly(dir: &Path, structure_pid: &str, run_prefix: &str) -> serde_json::Value {
+    let alive = Command::new("kill")
+        .args(["-0", structure_pid])
+        .stderr(Stdio::null())
+        .status()
+        .unwrap()
+        .success();
+    assert!(!alive, "struct-fe (pid {structure_pid}) is still running");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "failed");
+    assert!(!history(&dir.join("run")).is_empty());
+    let after = shm_entries_of(run_prefix);
+    assert!(after.is_empty(), "left in /dev/shm: {after:?}");
+    summary
 }
 
 /// The three-process run (coordinator, `fluid-bem`, `struct-fe`), the fluid in the coordinator with
@@ -138,10 +159,7 @@ fn moving_sphere_in_one_two_and_three_processes_agree_bitwise() {
             .unwrap()
             .contains("kind = \"rigid\"")
     );
-    let left: Vec<String> = shm_entries()
-        .into_iter()
-        .filter(|n| prefixes.iter().any(|p| n.starts_with(p)))
-        .collect();
+    let left: Vec<String> = prefixes.iter().flat_map(|p| shm_entries_of(p)).collect();
     assert!(left.is_empty(), "left in /dev/shm: {left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -268,24 +286,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     let (status, _, stderr) = signal_and_wait(&mut child, "-INT", &coordinator_pid);
     assert!(!status.success());
     assert!(stderr.contains("interrupted"), "{stderr}");
-    // the structure process has ended too
-    let alive = Command::new("kill")
-        .args(["-0", &structure_pid])
-        .stderr(Stdio::null())
-        .status()
-        .unwrap()
-        .success();
-    assert!(!alive, "struct-fe (pid {structure_pid}) is still running");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
-            .unwrap();
-    assert_eq!(summary["status"], "failed");
-    assert!(!history(&dir.join("run")).is_empty());
-    let after: Vec<String> = shm_entries()
-        .into_iter()
-        .filter(|e| e.starts_with(&run_prefix))
-        .collect();
-    assert!(after.is_empty(), "left in /dev/shm: {after:?}");
+    stopped_cleanly(&dir, &structure_pid, &run_prefix);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -491,24 +492,8 @@ fn a_killed_fluid_process_stops_the_run_and_its_structure() {
         "{stderr}"
     );
     assert!(stderr.contains("SIGKILL"), "{stderr}");
-    let alive = Command::new("kill")
-        .args(["-0", &structure_pid])
-        .stderr(Stdio::null())
-        .status()
-        .unwrap()
-        .success();
-    assert!(!alive, "struct-fe (pid {structure_pid}) is still running");
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("run/summary.json")).unwrap())
-            .unwrap();
-    assert_eq!(summary["status"], "failed");
+    let summary = stopped_cleanly(&dir, &structure_pid, &run_prefix);
     assert!(summary["error"].as_str().unwrap().contains("fluid process"));
-    assert!(!history(&dir.join("run")).is_empty());
-    let after: Vec<String> = shm_entries()
-        .into_iter()
-        .filter(|e| e.starts_with(&run_prefix))
-        .collect();
-    assert!(after.is_empty(), "left in /dev/shm: {after:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::common;
 
-use crate::common::{root, shm_entries};
+use crate::common::{root, shm_entries_of};
 
 fn temp(name: &str) -> PathBuf {
     common::temp("flexible", name)
@@ -33,10 +33,7 @@ fn bubblefsi_run(case: &Path, args: &[&str], out: &Path) -> std::process::Output
         .unwrap();
     let prefix = format!("bfsi{}x", child.id());
     let output = child.wait_with_output().unwrap();
-    let left: Vec<String> = shm_entries()
-        .into_iter()
-        .filter(|n| n.starts_with(&prefix))
-        .collect();
+    let left = shm_entries_of(&prefix);
     assert!(left.is_empty(), "left in /dev/shm: {left:?}");
     output
 }
