@@ -106,7 +106,11 @@ fn coupled_study_writes_the_table_and_names_a_level() {
 /// touchdown pressure), `bubblefsi study --levels 3` resolves both peak pressures and the touchdown
 /// time to 1 % at the case's resolution (level 1) and recommends it. The four-level study in
 /// BENCHMARKS.md has levels 1-3 within 0.42 % of one another.
+///
+/// A study (about a minute of release build on an idle machine, several under load), so not
+/// in CI's test run: `cargo test --workspace --test validation damped_plate_study -- --ignored`.
 #[test]
+#[ignore = "a convergence study (a minute or more): run with --ignored"]
 fn damped_plate_study_resolves_its_peak_pressures_at_the_case_resolution() {
     let dir = common::temp("study-coupled", "damped-plate");
     let case = root().join("cases/plate-flexible-damped.toml");
