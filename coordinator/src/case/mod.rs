@@ -1,8 +1,9 @@
 //! The case file: a TOML document in SI units (`deny_unknown_fields` everywhere), validated and
-//! resolved into the fluid's nondimensional [`Scene`] with its [`Scales`] and the structures'
-//! specifications. Pure: the text comes in as a string; reading the file is `crate::io`'s job.
-//! Every key is documented in `cases/README.md`. Only the coordinator knows this schema: the
-//! fluid and the structures read inputs of their own (`fluid_bem::input`, `struct_fe::config`).
+//! resolved into the fluid's nondimensional [`Scene`](fluid_bem::scene::Scene) with its
+//! [`Scales`] and the structures' specifications. Pure: the text comes in as a string; reading
+//! the file is `crate::io`'s job. Every key is documented in `cases/README.md`. Only the
+//! coordinator knows this schema: the fluid and the structures read inputs of their own
+//! (`fluid_bem::input`, `struct_fe::config`).
 
 mod participants;
 mod resolve;
@@ -15,7 +16,7 @@ pub use participants::{fluid_input, structure_endpoint};
 pub use resolve::{resolve, resolve_str};
 pub use resolved::*;
 
-use fluid_bem::scene::{Numerics, Scene};
+use fluid_bem::scene::Numerics;
 use serde::{Deserialize, Serialize};
 
 /// `geometry`: how the liquid's boundary is discretised.
@@ -334,19 +335,12 @@ pub struct CouplingInput {
 /// once there.
 impl Default for CouplingInput {
     fn default() -> Self {
-        use fluid_bem::coupling::{Acceleration, CouplingOptions, Scheme};
-        let o = CouplingOptions::default();
-        let Scheme::Implicit(Acceleration::IqnIls {
-            initial_omega,
-            reuse,
-        }) = o.scheme
-        else {
-            unreachable!("the fluid's default coupling is implicit IQN-ILS")
-        };
+        let o = fluid_bem::coupling::CouplingOptions::default();
+        let (scheme, acceleration, relaxation, reuse) = scheme_keys(o.scheme);
         CouplingInput {
-            scheme: CouplingSchemeKind::Implicit,
-            acceleration: AccelerationKind::IqnIls,
-            relaxation: initial_omega,
+            scheme,
+            acceleration,
+            relaxation,
             reuse,
             relative_tolerance: o.relative_tolerance,
             absolute_tolerance: o.absolute_tolerance,
@@ -356,6 +350,44 @@ impl Default for CouplingInput {
             added_mass: o.added_mass,
             structure_tolerance_m: None,
         }
+    }
+}
+
+/// The `[coupling]` keys `scheme`, `acceleration`, `relaxation` and `reuse` that give the
+/// fluid's `scheme`; those the scheme does not use keep their defaults (IQN-ILS, relaxation 1,
+/// no reuse).
+fn scheme_keys(
+    scheme: fluid_bem::coupling::Scheme,
+) -> (CouplingSchemeKind, AccelerationKind, f64, usize) {
+    use fluid_bem::coupling::{Acceleration, Scheme};
+    match scheme {
+        Scheme::Explicit => (
+            CouplingSchemeKind::Explicit,
+            AccelerationKind::IqnIls,
+            1.0,
+            0,
+        ),
+        Scheme::Implicit(Acceleration::IqnIls {
+            initial_omega,
+            reuse,
+        }) => (
+            CouplingSchemeKind::Implicit,
+            AccelerationKind::IqnIls,
+            initial_omega,
+            reuse,
+        ),
+        Scheme::Implicit(Acceleration::Aitken { initial_omega }) => (
+            CouplingSchemeKind::Implicit,
+            AccelerationKind::Aitken,
+            initial_omega,
+            0,
+        ),
+        Scheme::Implicit(Acceleration::Constant { omega }) => (
+            CouplingSchemeKind::Implicit,
+            AccelerationKind::Constant,
+            omega,
+            0,
+        ),
     }
 }
 
