@@ -9,7 +9,7 @@
 //! elements, so an SVG viewer picks its own font (with DejaVu's metrics for the layout).
 
 use std::ops::Range;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
 use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
@@ -20,8 +20,8 @@ use plotters::prelude::*;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlotError {
     /// The file's extension is neither `.svg` nor `.png`.
-    #[error("{path}: figures are .svg or .png files")]
-    Format { path: String },
+    #[error("{}: figures are .svg or .png files", path.display())]
+    Format { path: PathBuf },
     /// plotters refused the bundled font.
     #[error("the bundled font DejaVu Sans was rejected")]
     Font,
@@ -29,8 +29,8 @@ pub enum PlotError {
     #[error("drawing figure {title:?}: {message}")]
     Draw { title: String, message: String },
     /// The backend could not write the file.
-    #[error("writing {path}: {message}")]
-    Write { path: String, message: String },
+    #[error("writing {}: {message}", path.display())]
+    Write { path: PathBuf, message: String },
 }
 
 /// One named curve of a [`Figure`].
@@ -73,7 +73,7 @@ fn format_of(path: &Path) -> Result<Format, PlotError> {
         Some(e) if e.eq_ignore_ascii_case("svg") => Ok(Format::Svg),
         Some(e) if e.eq_ignore_ascii_case("png") => Ok(Format::Png),
         _ => Err(PlotError::Format {
-            path: path.display().to_string(),
+            path: path.to_path_buf(),
         }),
     }
 }
@@ -81,7 +81,7 @@ fn format_of(path: &Path) -> Result<Format, PlotError> {
 /// The error of a backend that could not write `path`.
 fn write_err(path: &Path, e: impl std::fmt::Display) -> PlotError {
     PlotError::Write {
-        path: path.display().to_string(),
+        path: path.to_path_buf(),
         message: e.to_string(),
     }
 }
@@ -114,21 +114,18 @@ pub fn write_plot(path: &Path, fig: &Figure) -> Result<(), PlotError> {
     match format {
         Format::Svg => {
             let root = SVGBackend::new(path, SIZE).into_drawing_area();
-            line_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            line_plot(&root, fig).map_err(|e| draw_err(fig.title, e))?;
             root.present().map_err(|e| write_err(path, e))
         }
         Format::Png => {
             let root = BitMapBackend::new(path, SIZE).into_drawing_area();
-            line_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            line_plot(&root, fig).map_err(|e| draw_err(fig.title, e))?;
             root.present().map_err(|e| write_err(path, e))
         }
     }
 }
 
-fn line_plot<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    fig: &Figure,
-) -> Result<(), String> {
+fn line_plot<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<DB> {
     // Points that can be drawn on these axes, per series.
     let kept: Vec<Vec<(f64, f64)>> = fig
         .series
@@ -161,15 +158,17 @@ fn line_plot<DB: DrawingBackend>(
     }
 }
 
-/// plotters' error, as text (the figure's title is added by [`draw_err`]).
-fn area_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> String {
-    e.to_string()
-}
+/// What plotters reports when it cannot lay out or draw on a backend `DB`.
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
-fn draw_err(title: &str, message: String) -> PlotError {
+/// plotters' error `e` in drawing the figure titled `title`.
+fn draw_err<E: std::error::Error + Send + Sync>(
+    title: &str,
+    e: DrawingAreaErrorKind<E>,
+) -> PlotError {
     PlotError::Draw {
         title: title.to_string(),
-        message,
+        message: e.to_string(),
     }
 }
 
@@ -182,21 +181,20 @@ fn draw<DB: DrawingBackend, X, Y>(
     x_spec: X,
     y_spec: Y,
     zero: (f64, f64),
-) -> Result<(), String>
+) -> DrawResult<DB>
 where
     X: AsRangedCoord<Value = f64>,
     Y: AsRangedCoord<Value = f64>,
     X::CoordDescType: ValueFormatter<f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    root.fill(&WHITE).map_err(area_err)?;
+    root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(root)
         .caption(fig.title, ("sans-serif", 24))
         .margin(15)
         .x_label_area_size(50)
         .y_label_area_size(80)
-        .build_cartesian_2d(x_spec, y_spec)
-        .map_err(area_err)?;
+        .build_cartesian_2d(x_spec, y_spec)?;
     chart
         .configure_mesh()
         .x_desc(fig.x_label)
@@ -205,21 +203,17 @@ where
         .y_label_formatter(&|v| tick_label(snap_zero(*v, zero.1)))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
-        .draw()
-        .map_err(area_err)?;
+        .draw()?;
 
     for (i, (series, points)) in fig.series.iter().zip(kept).enumerate() {
         let color = Palette99::pick(i).to_rgba();
         let line_style = color.stroke_width(2);
         chart
-            .draw_series(LineSeries::new(points.iter().copied(), line_style))
-            .map_err(area_err)?
+            .draw_series(LineSeries::new(points.iter().copied(), line_style))?
             .label(series.name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], line_style));
         if series.markers {
-            chart
-                .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                .map_err(area_err)?;
+            chart.draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))?;
         }
     }
     if !fig.series.is_empty() {
@@ -229,8 +223,7 @@ where
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(area_err)?;
+            .draw()?;
     }
     Ok(())
 }
@@ -314,12 +307,12 @@ pub fn write_shapes(path: &Path, fig: &ShapeFigure) -> Result<(), PlotError> {
     match format {
         Format::Svg => {
             let root = SVGBackend::new(path, SHAPE_SIZE).into_drawing_area();
-            shape_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            shape_plot(&root, fig).map_err(|e| draw_err(fig.title, e))?;
             root.present().map_err(|e| write_err(path, e))
         }
         Format::Png => {
             let root = BitMapBackend::new(path, SHAPE_SIZE).into_drawing_area();
-            shape_plot(&root, fig).map_err(|message| draw_err(fig.title, message))?;
+            shape_plot(&root, fig).map_err(|e| draw_err(fig.title, e))?;
             root.present().map_err(|e| write_err(path, e))
         }
     }
@@ -328,11 +321,9 @@ pub fn write_shapes(path: &Path, fig: &ShapeFigure) -> Result<(), PlotError> {
 fn shape_plot<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     fig: &ShapeFigure,
-) -> Result<(), String> {
-    root.fill(&WHITE).map_err(area_err)?;
-    let body = root
-        .titled(fig.title, ("sans-serif", 24))
-        .map_err(area_err)?;
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let body = root.titled(fig.title, ("sans-serif", 24))?;
     let (w, _) = body.dim_in_pixel();
     let (chart_area, legend_area) = body.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
     let (cw, ch) = chart_area.dim_in_pixel();
@@ -345,8 +336,7 @@ fn shape_plot<DB: DrawingBackend>(
         .margin(MARGIN)
         .x_label_area_size(X_LABEL_AREA)
         .y_label_area_size(Y_LABEL_AREA)
-        .build_cartesian_2d(xr.clone(), yr.clone())
-        .map_err(area_err)?;
+        .build_cartesian_2d(xr.clone(), yr.clone())?;
     chart
         .configure_mesh()
         .light_line_style(TRANSPARENT)
@@ -356,14 +346,11 @@ fn shape_plot<DB: DrawingBackend>(
         .y_label_formatter(&|v| tick_label(snap_zero(*v, 1e-9 * (yr.end - yr.start))))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
-        .draw()
-        .map_err(area_err)?;
+        .draw()?;
     for shape in fig.shapes {
         let style = shape.shade.color().stroke_width(shape.width.max(1));
         for piece in clip_polyline(&shape.points, &xr, &yr) {
-            chart
-                .draw_series(LineSeries::new(piece, style))
-                .map_err(area_err)?;
+            chart.draw_series(LineSeries::new(piece, style))?;
         }
     }
     // legend: a short line and the text per entry, from the top of the legend column
@@ -371,16 +358,12 @@ fn shape_plot<DB: DrawingBackend>(
     for (k, (text, shade)) in fig.legend.iter().enumerate() {
         let y = MARGIN as i32 + 10 + row * k as i32;
         let style = shade.color().stroke_width(3);
-        legend_area
-            .draw(&PathElement::new(vec![(5, y), (30, y)], style))
-            .map_err(area_err)?;
-        legend_area
-            .draw(&Text::new(
-                text.as_str(),
-                (38, y - 8),
-                ("sans-serif", 15).into_font().color(&BLACK),
-            ))
-            .map_err(area_err)?;
+        legend_area.draw(&PathElement::new(vec![(5, y), (30, y)], style))?;
+        legend_area.draw(&Text::new(
+            text.as_str(),
+            (38, y - 8),
+            ("sans-serif", 15).into_font().color(&BLACK),
+        ))?;
     }
     Ok(())
 }

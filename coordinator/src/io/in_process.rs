@@ -7,11 +7,39 @@ use fluid_bem::coupling::StructureLink;
 use fluid_bem::driver::Observer;
 use fluid_bem::io::run::{run_fluid_to_dir, RunReport};
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// Why a resolved case could not be run in this process.
+#[derive(Debug, thiserror::Error)]
+pub enum InProcessError {
+    /// The run directory or a file in it could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The case could not be written as TOML.
+    #[error("case.resolved.toml: {0}")]
+    ResolvedCase(#[from] toml::ser::Error),
+    /// A body moves in a way the fluid's input cannot describe.
+    #[error("a body's motion has no description in a fluid input (a motion written in code)")]
+    UndescribedMotion,
+    /// The fluid could not write its run directory.
+    #[error("{0}")]
+    Fluid(String),
+}
+
+/// The error of writing `path`.
+fn write_error(path: &Path) -> impl FnOnce(std::io::Error) -> InProcessError + '_ {
+    move |source| InProcessError::Write {
+        path: path.to_path_buf(),
+        source,
+    }
+}
 
 /// Writes `case.resolved.toml`: the case as run, with its defaults filled in and its scales.
-pub fn write_resolved_case(dir: &Path, resolved: &Resolved) -> Result<(), String> {
-    fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+pub fn write_resolved_case(dir: &Path, resolved: &Resolved) -> Result<(), InProcessError> {
+    fs::create_dir_all(dir).map_err(write_error(dir))?;
     let s = resolved.scales;
     let mut toml_text = format!(
         "# Resolved by bubblefsi {}: the case as run, with defaults filled in.\n# Scales: R_max = {:.6e} m, P_o = {:.6e} Pa, T = R_max sqrt(rho/P_o) = {:.6e} s\n",
@@ -26,9 +54,9 @@ pub fn write_resolved_case(dir: &Path, resolved: &Resolved) -> Result<(), String
             c.explosive, c.similitude_max_radius_m, c.similitude_period_s, c.initial_radius_m, c.initial_gas_pressure_pa
         );
     }
-    toml_text += &toml::to_string(&resolved.case).map_err(|e| e.to_string())?;
+    toml_text += &toml::to_string(&resolved.case)?;
     let p = dir.join("case.resolved.toml");
-    fs::write(&p, toml_text).map_err(|e| format!("{}: {e}", p.display()))
+    fs::write(&p, toml_text).map_err(write_error(&p))
 }
 
 /// Runs `resolved`, writing every output into `dir`; `extra` sees every step too (progress).
@@ -37,7 +65,7 @@ pub fn run_to_dir(
     resolved: Resolved,
     dir: &Path,
     extra: &mut dyn Observer,
-) -> Result<RunReport, String> {
+) -> Result<RunReport, InProcessError> {
     run_coupled_to_dir(resolved, dir, extra, Vec::new())
 }
 
@@ -49,10 +77,8 @@ pub fn run_coupled_to_dir(
     dir: &Path,
     extra: &mut dyn Observer,
     links: Vec<Box<dyn StructureLink>>,
-) -> Result<RunReport, String> {
-    let input = fluid_input(&resolved).ok_or_else(|| {
-        "a body's motion has no description in a fluid input (a motion written in code)".to_string()
-    })?;
+) -> Result<RunReport, InProcessError> {
+    let input = fluid_input(&resolved).ok_or(InProcessError::UndescribedMotion)?;
     write_resolved_case(dir, &resolved)?;
-    run_fluid_to_dir(&input, dir, extra, links)
+    run_fluid_to_dir(&input, dir, extra, links).map_err(InProcessError::Fluid)
 }

@@ -58,7 +58,7 @@ pub struct ModesReport {
 /// The finite-element model of a case's structure `spec`, built from its structure file as
 /// the runs build it.
 pub fn fe_model(spec: &StructureSpec) -> Result<Model, CommandError> {
-    match in_process_structure(spec).map_err(CommandError::Input)? {
+    match in_process_structure(spec).map_err(|e| CommandError::Input(e.to_string()))? {
         Structure::Fe(server) => Ok(server.into_solver().into_model()),
         Structure::Rigid(_) => Err(CommandError::Input(format!(
             "body '{}' is a rigid body, not a finite-element structure",

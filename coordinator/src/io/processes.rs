@@ -4,7 +4,7 @@
 //! stops the structures and removes what the run left of its iceoryx2 domain. It is not in
 //! the per-step exchange: the fluid connects to its structures itself.
 
-use super::structure::{structure_file, StructureMode};
+use super::structure::{structure_file, StructureError, StructureMode};
 use crate::case::StructureSpec;
 use fluid_bem::input::{IpcEndpoint, StructureEndpoint};
 use protocol::IpcConfig;
@@ -12,6 +12,42 @@ use std::os::unix::process::{CommandExt, ExitStatusExt};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
+
+/// Why a process of the run could not be started or watched.
+#[derive(Debug, thiserror::Error)]
+pub enum ProcessError {
+    /// The run directory or a structure file in it could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A structure file could not be written.
+    #[error(transparent)]
+    StructureFile(#[from] StructureError),
+    /// `--structure-cmd` or `--fluid-cmd` (`flag`) names no program.
+    #[error("{flag} is empty")]
+    EmptyCommand { flag: String },
+    /// The structure process could not be started.
+    #[error("cannot start the structure process {program}: {source}")]
+    StartStructure {
+        program: String,
+        source: std::io::Error,
+    },
+    /// The fluid process could not be started.
+    #[error("cannot start the fluid process {program}: {source}")]
+    StartFluid {
+        program: String,
+        source: std::io::Error,
+    },
+    /// The fluid process could not be waited for.
+    #[error("fluid process {program} (pid {pid}): cannot wait for it: {source}")]
+    WaitFluid {
+        program: String,
+        pid: u32,
+        source: std::io::Error,
+    },
+}
 
 /// How long a structure may take to start serving, s (the fluid's connect timeout).
 pub const CONNECT_TIMEOUT_S: f64 = 60.0;
@@ -37,9 +73,11 @@ pub fn describe_status(status: ExitStatus) -> String {
 }
 
 /// Splits a `--structure-cmd` / `--fluid-cmd` value into the program and its arguments.
-pub fn split_command(cmd: &str, flag: &str) -> Result<(String, Vec<String>), String> {
+pub fn split_command(cmd: &str, flag: &str) -> Result<(String, Vec<String>), ProcessError> {
     let mut parts = cmd.split_whitespace().map(String::from);
-    let program = parts.next().ok_or_else(|| format!("{flag} is empty"))?;
+    let program = parts.next().ok_or_else(|| ProcessError::EmptyCommand {
+        flag: flag.to_string(),
+    })?;
     Ok((program, parts.collect()))
 }
 
@@ -108,7 +146,7 @@ pub fn spawn_structures(
     run_dir: &Path,
     step_timeout_s: f64,
     prefix: &str,
-) -> Result<Vec<StructureProcess>, String> {
+) -> Result<Vec<StructureProcess>, ProcessError> {
     let mut processes: Vec<StructureProcess> = Vec::new();
     for spec in specs {
         let started = spawn_structure(spec, mode, run_dir, step_timeout_s, prefix);
@@ -131,10 +169,14 @@ fn spawn_structure(
     run_dir: &Path,
     step_timeout_s: f64,
     prefix: &str,
-) -> Result<StructureProcess, String> {
-    std::fs::create_dir_all(run_dir).map_err(|e| format!("{}: {e}", run_dir.display()))?;
+) -> Result<StructureProcess, ProcessError> {
+    let write_error = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ProcessError::Write { path, source }
+    };
+    std::fs::create_dir_all(run_dir).map_err(write_error(run_dir))?;
     let file = run_dir.join(format!("structure-{}.toml", spec.name));
-    std::fs::write(&file, structure_file(spec)?).map_err(|e| format!("{}: {e}", file.display()))?;
+    std::fs::write(&file, structure_file(spec)?).map_err(write_error(&file))?;
     let service = format!("bubblefsi/{}", spec.name);
     let file_arg = file.display().to_string();
     let (program, args): (String, Vec<String>) = match mode {
@@ -157,7 +199,10 @@ fn spawn_structure(
         .stdin(Stdio::null())
         .process_group(0)
         .spawn()
-        .map_err(|e| format!("cannot start the structure process {program}: {e}"))?;
+        .map_err(|source| ProcessError::StartStructure {
+            program: program.clone(),
+            source,
+        })?;
     let pid = child.id();
     let ipc = IpcEndpoint {
         prefix: prefix.to_string(),
@@ -218,7 +263,7 @@ pub fn run_fluid_process(
     quiet: bool,
     structures: &mut [StructureProcess],
     interrupted: &dyn Fn() -> bool,
-) -> Result<FluidEnd, String> {
+) -> Result<FluidEnd, ProcessError> {
     let mut command = Command::new(program);
     command
         .args(args)
@@ -244,7 +289,10 @@ pub fn run_fluid_process(
         .stdin(Stdio::null())
         .process_group(0)
         .spawn()
-        .map_err(|e| format!("cannot start the fluid process {program}: {e}"))?;
+        .map_err(|source| ProcessError::StartFluid {
+            program: program.to_string(),
+            source,
+        })?;
     let pid = child.id();
     let label = format!("fluid process {program} (pid {pid})");
     tracing::info!("started the {label}");
@@ -256,7 +304,13 @@ pub fn run_fluid_process(
         match child.try_wait() {
             Ok(Some(status)) => break status,
             Ok(None) => {}
-            Err(e) => return Err(format!("{label}: cannot wait for it: {e}")),
+            Err(source) => {
+                return Err(ProcessError::WaitFluid {
+                    program: program.to_string(),
+                    pid,
+                    source,
+                })
+            }
         }
         if structure_exit.is_none() {
             structure_exit = structures.iter_mut().find_map(StructureProcess::exited);

@@ -166,10 +166,10 @@ fn run_in_process(
             dir,
             resolved.step_timeout_s,
         )
-        .map_err(CommandError::Failed)?
+        .map_err(|e| CommandError::Failed(e.to_string()))?
     };
-    let report =
-        run_coupled_to_dir(resolved, dir, &mut progress, links).map_err(CommandError::Failed)?;
+    let report = run_coupled_to_dir(resolved, dir, &mut progress, links)
+        .map_err(|e| CommandError::Failed(e.to_string()))?;
     progress.finish();
     Ok(Outcome {
         summary: report.summary,
@@ -199,7 +199,7 @@ fn run_processes(
     let failed = |e: String| CommandError::Failed(e);
     let (program, args) = match fluid {
         FluidMode::Command(cmd) => {
-            split_command(cmd, "--fluid-cmd").map_err(CommandError::Input)?
+            split_command(cmd, "--fluid-cmd").map_err(|e| CommandError::Input(e.to_string()))?
         }
         _ => (
             sibling_program("fluid-bem").display().to_string(),
@@ -208,7 +208,7 @@ fn run_processes(
     };
     let mut input = crate::case::fluid_input(&resolved)
         .ok_or_else(|| failed("a body's motion cannot be written to the fluid's input".into()))?;
-    write_resolved_case(dir, &resolved).map_err(failed)?;
+    write_resolved_case(dir, &resolved).map_err(|e| failed(e.to_string()))?;
     // a stale summary must not pass for this run's
     let summary_path = dir.join("summary.json");
     let _ = std::fs::remove_file(&summary_path);
@@ -222,7 +222,8 @@ fn run_processes(
                 dir,
                 resolved.step_timeout_s,
                 &unique_prefix(),
-            )?
+            )
+            .map_err(|e| e.to_string())?
         };
         for (ep, p) in input.structures.iter_mut().zip(&structures) {
             *ep = p.endpoint.clone();
@@ -272,7 +273,7 @@ fn run_processes(
     }
     let end: FluidEnd = match end {
         Ok(end) => end,
-        Err(e) => return failed_outcome(&input, dir, e),
+        Err(e) => return failed_outcome(&input, dir, e.to_string()),
     };
     let written_summary = std::fs::read_to_string(&summary_path)
         .ok()

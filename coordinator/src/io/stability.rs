@@ -327,7 +327,7 @@ fn one_run(case: CaseFile, variant: &str, scheme: &str, dir: &Path, mode: &Struc
     let report = match run_coupled_to_dir(resolved, dir, &mut Interrupt, links) {
         Ok(r) => r,
         Err(e) => {
-            row.message = e;
+            row.message = e.to_string();
             row.wall_s = Some(start.elapsed().as_secs_f64());
             return row;
         }

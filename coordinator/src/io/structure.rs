@@ -4,7 +4,7 @@
 //! (`fluid_bem::link`), so that the three run the same messages. Writes each structure's
 //! file (`docs/STRUCTURE.md`) from the case's structure spec.
 
-use super::processes::{spawn_structures, StructureProcess};
+use super::processes::{spawn_structures, ProcessError, StructureProcess};
 use crate::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
@@ -13,11 +13,48 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 use struct_fe::config::{
-    FeTable, MaterialTable, PlateTable, RigidTable, SphereTable, Structure, StructureFile,
-    SupportTable, SurfaceTable,
+    ConfigError, FeTable, MaterialTable, PlateTable, RigidTable, SphereTable, Structure,
+    StructureFile, SupportTable, SurfaceTable,
 };
 use struct_fe::rigid::RigidBody;
-use struct_fe::SphereMesh;
+use struct_fe::{SphereMesh, StructError};
+
+/// Why a body's structure file could not be written or its structure built.
+#[derive(Debug, thiserror::Error)]
+pub enum StructureError {
+    /// The body is a finite-element structure where a rigid body was asked for.
+    #[error("body '{body}' is not a rigid body")]
+    NotRigid { body: String },
+    /// The hollow sphere's mesh could not be generated (to find its volume).
+    #[error("structure of body '{body}': {source}")]
+    Mesh { body: String, source: StructError },
+    /// struct-fe's schema could not be written as TOML.
+    #[error("structure file of body '{body}': {source}")]
+    Serialize {
+        body: String,
+        source: toml::ser::Error,
+    },
+    /// struct-fe refused the structure file.
+    #[error("structure file of body '{body}': {source}")]
+    File { body: String, source: ConfigError },
+    /// struct-fe could not build the structure the file describes.
+    #[error("structure of body '{body}': {source}")]
+    Build { body: String, source: ConfigError },
+}
+
+/// Why the links to a case's structures could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    /// An in-process structure could not be built.
+    #[error(transparent)]
+    Structure(#[from] StructureError),
+    /// A structure process could not be started.
+    #[error(transparent)]
+    Process(#[from] ProcessError),
+    /// The protocol's session with a structure could not be opened.
+    #[error("{0}")]
+    Connect(String),
+}
 
 /// Where structures run.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -31,28 +68,34 @@ pub enum StructureMode {
 }
 
 /// The rigid body a structure spec describes (SI), built from its structure file.
-pub fn rigid_body(spec: &StructureSpec) -> Result<RigidBody, String> {
+pub fn rigid_body(spec: &StructureSpec) -> Result<RigidBody, StructureError> {
     match in_process_structure(spec)? {
         Structure::Rigid(server) => Ok(server.into_body()),
-        Structure::Fe(_) => Err(format!("body '{}' is not a rigid body", spec.name)),
+        Structure::Fe(_) => Err(StructureError::NotRigid {
+            body: spec.name.clone(),
+        }),
     }
 }
 
 /// The structure a spec describes, built in this process from the very text of its structure
 /// file (`structure_file`), so that `--structure in-process` and `--structure process` run
 /// the same structure, bit for bit.
-pub fn in_process_structure(spec: &StructureSpec) -> Result<Structure, String> {
+pub fn in_process_structure(spec: &StructureSpec) -> Result<Structure, StructureError> {
     let text = structure_file(spec)?;
-    let file = struct_fe::config::parse(&text)
-        .map_err(|e| format!("structure file of body '{}': {e}", spec.name))?;
-    struct_fe::config::build(file, Path::new("."))
-        .map_err(|e| format!("structure of body '{}': {e}", spec.name))
+    let file = struct_fe::config::parse(&text).map_err(|source| StructureError::File {
+        body: spec.name.clone(),
+        source,
+    })?;
+    struct_fe::config::build(file, Path::new(".")).map_err(|source| StructureError::Build {
+        body: spec.name.clone(),
+        source,
+    })
 }
 
 /// The `struct-fe serve` file for a structure spec (`docs/STRUCTURE.md`): struct-fe's own
 /// schema (`struct_fe::config::StructureFile`) written with serde, under a comment saying
 /// what it is.
-pub fn structure_file(spec: &StructureSpec) -> Result<String, String> {
+pub fn structure_file(spec: &StructureSpec) -> Result<String, StructureError> {
     let (what, file) = match &spec.kind {
         StructureKind::Rigid { mass_kg } => (
             "a rigid body translating along the axis".to_string(),
@@ -67,8 +110,10 @@ pub fn structure_file(spec: &StructureSpec) -> Result<String, String> {
             fe_plate_file(fe),
         ),
     };
-    let text = toml::to_string(&file)
-        .map_err(|e| format!("structure file of body '{}': {e}", spec.name))?;
+    let text = toml::to_string(&file).map_err(|source| StructureError::Serialize {
+        body: spec.name.clone(),
+        source,
+    })?;
     Ok(format!(
         "# Written by bubblefsi for body \"{}\" ({what}).\n{text}",
         spec.name
@@ -200,7 +245,10 @@ fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> StructureFile {
 /// meridian (same polar angles, top pole to bottom pole), the interior pressurised, gravity
 /// on the shell's mass. A total mass becomes the density of the mesh's own volume, so that the
 /// model weighs exactly that mass. Returns what it is (for the file's comment) and the file.
-fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<(String, StructureFile), String> {
+fn fe_sphere_file(
+    spec: &StructureSpec,
+    fe: &FeSphere,
+) -> Result<(String, StructureFile), StructureError> {
     let mesh = SphereMesh {
         inner_radius_m: fe.radius_m - fe.thickness_m,
         outer_radius_m: fe.radius_m,
@@ -212,9 +260,10 @@ fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<(String, Struct
     let density = match fe.shell {
         ShellMass::DensityKgM3(d) => d,
         ShellMass::TotalKg(m) => {
-            let grid = mesh
-                .generate()
-                .map_err(|e| format!("structure of body '{}': {e}", spec.name))?;
+            let grid = mesh.generate().map_err(|source| StructureError::Mesh {
+                body: spec.name.clone(),
+                source,
+            })?;
             let volume: f64 = (0..grid.elements.len())
                 .map(|e| struct_fe::element::volume(&grid.element_coordinates(e)))
                 .sum();
@@ -338,15 +387,16 @@ pub fn open_links(
     mode: &StructureMode,
     run_dir: &Path,
     step_timeout_s: f64,
-) -> Result<Vec<Box<dyn StructureLink>>, String> {
+) -> Result<Vec<Box<dyn StructureLink>>, LinkError> {
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
     if *mode == StructureMode::InProcess {
         for spec in specs {
             let ep = crate::case::structure_endpoint(spec, format!("'{}'", spec.name));
-            links.push(match in_process_structure(spec)? {
-                Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales)?,
-                Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales)?,
-            });
+            let link = match in_process_structure(spec)? {
+                Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales),
+                Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales),
+            };
+            links.push(link.map_err(LinkError::Connect)?);
         }
         return Ok(links);
     }
@@ -371,7 +421,7 @@ pub fn open_links(
                 for p in pending {
                     p.stop(Duration::ZERO);
                 }
-                return Err(e);
+                return Err(LinkError::Connect(e));
             }
         }
     }

@@ -122,7 +122,7 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
             Some(e) => run_to_dir(resolved, &level_dir, e),
             None => run_to_dir(resolved, &level_dir, &mut fluid_bem::driver::NoObserver),
         }
-        .map_err(CommandError::Failed)?;
+        .map_err(|e| CommandError::Failed(e.to_string()))?;
         let s = report.summary;
         if s.status != RunStatus::Completed {
             return Err(CommandError::Failed(format!(

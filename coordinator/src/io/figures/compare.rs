@@ -3,7 +3,7 @@
 use super::contours::sig;
 use super::extrema::{collapse_peak, first_min_after_max, max_of};
 use super::inputs::{ProbeSummary, RunCase, RunSummary};
-use super::{write_line_figure, History, MS, T_LABEL};
+use super::{write_line_figure, write_table, FigureError, History, MS, T_LABEL};
 use crate::plot::{Figure, Series};
 use std::path::{Path, PathBuf};
 
@@ -242,8 +242,11 @@ fn comparison_tables(runs: &[Run]) -> (String, String) {
 /// `compare_radius`, `compare_poles`, and `compare_displacement`, the axial displacement at
 /// that probe, where a run has a probe on a moving body; SVG and PNG) and `comparison.csv` /
 /// `comparison.md` in `out`.
-pub(super) fn write_comparison(runs: &[Run], out: &Path) -> Result<Vec<PathBuf>, String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+pub(super) fn write_comparison(runs: &[Run], out: &Path) -> Result<Vec<PathBuf>, FigureError> {
+    std::fs::create_dir_all(out).map_err(|source| FigureError::Write {
+        path: out.to_path_buf(),
+        source,
+    })?;
     let mut written = Vec::new();
     let series = |r: &Run, col: &str, name: String| -> Option<Series> {
         let t = r.history.column("t_s")?;
@@ -320,7 +323,7 @@ pub(super) fn write_comparison(runs: &[Run], out: &Path) -> Result<Vec<PathBuf>,
     let (csv, md) = comparison_tables(runs);
     for (name, text) in [("comparison.csv", csv), ("comparison.md", md)] {
         let path = out.join(name);
-        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+        write_table(&path, text)?;
         written.push(path);
     }
     Ok(written)

@@ -1,6 +1,6 @@
 //! The contour figure: bubble meridians at evenly spaced instants with the bodies (`contours.csv`).
 
-use super::{PlotOptions, CONTOUR_FRAMES, MS};
+use super::{FigureError, PlotOptions, CONTOUR_FRAMES, MS};
 use crate::plot::{write_shapes, Shade, Shape, ShapeFigure};
 use std::path::Path;
 
@@ -111,7 +111,7 @@ pub(super) fn write_contour_figure(
     path: &Path,
     frames: &[Frame],
     opts: &PlotOptions,
-) -> Result<(), String> {
+) -> Result<(), FigureError> {
     let times: Vec<f64> = frames.iter().map(|f| f.t_s).collect();
     let picked = pick_frames(&times, CONTOUR_FRAMES);
     let reference = &frames[0];
@@ -207,7 +207,10 @@ pub(super) fn write_contour_figure(
         format!("Bubble contours and body surfaces (body displacements x {x})")
     };
     let fig = ShapeFigure::meridians(&title, &shapes, &legend, view);
-    write_shapes(path, &fig).map_err(|e| format!("{}: {e:#}", path.display()))
+    write_shapes(path, &fig).map_err(|source| FigureError::Plot {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 /// The region of the contour figure: the bubble's bounding box, grown to take in the body

@@ -8,7 +8,7 @@ mod displacements;
 mod extrema;
 mod inputs;
 
-use crate::plot::{write_plot, Figure, Series};
+use crate::plot::{write_plot, Figure, PlotError, Series};
 use crate::CommandError;
 use compare::{write_comparison, Run};
 use contours::{parse_contours, write_contour_figure};
@@ -28,6 +28,35 @@ impl Default for PlotOptions {
     fn default() -> Self {
         PlotOptions { exaggeration: 1.0 }
     }
+}
+
+/// Why a run's figures or tables could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// A run's file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// `history.csv` has no header line.
+    #[error("{} is empty", path.display())]
+    EmptyHistory { path: PathBuf },
+    /// `history.csv` has its header but no complete data line.
+    #[error("{} has no data rows", path.display())]
+    NoDataRows { path: PathBuf },
+    /// `history.csv` lacks a column every figure needs.
+    #[error("{} has no column {column}", path.display())]
+    MissingColumn { path: PathBuf, column: &'static str },
+    /// A table or a directory could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A figure could not be drawn or written.
+    #[error("{}: {source}", path.display())]
+    Plot { path: PathBuf, source: PlotError },
 }
 
 /// Contour figures show this many instants (evenly spaced in time, first and last included).
@@ -102,18 +131,33 @@ fn probe_name(column: &str) -> Option<&str> {
 }
 
 /// Reads and parses `dir/history.csv`; errors name the file.
-fn read_history(dir: &Path) -> Result<History, String> {
-    let csv = dir.join("history.csv");
-    let text =
-        std::fs::read_to_string(&csv).map_err(|e| format!("cannot read {}: {e}", csv.display()))?;
-    let h = History::parse(&text).ok_or_else(|| format!("{} is empty", csv.display()))?;
+fn read_history(dir: &Path) -> Result<History, FigureError> {
+    let path = dir.join("history.csv");
+    let text = match std::fs::read_to_string(&path) {
+        Ok(text) => text,
+        Err(source) => return Err(FigureError::Read { path, source }),
+    };
+    let Some(h) = History::parse(&text) else {
+        return Err(FigureError::EmptyHistory { path });
+    };
     if h.rows.is_empty() {
-        return Err(format!("{} has no data rows", csv.display()));
+        return Err(FigureError::NoDataRows { path });
     }
     if h.column("t_s").is_none() {
-        return Err(format!("{} has no column t_s", csv.display()));
+        return Err(FigureError::MissingColumn {
+            path,
+            column: "t_s",
+        });
     }
     Ok(h)
+}
+
+/// Writes `text` to `path`.
+fn write_table(path: &Path, text: String) -> Result<(), FigureError> {
+    std::fs::write(path, text).map_err(|source| FigureError::Write {
+        path: path.to_path_buf(),
+        source,
+    })
 }
 
 const MS: f64 = 1e3;
@@ -125,10 +169,12 @@ fn write_line_figure(
     stem: &str,
     fig: &Figure,
     written: &mut Vec<PathBuf>,
-) -> Result<(), String> {
+) -> Result<(), FigureError> {
     for ext in ["svg", "png"] {
         let path = dir.join(format!("{stem}.{ext}"));
-        write_plot(&path, fig).map_err(|e| format!("{}: {e:#}", path.display()))?;
+        if let Err(source) = write_plot(&path, fig) {
+            return Err(FigureError::Plot { path, source });
+        }
         written.push(path);
     }
     Ok(())
@@ -137,7 +183,7 @@ fn write_line_figure(
 /// Reads `history.csv` (and `contours.csv` when there is one) in a run directory and writes
 /// the run's figures next to them with the default options; returns their paths. See
 /// [`write_run_figures_with`].
-pub fn write_run_figures(dir: &Path) -> Result<Vec<PathBuf>, String> {
+pub fn write_run_figures(dir: &Path) -> Result<Vec<PathBuf>, FigureError> {
     write_run_figures_with(dir, &PlotOptions::default())
 }
 
@@ -147,12 +193,12 @@ pub fn write_run_figures(dir: &Path) -> Result<Vec<PathBuf>, String> {
 /// `ur_max_<body>_m` columns of structure-driven bodies, if any) and `contours` (bubble and
 /// body meridians at [`CONTOUR_FRAMES`] instants from `contours.csv`, if it has any). A figure
 /// whose columns are missing is left out. Time axes in ms.
-pub fn write_run_figures_with(dir: &Path, opts: &PlotOptions) -> Result<Vec<PathBuf>, String> {
+pub fn write_run_figures_with(dir: &Path, opts: &PlotOptions) -> Result<Vec<PathBuf>, FigureError> {
     let h = read_history(dir)?;
     run_figures(dir, &h, opts)
 }
 
-fn run_figures(dir: &Path, h: &History, opts: &PlotOptions) -> Result<Vec<PathBuf>, String> {
+fn run_figures(dir: &Path, h: &History, opts: &PlotOptions) -> Result<Vec<PathBuf>, FigureError> {
     let t = h.column("t_s").expect("checked by read_history");
     let line = |name: &str, y: usize| Series {
         name: name.to_string(),
@@ -230,7 +276,7 @@ fn run_figures(dir: &Path, h: &History, opts: &PlotOptions) -> Result<Vec<PathBu
     if let Some((csv, md)) = displacement_phases(dir, h) {
         for (name, text) in [("displacements.csv", csv), ("displacements.md", md)] {
             let path = dir.join(name);
-            std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+            write_table(&path, text)?;
             written.push(path);
         }
     }
@@ -285,12 +331,13 @@ pub fn plot(
                 dir.display()
             )));
         }
-        histories.push(read_history(dir).map_err(CommandError::Input)?);
+        histories.push(read_history(dir).map_err(|e| CommandError::Input(e.to_string()))?);
     }
     let mut written = Vec::new();
     let mut runs = Vec::new();
     for (dir, h) in dirs.iter().zip(histories) {
-        written.extend(run_figures(dir, &h, opts).map_err(CommandError::Failed)?);
+        written
+            .extend(run_figures(dir, &h, opts).map_err(|e| CommandError::Failed(e.to_string()))?);
         runs.push(Run::load(dir, h));
     }
     if runs.len() > 1 || out.is_some() {
@@ -304,7 +351,9 @@ pub fn plot(
         let out = out
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from(DEFAULT_COMPARE_DIR));
-        written.extend(write_comparison(&runs, &out).map_err(CommandError::Failed)?);
+        written.extend(
+            write_comparison(&runs, &out).map_err(|e| CommandError::Failed(e.to_string()))?,
+        );
     }
     Ok(written)
 }
@@ -523,16 +572,16 @@ mod tests {
     #[test]
     fn missing_or_empty_history_is_an_error_naming_the_file() {
         let dir = TempDir::new("errors");
-        let e = write_run_figures(&dir.0).unwrap_err();
+        let e = write_run_figures(&dir.0).unwrap_err().to_string();
         assert!(e.contains("history.csv"), "{e}");
         std::fs::write(dir.0.join("history.csv"), format!("{HEADER}\n")).unwrap();
-        let e = write_run_figures(&dir.0).unwrap_err();
+        let e = write_run_figures(&dir.0).unwrap_err().to_string();
         assert!(
             e.contains("history.csv") && e.contains("no data rows"),
             "{e}"
         );
         std::fs::write(dir.0.join("history.csv"), "").unwrap();
-        let e = write_run_figures(&dir.0).unwrap_err();
+        let e = write_run_figures(&dir.0).unwrap_err().to_string();
         assert!(e.contains("history.csv"), "{e}");
     }
 
