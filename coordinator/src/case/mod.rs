@@ -116,6 +116,23 @@ impl FeFormulation {
     }
 }
 
+/// `[body.structure] scheme`, the structure's time integrator as the case file writes it:
+/// `"average-acceleration"`, `{ hht_alpha = A }` or `{ generalized_alpha_rho_inf = R }` (the
+/// parameter's range is checked when the case is resolved).
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq)]
+pub enum FeSchemeInput {
+    /// Newmark's trapezoidal rule (no numerical dissipation).
+    #[default]
+    #[serde(rename = "average-acceleration")]
+    AverageAcceleration,
+    /// Hilber-Hughes-Taylor with this alpha, in [-1/3, 0].
+    #[serde(rename = "hht_alpha")]
+    HhtAlpha(f64),
+    /// Generalised-alpha with this spectral radius at infinite frequency, in [0, 1].
+    #[serde(rename = "generalized_alpha_rho_inf")]
+    GeneralizedAlphaRhoInf(f64),
+}
+
 /// `[coupling] scheme`.
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
@@ -276,7 +293,7 @@ pub struct StructureInput {
     /// FE: "average-acceleration" (default), `{ hht_alpha = A }` or
     /// `{ generalized_alpha_rho_inf = R }`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scheme: Option<toml::Value>,
+    pub scheme: Option<FeSchemeInput>,
     /// FE: Rayleigh damping `C = alpha M + beta K` (default 0, 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rayleigh_alpha_per_s: Option<f64>,

@@ -97,6 +97,24 @@ fn unknown_enumerated_values_name_the_line_and_the_allowed_values() {
             &["incompatible-modes", "b-bar", "plain"],
         ),
         (
+            sphere_fe("scheme", "\"central\""),
+            "central",
+            &[
+                "average-acceleration",
+                "hht_alpha",
+                "generalized_alpha_rho_inf",
+            ],
+        ),
+        (
+            sphere_fe("scheme", "{ newmark_beta = 0.25 }"),
+            "newmark_beta",
+            &[
+                "average-acceleration",
+                "hht_alpha",
+                "generalized_alpha_rho_inf",
+            ],
+        ),
+        (
             sphere_fe("wetted_faces", "\"left\""),
             "left",
             &["both", "bottom", "top"],
@@ -473,11 +491,6 @@ fn fe_sphere_errors_name_the_key() {
             "mass_kg = 82251.0",
             "mass_kg = 82251.0\nthickness_elements = 0",
             "thickness_elements",
-        ),
-        (
-            "mass_kg = 82251.0",
-            "mass_kg = 82251.0\nscheme = \"central\"",
-            "scheme",
         ),
         (
             "mass_kg = 82251.0",

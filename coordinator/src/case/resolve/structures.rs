@@ -5,8 +5,9 @@
 use super::bodies::ShapeLayout;
 use super::Frame;
 use crate::case::{
-    invalid, non_negative, on_axis, positive, BodyInput, CaseError, FePlate, FeScheme, FeSphere,
-    ShellMass, StructureInput, StructureKind, StructureModel, StructureSpec, WettedFaces,
+    invalid, non_negative, on_axis, positive, BodyInput, CaseError, FePlate, FeScheme,
+    FeSchemeInput, FeSphere, ShellMass, StructureInput, StructureKind, StructureModel,
+    StructureSpec, WettedFaces,
 };
 use fluid_bem::coupling::{InterfaceState, WindowMotion};
 use fluid_bem::scene::BodyGeometry;
@@ -217,47 +218,24 @@ fn fe_common(st: &StructureInput, key: &dyn Fn(&str) -> String) -> Result<FeComm
         ));
     }
     let formulation = st.formulation.unwrap_or_default().as_str().to_string();
-    let scheme = match &st.scheme {
-        None => FeScheme::AverageAcceleration,
-        Some(toml::Value::String(s)) if s == "average-acceleration" => {
-            FeScheme::AverageAcceleration
+    let scheme = match st.scheme.unwrap_or_default() {
+        FeSchemeInput::AverageAcceleration => FeScheme::AverageAcceleration,
+        FeSchemeInput::HhtAlpha(alpha) if (-1.0 / 3.0..=0.0).contains(&alpha) => {
+            FeScheme::Hht { alpha }
         }
-        Some(toml::Value::Table(t)) if t.len() == 1 => {
-            let (name, v) = t.iter().next().expect("one entry");
-            let x = match v {
-                toml::Value::Float(x) => *x,
-                toml::Value::Integer(i) => *i as f64,
-                _ => f64::NAN,
-            };
-            match name.as_str() {
-                "hht_alpha" if (-1.0 / 3.0..=0.0).contains(&x) => FeScheme::Hht { alpha: x },
-                "hht_alpha" => {
-                    return Err(invalid(
-                        &key("scheme.hht_alpha"),
-                        format!("must lie in [-1/3, 0] (got {v})"),
-                    ))
-                }
-                "generalized_alpha_rho_inf" if (0.0..=1.0).contains(&x) => {
-                    FeScheme::GeneralizedAlpha { rho_inf: x }
-                }
-                "generalized_alpha_rho_inf" => {
-                    return Err(invalid(
-                        &key("scheme.generalized_alpha_rho_inf"),
-                        format!("must lie in [0, 1] (got {v})"),
-                    ))
-                }
-                other => {
-                    return Err(invalid(
-                        &key("scheme"),
-                        format!("unknown key \"{other}\" (hht_alpha, generalized_alpha_rho_inf)"),
-                    ))
-                }
-            }
-        }
-        Some(other) => {
+        FeSchemeInput::HhtAlpha(alpha) => {
             return Err(invalid(
-                &key("scheme"),
-                format!("expected \"average-acceleration\", {{ hht_alpha = A }} or {{ generalized_alpha_rho_inf = R }} (got {other})"),
+                &key("scheme.hht_alpha"),
+                format!("must lie in [-1/3, 0] (got {alpha})"),
+            ))
+        }
+        FeSchemeInput::GeneralizedAlphaRhoInf(rho_inf) if (0.0..=1.0).contains(&rho_inf) => {
+            FeScheme::GeneralizedAlpha { rho_inf }
+        }
+        FeSchemeInput::GeneralizedAlphaRhoInf(rho_inf) => {
+            return Err(invalid(
+                &key("scheme.generalized_alpha_rho_inf"),
+                format!("must lie in [0, 1] (got {rho_inf})"),
             ))
         }
     };
