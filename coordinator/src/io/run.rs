@@ -99,9 +99,18 @@ pub fn run_resolved(
     } else {
         run_processes(resolved, dir, quiet, mode, fluid)?
     };
-    match super::figures::write_run_figures(dir) {
-        Ok(files) => tracing::info!("wrote {} figures", files.len()),
-        Err(e) => tracing::warn!("figures not written: {e}"),
+    if outcome.process_lost {
+        // a process died or hung: report it now (the outputs so far are complete files);
+        // drawing takes a fraction of a second of CPU, more on a loaded machine
+        tracing::info!(
+            "figures not drawn for a run whose process was lost: `bubblefsi plot {}` draws them",
+            dir.display()
+        );
+    } else {
+        match super::figures::write_run_figures(dir) {
+            Ok(files) => tracing::info!("wrote {} figures", files.len()),
+            Err(e) => tracing::warn!("figures not written: {e}"),
+        }
     }
     let s = outcome.summary;
     if s.status == RunStatus::Completed {
@@ -137,10 +146,12 @@ pub fn run_resolved(
     }
 }
 
-/// A run's summary, and whether it was interrupted.
+/// A run's summary, whether it was interrupted, and whether one of its processes died or hung
+/// (the fluid killed by a signal, a structure process gone).
 struct Outcome {
     summary: Summary,
     interrupted: bool,
+    process_lost: bool,
 }
 
 /// The fluid in this process; structures in it too, or processes reached over iceoryx2.
@@ -174,6 +185,7 @@ fn run_in_process(
     Ok(Outcome {
         summary: report.summary,
         interrupted: interrupted(),
+        process_lost: false,
     })
 }
 
@@ -184,6 +196,7 @@ fn failed_outcome(input: &FluidInput, dir: &Path, error: String) -> Result<Outco
     Ok(Outcome {
         summary,
         interrupted: interrupted(),
+        process_lost: false,
     })
 }
 
@@ -275,6 +288,7 @@ fn run_processes(
         Ok(end) => end,
         Err(e) => return failed_outcome(&input, dir, e.to_string()),
     };
+    let process_lost = !by_itself || end.structure_exit.is_some();
     let written_summary = std::fs::read_to_string(&summary_path)
         .ok()
         .and_then(|t| serde_json::from_str::<Summary>(&t).ok());
@@ -305,5 +319,6 @@ fn run_processes(
     Ok(Outcome {
         summary,
         interrupted: end.interrupted,
+        process_lost,
     })
 }
