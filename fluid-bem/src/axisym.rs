@@ -14,7 +14,7 @@ use crate::dynamics::{
     SurfaceIntegrals, SurfaceMotion,
 };
 use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, Piece, Topology};
-use crate::scene::{Kinematics, Numerics, ProbeLocation, Scene};
+use crate::scene::{Numerics, ProbeLocation, Scene, SurfaceKinematics};
 use crate::spline;
 use std::f64::consts::PI;
 
@@ -65,7 +65,7 @@ impl Axisymmetric {
         };
         if scene.bodies.iter().any(|b| b.motion.is_fixed()) {
             let y = surface.initial_state(scene);
-            let kin: Vec<Kinematics> = scene
+            let kin: Vec<SurfaceKinematics> = scene
                 .bodies
                 .iter()
                 .map(|body| body.motion.kinematics(0.0, &body.geometry))
@@ -104,7 +104,7 @@ impl Axisymmetric {
     }
 
     /// Node positions of all surfaces: the bubble's from `y`, the bodies' from `kin`.
-    fn positions(&self, y: &[f64], kin: &[Kinematics]) -> (Vec<f64>, Vec<f64>) {
+    fn positions(&self, y: &[f64], kin: &[SurfaceKinematics]) -> (Vec<f64>, Vec<f64>) {
         let nb = self.n_bubble;
         let nn = self.topology.n_nodes;
         let mut r = vec![0.0; nn];
@@ -155,7 +155,7 @@ impl Discretisation for Axisymmetric {
         scene: &Scene,
         t: f64,
         y: &[f64],
-        kin: &[Kinematics],
+        kin: &[SurfaceKinematics],
     ) -> Result<AxisymmetricSolution, SimError> {
         let nb = self.n_bubble;
         let sc = scene;

@@ -204,7 +204,7 @@ pub fn face_radii(a: f64, n: usize, axis_spacing: Option<f64>) -> Vec<f64> {
 
 /// Positions, velocities and accelerations of a body's wetted-surface nodes.
 #[derive(Clone, Debug, PartialEq, Default)]
-pub struct Kinematics {
+pub struct SurfaceKinematics {
     pub r: Vec<f64>,
     pub z: Vec<f64>,
     pub vr: Vec<f64>,
@@ -217,7 +217,7 @@ pub struct Kinematics {
 /// time inside a step; a fixed body, a prescribed motion and (later) the structure process
 /// behind the coupling protocol all answer through this trait.
 pub trait BodyMotion: Send + Sync + std::fmt::Debug {
-    fn kinematics(&self, t: f64, reference: &BodyGeometry) -> Kinematics;
+    fn kinematics(&self, t: f64, reference: &BodyGeometry) -> SurfaceKinematics;
     /// True if the surface never moves (its operators can be cached).
     fn is_fixed(&self) -> bool {
         false
@@ -233,9 +233,9 @@ pub trait BodyMotion: Send + Sync + std::fmt::Debug {
 pub struct Fixed;
 
 impl BodyMotion for Fixed {
-    fn kinematics(&self, _t: f64, g: &BodyGeometry) -> Kinematics {
+    fn kinematics(&self, _t: f64, g: &BodyGeometry) -> SurfaceKinematics {
         let n = g.len();
-        Kinematics {
+        SurfaceKinematics {
             r: g.r.clone(),
             z: g.z.clone(),
             vr: vec![0.0; n],
@@ -285,10 +285,10 @@ impl PrescribedTranslation {
 }
 
 impl BodyMotion for PrescribedTranslation {
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
+    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
         let n = g.len();
         let (d, v, a) = self.state(t);
-        Kinematics {
+        SurfaceKinematics {
             r: g.r.clone(),
             z: g.z.iter().map(|z| z + d).collect(),
             vr: vec![0.0; n],

@@ -35,9 +35,9 @@
 //! complete matrix follows, as without operator.
 
 use crate::error::{Result, StructError};
-use crate::model::{AddedMass, Model, WettedSurface};
+use crate::model::{AddedMass, Model, WettedMeridian};
 use crate::sparse::{dot, Factorisation};
-use crate::StructureSolver;
+use crate::CoupledStructure;
 
 /// The integrator family member.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -104,7 +104,7 @@ impl TimeScheme {
 
 /// Displacement, velocity, acceleration (equation space).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Kinematics {
+pub struct EquationKinematics {
     pub u: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
@@ -136,10 +136,10 @@ pub fn step<S: SecondOrderSystem>(
     sys: &mut S,
     p: &SchemeParameters,
     dt: f64,
-    s0: &Kinematics,
+    s0: &EquationKinematics,
     f0: &[f64],
     f1: &[f64],
-) -> Result<Kinematics> {
+) -> Result<EquationKinematics> {
     let n = sys.size();
     let SchemeParameters {
         alpha_m: am,
@@ -180,7 +180,7 @@ pub fn step<S: SecondOrderSystem>(
     ];
     sys.solve_effective_with_added_mass(dt, c, &mut rhs)?;
     let delta = rhs;
-    let mut s1 = Kinematics {
+    let mut s1 = EquationKinematics {
         u: u_pred,
         v: v_pred,
         a: vec![0.0; n],
@@ -542,13 +542,13 @@ pub struct StepState {
 #[derive(Clone, Debug)]
 struct State {
     time_s: f64,
-    kin: Kinematics,
+    kin: EquationKinematics,
     force: Vec<f64>,
     energy: EnergyBalance,
     steps: usize,
 }
 
-/// Transient solver over an assembled model; implements [`StructureSolver`].
+/// Transient solver over an assembled model; implements [`CoupledStructure`].
 pub struct TransientSolver {
     sys: SparseSystem,
     params: SchemeParameters,
@@ -642,7 +642,7 @@ impl TransientSolver {
     pub fn added_mass_factorisations(&self) -> usize {
         self.sys.added_mass_factorisations
     }
-    pub fn kinematics(&self) -> &Kinematics {
+    pub fn kinematics(&self) -> &EquationKinematics {
         &self.state.kin
     }
     pub fn nodal_displacements_m(&self) -> Vec<[f64; 2]> {
@@ -670,7 +670,7 @@ impl TransientSolver {
     /// Advances by `dt` with the wetted pressures `loads - S a1` at the end of the step, `S`
     /// the liquid's added-mass operator (`n` by `2 n`, row-major, Pa per m/s^2; see
     /// [`Model::added_mass`]) and `a1` the end-of-step accelerations of the wetted nodes,
-    /// taken implicitly (module documentation). Without an operator, [`StructureSolver::advance`].
+    /// taken implicitly (module documentation). Without an operator, [`CoupledStructure::advance`].
     pub fn advance_with_added_mass(
         &mut self,
         dt: f64,
@@ -762,7 +762,7 @@ fn initial_state(
     if let Some(m) = &added {
         m.mul_add(-1.0, &a, &mut f0);
     }
-    let kin = Kinematics { u, v, a };
+    let kin = EquationKinematics { u, v, a };
     let mut energy = EnergyBalance::default();
     let (ke, se) = energies(sys, &kin);
     energy.kinetic_j = ke;
@@ -777,7 +777,7 @@ fn initial_state(
     })
 }
 
-fn energies(sys: &SparseSystem, k: &Kinematics) -> (f64, f64) {
+fn energies(sys: &SparseSystem, k: &EquationKinematics) -> (f64, f64) {
     let m = &sys.model;
     (
         0.5 * m.pattern.quadratic_form(&m.mass, &k.v),
@@ -832,8 +832,8 @@ fn consistent_acceleration(
     Ok(a)
 }
 
-impl StructureSolver for TransientSolver {
-    fn wetted_surface(&self) -> WettedSurface {
+impl CoupledStructure for TransientSolver {
+    fn wetted_meridian(&self) -> WettedMeridian {
         self.sys.model.wetted.clone()
     }
     fn advance(&mut self, dt: f64, nodal_pressures_pa: &[f64]) -> Result<StepState> {

@@ -9,7 +9,7 @@
 //! Everything is SI: metres, pascals, kilograms, seconds, newtons (forces and masses include
 //! the full circumference, 2 pi r). Numerical kernels do no I/O; only [`io`] touches files.
 //!
-//! The entry point for a coupling server is [`StructureSolver`], implemented by
+//! The entry point for a coupling server is [`CoupledStructure`], implemented by
 //! [`dynamics::TransientSolver`]; with the `server` feature, `server` adapts it and
 //! [`rigid::RigidBody`] to the coupling protocol, and `config` builds either from a structure
 //! file (`docs/STRUCTURE.md`).
@@ -32,15 +32,15 @@ pub use element::{Formulation, MassMatrix};
 pub use error::{Result, StructError};
 pub use material::{Elasticity, Material};
 pub use mesh::{Element, Mesh, PlateMesh, SphereMesh};
-pub use model::{EdgePressure, Model, ModelSpec, Support, WettedSurface};
+pub use model::{EdgePressure, Model, ModelSpec, Support, WettedMeridian};
 pub use modes::{natural_modes, Mode};
 
-/// What a fluid-structure coupling server needs from a structure: its wetted surface, one
-/// implicit step under the wetted pressures at the end of the step, and a checkpoint to
+/// What a fluid-structure coupling server needs from a structure, in process (`server` adapts
+/// it to `protocol::StructureSolver`): its wetted meridian, one implicit step under the wetted pressures at the end of the step, and a checkpoint to
 /// repeat a step (strong coupling iterations, rejected fluid steps).
-pub trait StructureSolver {
-    /// The surface handed to the fluid (nodes, edges, structure node ids).
-    fn wetted_surface(&self) -> WettedSurface;
+pub trait CoupledStructure {
+    /// The wetted meridian handed to the fluid (nodes, edges, structure node ids).
+    fn wetted_meridian(&self) -> WettedMeridian;
     /// Advances by `dt` seconds with the wetted nodal pressures (Pa) at the end of the step;
     /// returns the motion of the wetted nodes at the end of the step.
     fn advance(&mut self, dt: f64, nodal_pressures_pa: &[f64]) -> Result<StepState>;

@@ -94,7 +94,7 @@ impl ModelSpec {
 
 /// The surface handed to the fluid.
 #[derive(Clone, Debug, Default, PartialEq)]
-pub struct WettedSurface {
+pub struct WettedMeridian {
     /// Wetted node coordinates (r, z) in metres, in chain order along the meridian.
     pub nodes_rz_m: Vec<[f64; 2]>,
     /// Structure node index of each wetted node.
@@ -184,7 +184,7 @@ pub struct Model {
     /// Correction removing mass-proportional damping of free rigid motion.
     pub damping_correction: LowRank,
     pub free_parts: Vec<FreePart>,
-    pub wetted: WettedSurface,
+    pub wetted: WettedMeridian,
     /// Nodal force (equation space) per unit wetted pressure: (equation, wetted node, N/Pa).
     pressure_to_force: Vec<(usize, usize, f64)>,
     /// Force of the constant pressures and of gravity (equation space).
@@ -443,7 +443,7 @@ impl Model {
             damping,
             damping_correction,
             free_parts,
-            wetted: WettedSurface::default(),
+            wetted: WettedMeridian::default(),
             pressure_to_force: Vec::new(),
             constant_force: vec![0.0; neq],
             recovery,
@@ -771,7 +771,7 @@ fn edge_coefficients(mesh: &Mesh, na: usize, nb: usize) -> [[f64; 2]; 2] {
 }
 
 /// Orders oriented edges into chains and numbers their nodes in chain order.
-fn chain(mesh: &Mesh, edges: &[[usize; 2]]) -> WettedSurface {
+fn chain(mesh: &Mesh, edges: &[[usize; 2]]) -> WettedMeridian {
     let mut from: HashMap<usize, Vec<usize>> = HashMap::new();
     let mut is_target = std::collections::HashSet::new();
     for (k, e) in edges.iter().enumerate() {
@@ -787,8 +787,8 @@ fn chain(mesh: &Mesh, edges: &[[usize; 2]]) -> WettedSurface {
         .collect();
     starts.extend(edges.iter().map(|e| e[0]));
     let mut index: HashMap<usize, usize> = HashMap::new();
-    let mut ws = WettedSurface::default();
-    let mut add = |n: usize, ws: &mut WettedSurface| -> usize {
+    let mut ws = WettedMeridian::default();
+    let mut add = |n: usize, ws: &mut WettedMeridian| -> usize {
         *index.entry(n).or_insert_with(|| {
             ws.structure_nodes.push(n);
             ws.nodes_rz_m.push(mesh.nodes_rz_m[n]);

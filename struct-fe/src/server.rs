@@ -16,13 +16,13 @@
 //! Everything is SI; see `docs/STRUCTURE.md`.
 
 use protocol::{
-    GeometryKind, Kinematics, LoadKind, SolverError, StepInput, StructureSolver as Protocol,
-    WettedSurface as ProtocolSurface, CAP_ADDED_MASS, CAP_CHECKPOINT,
+    GeometryKind, Kinematics, LoadKind, SolverError, StepInput, StructureSolver, WettedSurface,
+    CAP_ADDED_MASS, CAP_CHECKPOINT,
 };
 
 use crate::dynamics::{StepState, TransientSolver};
 use crate::rigid::{RigidBody, RigidSurface};
-use crate::StructureSolver as _;
+use crate::CoupledStructure as _;
 
 /// The pressures of a request (pressures only: tractions are refused).
 fn pressures<'a>(input: &StepInput<'a>) -> Result<&'a [f64], SolverError> {
@@ -112,8 +112,8 @@ impl RigidServer {
     }
 }
 
-impl Protocol for RigidServer {
-    fn wetted_surface(&self) -> ProtocolSurface {
+impl StructureSolver for RigidServer {
+    fn wetted_surface(&self) -> WettedSurface {
         rigid_wetted_surface(&self.body.spec.surface)
     }
 
@@ -164,9 +164,9 @@ impl Protocol for RigidServer {
 
 /// The protocol surface of a rigid body's wetted surface (structure node ids are the node
 /// indices of the surface, from 0).
-pub fn rigid_wetted_surface(surface: &RigidSurface) -> ProtocolSurface {
+pub fn rigid_wetted_surface(surface: &RigidSurface) -> WettedSurface {
     match surface {
-        RigidSurface::Axisymmetric { nodes } => ProtocolSurface {
+        RigidSurface::Axisymmetric { nodes } => WettedSurface {
             geometry: GeometryKind::Axisymmetric,
             symmetry_planes: vec![],
             node_coordinates_m: nodes.iter().flatten().copied().collect(),
@@ -179,7 +179,7 @@ pub fn rigid_wetted_surface(surface: &RigidSurface) -> ProtocolSurface {
             nodes,
             triangles,
             quads,
-        } => ProtocolSurface {
+        } => WettedSurface {
             geometry: GeometryKind::ThreeDimensional,
             symmetry_planes: vec![],
             node_coordinates_m: nodes.iter().flatten().copied().collect(),
@@ -200,15 +200,15 @@ pub fn rigid_wetted_surface(surface: &RigidSurface) -> ProtocolSurface {
 /// index + 1 for generated meshes).
 pub struct FeServer {
     solver: TransientSolver,
-    surface: ProtocolSurface,
+    surface: WettedSurface,
 }
 
 impl FeServer {
     /// Wraps a solver (its current state is the initial state).
     pub fn new(solver: TransientSolver) -> Self {
-        let w = solver.wetted_surface();
+        let w = solver.wetted_meridian();
         let tags = &solver.model().mesh.node_tags;
-        let surface = ProtocolSurface {
+        let surface = WettedSurface {
             geometry: GeometryKind::Axisymmetric,
             symmetry_planes: vec![],
             node_coordinates_m: w.nodes_rz_m.iter().flatten().copied().collect(),
@@ -247,8 +247,8 @@ fn write_state(s: &StepState, out: &mut Kinematics<'_>) {
     }
 }
 
-impl Protocol for FeServer {
-    fn wetted_surface(&self) -> ProtocolSurface {
+impl StructureSolver for FeServer {
+    fn wetted_surface(&self) -> WettedSurface {
         self.surface.clone()
     }
 

@@ -12,7 +12,7 @@ mod window;
 pub use window::coupled_step;
 
 use crate::dynamics::SimError;
-use crate::scene::{BodyGeometry, BodyMotion, Kinematics};
+use crate::scene::{BodyGeometry, BodyMotion, SurfaceKinematics};
 
 /// End-of-window state of a structure's wetted nodes: (r, z) pairs per node.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -439,13 +439,13 @@ impl BodyMotion for WindowMotion {
     fn describe(&self) -> Option<crate::input::MotionInput> {
         Some(crate::input::MotionInput::Structure)
     }
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
+    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
         let h = (self.t1 - self.t0).max(1e-300);
         let s = ((t - self.t0) / h).clamp(0.0, 1.0);
         let quintic = self.start.acceleration.is_some() && self.end.acceleration.is_some();
         let basis = hermite(s, quintic);
         let n = g.len();
-        let mut k = Kinematics {
+        let mut k = SurfaceKinematics {
             r: vec![0.0; n],
             z: vec![0.0; n],
             vr: vec![0.0; n],

@@ -16,7 +16,7 @@ pub mod stepper;
 
 pub use stepper::{Attempt, Simulation, Snapshot};
 
-use crate::scene::{Kinematics, Scene};
+use crate::scene::{Scene, SurfaceKinematics};
 
 /// Why a run cannot go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -196,7 +196,7 @@ pub trait Discretisation: Sized {
         scene: &Scene,
         t: f64,
         y: &[f64],
-        bodies: &[Kinematics],
+        bodies: &[SurfaceKinematics],
     ) -> Result<Self::Solution, SimError>;
     /// The bubble's volume.
     fn volume(&self, solution: &Self::Solution) -> f64;

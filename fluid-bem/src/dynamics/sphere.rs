@@ -10,7 +10,7 @@
 use super::{
     Discretisation, Event, Pole, Pressures, SimError, Snapshot, SurfaceIntegrals, SurfaceMotion,
 };
-use crate::scene::{Kinematics, Scene};
+use crate::scene::{Scene, SurfaceKinematics};
 use std::f64::consts::PI;
 
 /// The one-mode spherical bubble (no bodies, no wall, no gravity, no probes).
@@ -59,7 +59,7 @@ impl Discretisation for SphericalBubble {
         _: &Scene,
         _: f64,
         y: &[f64],
-        _: &[Kinematics],
+        _: &[SurfaceKinematics],
     ) -> Result<SphericalSolution, SimError> {
         let (radius, potential) = (y[0], y[1]);
         Ok(SphericalSolution {

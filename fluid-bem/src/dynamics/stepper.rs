@@ -6,7 +6,7 @@
 use super::physics;
 use super::{Diagnostics, Discretisation, Event, Pressures, SimError};
 use crate::ode::{A, B4, B5, C};
-use crate::scene::{BodyMotion, Kinematics, Scene};
+use crate::scene::{BodyMotion, Scene, SurfaceKinematics};
 use std::f64::consts::PI;
 
 /// The state the integrator carries, with everything solved at it.
@@ -22,7 +22,7 @@ pub struct Snapshot<S: Discretisation> {
     pub area: f64,
     pub gas_pressure: f64,
     /// Kinematics of each body at t.
-    pub bodies: Vec<Kinematics>,
+    pub bodies: Vec<SurfaceKinematics>,
 }
 
 /// A Dormand-Prince attempt that has not been committed.
@@ -65,7 +65,7 @@ fn evaluate<S: Discretisation>(
     y: &[f64],
 ) -> Result<(Vec<f64>, Snapshot<S>), SimError> {
     let nb = surface.bubble_nodes();
-    let bodies: Vec<Kinematics> = scene
+    let bodies: Vec<SurfaceKinematics> = scene
         .bodies
         .iter()
         .map(|body| body.motion.kinematics(t, &body.geometry))

@@ -88,9 +88,9 @@ impl Pulsating {
 }
 
 impl BodyMotion for Pulsating {
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
+    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
         let (r, rd, rdd) = self.radius(t);
-        Kinematics {
+        SurfaceKinematics {
             r: g.r.iter().map(|x| x * r).collect(),
             z: g.z.iter().map(|x| x * r).collect(),
             vr: g.r.iter().map(|x| x * rd).collect(),

@@ -17,7 +17,7 @@ use protocol::{
 use struct_fe::config::{self, Structure};
 use struct_fe::rigid::{Dof, RigidBody, RigidBodySpec, RigidSurface};
 use struct_fe::{
-    EdgePressure, InitialState, Material, Model, ModelSpec, PlateMesh, StructureSolver, Support,
+    CoupledStructure, EdgePressure, InitialState, Material, Model, ModelSpec, PlateMesh, Support,
     TimeScheme, TransientSolver,
 };
 
@@ -260,7 +260,7 @@ fn plate_reference(initial: &[f64], windows: &[Window]) -> (Vec<f64>, Vec<Motion
 }
 
 fn check_plate(first: &StepReply, replies: &[StepReply], what: &str) {
-    let nodes = plate_direct().wetted_surface().nodes_rz_m;
+    let nodes = plate_direct().wetted_meridian().nodes_rz_m;
     let (initial, windows) = plate_windows(&nodes);
     let (ref_first, reference) = plate_reference(&initial, &windows);
     assert_bitwise(
@@ -303,7 +303,7 @@ fn plate_through_local_transport_matches_direct_calls() {
     let Structure::Fe(server) = build_plate() else {
         panic!("an FE structure")
     };
-    let nodes = plate_direct().wetted_surface().nodes_rz_m;
+    let nodes = plate_direct().wetted_meridian().nodes_rz_m;
     let (initial, windows) = plate_windows(&nodes);
     let mut client = Client::connect(
         LocalTransport::new(server).unwrap(),
@@ -345,7 +345,7 @@ fn plate_through_struct_fe_serve_matches_direct_calls() {
     let path = temp_file("plate", PLATE);
     let cfg = unique_ipc_config("sfe_plate");
     let child = spawn_serve(&path, &cfg);
-    let nodes = plate_direct().wetted_surface().nodes_rz_m;
+    let nodes = plate_direct().wetted_meridian().nodes_rz_m;
     let (initial, windows) = plate_windows(&nodes);
     let t = IpcClientTransport::connect(&cfg).unwrap();
     let mut client = Client::connect(
@@ -830,7 +830,7 @@ fn set_initial_loads_equals_construction_with_those_loads() {
             )
             .unwrap()
         };
-        let n = plate_direct().wetted_surface().nodes_rz_m.len();
+        let n = plate_direct().wetted_meridian().nodes_rz_m.len();
         let p: Vec<f64> = (0..n).map(|i| 1e5 + 37.0 * i as f64).collect();
         let mut late = build(&vec![0.0; n]);
         late.set_initial_loads(0.0, &p).unwrap();

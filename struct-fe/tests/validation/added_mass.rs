@@ -24,7 +24,7 @@ use protocol::{
 use struct_fe::model::AddedMass;
 use struct_fe::server::FeServer;
 use struct_fe::{
-    InitialState, Material, Model, ModelSpec, PlateMesh, SphereMesh, StructError, StructureSolver,
+    CoupledStructure, InitialState, Material, Model, ModelSpec, PlateMesh, SphereMesh, StructError,
     Support, TimeScheme, TransientSolver,
 };
 

@@ -4,7 +4,7 @@
 
 use crate::common::*;
 use nalgebra::Matrix3;
-use struct_fe::dynamics::{step, Kinematics, SecondOrderSystem};
+use struct_fe::dynamics::{step, EquationKinematics, SecondOrderSystem};
 use struct_fe::*;
 
 /// A single-DOF system m a + c v + k u = f, solved through the same stepping code.
@@ -45,7 +45,7 @@ fn spectral_radius(scheme: TimeScheme, omega_dt: f64) -> f64 {
     for j in 0..3 {
         let mut e = [0.0; 3];
         e[j] = 1.0;
-        let s0 = Kinematics {
+        let s0 = EquationKinematics {
             u: vec![e[0]],
             v: vec![e[1]],
             a: vec![e[2]],
