@@ -3,7 +3,7 @@
 use coordinator::case::{resolve_str, Resolved};
 use coordinator::io::in_process::run_coupled_to_dir;
 use coordinator::io::structure::{open_links, StructureMode};
-use fluid_bem::driver::Observer;
+use fluid_bem::driver::{Observer, ObserverError};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::io::run::RunReport;
 use std::path::PathBuf;
@@ -147,7 +147,7 @@ impl NodeTracks {
 }
 
 impl Observer for NodeTracks {
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let bodies = &sim.snapshot().bodies;
         if self.reference.is_empty() {
             self.reference = self.nodes.iter().map(|&(b, j)| bodies[b].z[j]).collect();

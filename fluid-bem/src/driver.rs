@@ -9,10 +9,38 @@ use std::f64::consts::PI;
 /// Receives every accepted step (and the initial state as step 0) of a simulation on the
 /// discretisation `S`.
 pub trait Observer<S: Discretisation = crate::axisym::Axisymmetric> {
-    fn on_step(&mut self, sim: &Simulation<S>, diagnostics: &Diagnostics) -> Result<(), String>;
+    /// Sees an accepted step; an error stops the run ([`RunError::Output`]).
+    fn on_step(
+        &mut self,
+        sim: &Simulation<S>,
+        diagnostics: &Diagnostics,
+    ) -> Result<(), ObserverError>;
     /// Asked after every step: a reason to stop the run now (the user interrupted it).
     fn stop_requested(&self) -> Option<String> {
         None
+    }
+}
+
+/// Why an observer stopped a run (an output it could not write, ...), in its words; built
+/// from a message (`ObserverError::from("...")`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct ObserverError {
+    /// What went wrong.
+    pub message: String,
+}
+
+impl From<String> for ObserverError {
+    fn from(message: String) -> Self {
+        ObserverError { message }
+    }
+}
+
+impl From<&str> for ObserverError {
+    fn from(message: &str) -> Self {
+        ObserverError {
+            message: message.to_string(),
+        }
     }
 }
 
@@ -20,7 +48,7 @@ pub trait Observer<S: Discretisation = crate::axisym::Axisymmetric> {
 pub struct NoObserver;
 
 impl<S: Discretisation> Observer<S> for NoObserver {
-    fn on_step(&mut self, _: &Simulation<S>, _: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, _: &Simulation<S>, _: &Diagnostics) -> Result<(), ObserverError> {
         Ok(())
     }
 }
@@ -40,7 +68,7 @@ pub enum RunError {
     #[error("{0}")]
     Coupling(#[from] CouplingError),
     #[error("output: {0}")]
-    Output(String),
+    Output(ObserverError),
     #[error("stopped: {0}")]
     Stopped(String),
     /// The run could not start, or ended outside the fluid's steps (a structure that could

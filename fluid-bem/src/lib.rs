@@ -83,7 +83,9 @@ pub mod summary;
 
 pub use axisym::Axisymmetric;
 pub use bem::Wall;
-pub use driver::{drive, drive_coupled, NoObserver, Observer, RunError, Stop, Tracker};
+pub use driver::{
+    drive, drive_coupled, NoObserver, Observer, ObserverError, RunError, Stop, Tracker,
+};
 pub use dynamics::{Diagnostics, Discretisation, Event, SimError, Simulation};
 pub use rayleigh_plesset::{RayleighPlesset, RpSolution};
 pub use scene::{Body, BodyGeometry, BodyMotion, BubbleSpec, Numerics, Probe, Scene};

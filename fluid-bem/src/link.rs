@@ -3,14 +3,78 @@
 //! messages either way. Converts between the fluid's nondimensional variables and the wire's
 //! SI, and checks that a structure serves the body's own wetted nodes.
 
-use crate::coupling::{InterfaceState, StructureLink, SubsetLink};
+use crate::coupling::{InterfaceState, LinkError, StructureLink, SubsetLink};
 use crate::input::{IpcEndpoint, StructureEndpoint};
 use crate::scales::Scales;
 use protocol::{
     Client, ClientExpectations, ClientTransport, GeometryKind, IpcClientTransport, IpcConfig,
-    LoadKind, LocalTransport, StepFlags, StepReply, StepRequest,
+    LoadKind, LocalTransport, ProtocolError, StepFlags, StepReply, StepRequest,
 };
 use std::time::{Duration, Instant};
+
+/// Why a structure link could not be opened.
+#[derive(Debug, thiserror::Error)]
+pub enum ConnectError {
+    /// The fluid's input gives the structure no iceoryx2 endpoint.
+    #[error("structure {structure}: no iceoryx2 endpoint")]
+    NoIpcEndpoint {
+        /// The structure's label.
+        structure: String,
+    },
+    /// The caller's `abort` ended the wait for the structure, for this reason.
+    #[error("{0}")]
+    Aborted(String),
+    /// Connecting, or the handshake, failed.
+    #[error("structure {structure}: {source}")]
+    Protocol {
+        /// The structure's label (or its link's name).
+        structure: String,
+        /// What failed.
+        source: ProtocolError,
+    },
+    /// The in-process transport refused the solver (its wetted surface is invalid).
+    #[error(transparent)]
+    InProcess(ProtocolError),
+    /// The structure serves another number of nodes, or a surface that is not axisymmetric.
+    #[error("structure {link}: serves {served} wetted nodes of a {geometry:?} surface; body {body} has {nodes} axisymmetric nodes")]
+    SurfaceMismatch {
+        /// The link's name.
+        link: String,
+        /// Wetted nodes the structure serves.
+        served: usize,
+        /// The structure's geometry kind.
+        geometry: GeometryKind,
+        /// The body's label.
+        body: String,
+        /// Nodes of the body the structure moves.
+        nodes: usize,
+    },
+    /// A wetted node of the structure is not where the body's node is.
+    #[error("structure {link}: wetted node {node} (structure node {structure_node}) is at (r, z) = ({r_m:e}, {z_m:e}) m, but node {node} of body {body} is at ({body_r_m:e}, {body_z_m:e}) m: the structure must serve the body's own nodes, in the body's order (top axis point to bottom), within {tolerance_m:.1e} m")]
+    NodeMismatch {
+        /// The link's name.
+        link: String,
+        /// Index of the wetted node (and of the body's node).
+        node: usize,
+        /// The structure's id of the node.
+        structure_node: u64,
+        /// The structure's node position, m.
+        r_m: f64,
+        /// The structure's node position, m.
+        z_m: f64,
+        /// The body's label.
+        body: String,
+        /// The body's node position, m.
+        body_r_m: f64,
+        /// The body's node position, m.
+        body_z_m: f64,
+        /// The distance allowed, m.
+        tolerance_m: f64,
+    },
+    /// The link failed before it was handed over (its session ended, a bad wetted-node list).
+    #[error(transparent)]
+    Link(#[from] LinkError),
+}
 
 /// The iceoryx2 settings of an endpoint (timeouts in full; the connection is tried in
 /// shorter attempts by [`connect_ipc`]).
@@ -30,11 +94,13 @@ pub fn connect_ipc(
     structure: &StructureEndpoint,
     scales: Scales,
     abort: &mut dyn FnMut() -> Option<String>,
-) -> Result<Box<dyn StructureLink>, String> {
+) -> Result<Box<dyn StructureLink>, ConnectError> {
     let endpoint = structure
         .ipc
         .as_ref()
-        .ok_or_else(|| format!("structure {}: no iceoryx2 endpoint", structure.label))?;
+        .ok_or_else(|| ConnectError::NoIpcEndpoint {
+            structure: structure.label.clone(),
+        })?;
     let mut cfg = ipc_config(endpoint);
     let total = cfg.connect_timeout;
     cfg.connect_timeout = total.min(Duration::from_millis(500));
@@ -44,10 +110,13 @@ pub fn connect_ipc(
             Ok(t) => break t,
             Err(e) => {
                 if let Some(why) = abort() {
-                    return Err(why);
+                    return Err(ConnectError::Aborted(why));
                 }
                 if started.elapsed() >= total {
-                    return Err(format!("structure {}: {e}", structure.label));
+                    return Err(ConnectError::Protocol {
+                        structure: structure.label.clone(),
+                        source: e,
+                    });
                 }
             }
         }
@@ -65,8 +134,8 @@ pub fn local_link<S: protocol::StructureSolver + 'static>(
     what: &str,
     structure: &StructureEndpoint,
     scales: Scales,
-) -> Result<Box<dyn StructureLink>, String> {
-    let transport = LocalTransport::new(solver).map_err(|e| e.to_string())?;
+) -> Result<Box<dyn StructureLink>, ConnectError> {
+    let transport = LocalTransport::new(solver).map_err(ConnectError::InProcess)?;
     let name = format!("{} (in-process {what})", structure.label);
     checked(
         ProtocolLink::connect(transport, name, structure, scales)?,
@@ -80,11 +149,8 @@ pub fn local_link<S: protocol::StructureSolver + 'static>(
 fn checked<T: ClientTransport + 'static>(
     link: ProtocolLink<T>,
     structure: &StructureEndpoint,
-) -> Result<Box<dyn StructureLink>, String> {
-    let client = link
-        .client
-        .as_ref()
-        .ok_or("the structure session has ended")?;
+) -> Result<Box<dyn StructureLink>, ConnectError> {
+    let client = link.client.as_ref().ok_or(LinkError::SessionEnded)?;
     check_wetted_nodes(&client.handshake().surface, structure, &link.name)?;
     let body_node_count = link.body_node_count;
     let whole = structure.body_nodes.len() == body_node_count
@@ -111,7 +177,7 @@ fn check_wetted_nodes(
     surface: &protocol::WettedSurface,
     structure: &StructureEndpoint,
     link: &str,
-) -> Result<(), String> {
+) -> Result<(), ConnectError> {
     let size = structure
         .nodes_m
         .iter()
@@ -121,22 +187,28 @@ fn check_wetted_nodes(
     let c = &surface.node_coordinates_m;
     let nodes = &structure.nodes_m;
     if surface.geometry != GeometryKind::Axisymmetric || c.len() != 2 * nodes.len() {
-        return Err(format!(
-            "structure {link}: serves {} wetted nodes of a {:?} surface; body {} has {} axisymmetric nodes",
-            surface.node_count(),
-            surface.geometry,
-            structure.label,
-            nodes.len()
-        ));
+        return Err(ConnectError::SurfaceMismatch {
+            link: link.to_string(),
+            served: surface.node_count(),
+            geometry: surface.geometry,
+            body: structure.label.clone(),
+            nodes: nodes.len(),
+        });
     }
     for (i, n) in nodes.iter().enumerate() {
         let (r, z) = (c[2 * i], c[2 * i + 1]);
         if (r - n[0]).hypot(z - n[1]) > tol {
-            let id = surface.structure_node.get(i).copied().unwrap_or(i as u64);
-            return Err(format!(
-                "structure {link}: wetted node {i} (structure node {id}) is at (r, z) = ({r:e}, {z:e}) m, but node {i} of body {} is at ({:e}, {:e}) m: the structure must serve the body's own nodes, in the body's order (top axis point to bottom), within {tol:.1e} m",
-                structure.label, n[0], n[1]
-            ));
+            return Err(ConnectError::NodeMismatch {
+                link: link.to_string(),
+                node: i,
+                structure_node: surface.structure_node.get(i).copied().unwrap_or(i as u64),
+                r_m: r,
+                z_m: z,
+                body: structure.label.clone(),
+                body_r_m: n[0],
+                body_z_m: n[1],
+                tolerance_m: tol,
+            });
         }
     }
     Ok(())
@@ -164,7 +236,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
         name: String,
         structure: &StructureEndpoint,
         scales: Scales,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ConnectError> {
         let nodes = structure.nodes_m.len();
         let client = Client::connect(
             transport,
@@ -173,7 +245,10 @@ impl<T: ClientTransport> ProtocolLink<T> {
                 geometry: Some(GeometryKind::Axisymmetric),
             },
         )
-        .map_err(|e| format!("structure {name}: {e}"))?;
+        .map_err(|source| ConnectError::Protocol {
+            structure: name.clone(),
+            source,
+        })?;
         let body_node_count = structure.body_node_count;
         Ok(ProtocolLink {
             client: Some(client),
@@ -227,7 +302,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
         dt: f64,
         iteration: u32,
         flags: StepFlags,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let s = self.scales;
         let req = StepRequest {
             step,
@@ -238,14 +313,9 @@ impl<T: ClientTransport> ProtocolLink<T> {
             load_kind: LoadKind::Pressure,
             loads: &self.loads,
         };
-        let client = self
-            .client
-            .as_mut()
-            .ok_or("the structure session has ended")?;
+        let client = self.client.as_mut().ok_or(LinkError::SessionEnded)?;
         let start = Instant::now();
-        let result = client
-            .step_into(&req, &mut self.reply)
-            .map_err(|e| e.to_string());
+        let result = client.step_into(&req, &mut self.reply);
         self.round_trip_s += start.elapsed().as_secs_f64();
         result?;
         self.solve_s = match (self.solve_s, self.reply.solve_seconds) {
@@ -270,7 +340,7 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         // dt must be positive on the wire; it is ignored with INITIAL_LOADS
         let flags = self.pack_loads(StepFlags::INITIAL_LOADS, pressures, added_mass);
         self.exchange(0, 0.0, 1.0, 0, flags)
@@ -284,7 +354,7 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let mut flags = if iteration == 0 {
             StepFlags::WRITE_CHECKPOINT
         } else {
@@ -302,7 +372,7 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
         self.client.as_ref().is_some_and(|c| c.accepts_added_mass())
     }
 
-    fn accept(&mut self, _step: u64) -> Result<(), String> {
+    fn accept(&mut self, _step: u64) -> Result<(), LinkError> {
         self.converged_pending = true;
         Ok(())
     }
@@ -320,12 +390,9 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
     }
 
     /// Ends the session: the structure accepts the last result and stops serving.
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         match self.client.take() {
-            Some(c) => c
-                .shutdown()
-                .map(|_| ())
-                .map_err(|e| format!("structure {}: {e}", self.name)),
+            Some(c) => Ok(c.shutdown().map(|_| ())?),
             None => Ok(()),
         }
     }

@@ -6,7 +6,7 @@
 use crate::Handshake;
 
 /// A failure to encode or decode the handshake.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum CodecError {
     /// bincode could not encode the handshake.
     #[error("cannot encode the handshake: {0}")]

@@ -6,7 +6,7 @@ use crate::codec::CodecError;
 
 /// Everything that can go wrong on either end of the coupling; each message names the cause
 /// and, where there is one, the peer.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ProtocolError {
     /// The peer speaks another protocol version.
     #[error("{peer} speaks protocol version {theirs}, this build speaks version {ours}: rebuild both sides from the same release")]

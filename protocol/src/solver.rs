@@ -111,6 +111,66 @@ pub enum Control {
     Shutdown,
 }
 
+/// Why a step request is refused (the text of the error reply).
+#[derive(Debug, thiserror::Error)]
+enum InvalidRequest {
+    #[error("bad magic {0:#x}")]
+    Magic(u32),
+    #[error("request of protocol version {0}, the structure speaks {PROTOCOL_VERSION}")]
+    Version(u32),
+    #[error("unknown flag bits {0:#x}")]
+    UnknownFlags(u32),
+    #[error("header announces {announced} values but the payload holds {held}")]
+    PayloadLength { announced: u64, held: usize },
+    #[error("unknown load kind {0}")]
+    LoadKind(u32),
+    #[error("{kind:?} loads have {expected} components per node here, the request says {got}")]
+    Components {
+        kind: LoadKind,
+        expected: usize,
+        got: u32,
+    },
+    #[error("an added-mass operator was sent, but this structure did not declare the '{CAP_ADDED_MASS}' and '{CAP_ACCELERATIONS}' capabilities")]
+    AddedMassNotDeclared,
+    #[error("{got} values for {nodes} wetted nodes x {components} load components and the {} x {} added-mass operator (expected {expected})", .nodes * .components, .nodes * .dimension)]
+    AddedMassLength {
+        got: usize,
+        nodes: usize,
+        components: usize,
+        dimension: usize,
+        expected: usize,
+    },
+    #[error("{got} load values for {nodes} wetted nodes x {components} components (expected {expected})")]
+    LoadLength {
+        got: usize,
+        nodes: usize,
+        components: usize,
+        expected: usize,
+    },
+    /// Step length, s.
+    #[error("dt = {0} is not a positive finite time")]
+    TimeStep(f64),
+    #[error("initial-loads can be combined only with added-mass (flags {0:#x})")]
+    InitialLoadsFlags(u32),
+    #[error(
+        "initial-loads must be sent as step 0 iteration 0, not step {step} iteration {iteration}"
+    )]
+    InitialLoadsStep { step: u64, iteration: u32 },
+    #[error("initial-loads after the first advance (step {step} iteration {iteration})")]
+    InitialLoadsAfterAdvance { step: u64, iteration: u32 },
+    #[error("initial-loads sent twice")]
+    InitialLoadsTwice,
+    #[error("restore-checkpoint requested but no checkpoint was written")]
+    NoCheckpoint,
+    #[error("step {step} iteration {iteration} does not follow step {last_step} iteration {last_iteration}")]
+    OutOfOrder {
+        step: u64,
+        iteration: u32,
+        last_step: u64,
+        last_iteration: u32,
+    },
+}
+
 /// The server-side protocol logic around a [`StructureSolver`], independent of the transport.
 pub struct ServerCore<S> {
     solver: S,
@@ -237,51 +297,46 @@ impl<S: StructureSolver> ServerCore<S> {
         Ok(())
     }
 
-    /// Checks a request against the handshake; `Err(text)` becomes an error reply.
-    fn check_request(&self, h: &StepRequestHeader, loads: &[f64]) -> Result<LoadKind, String> {
+    /// Checks a request against the handshake; an error becomes an error reply.
+    fn check_request(
+        &self,
+        h: &StepRequestHeader,
+        loads: &[f64],
+    ) -> Result<LoadKind, InvalidRequest> {
         if h.magic != wire::MAGIC {
-            return Err(format!("bad magic {:#x}", h.magic));
+            return Err(InvalidRequest::Magic(h.magic));
         }
         if h.protocol_version != PROTOCOL_VERSION {
-            return Err(format!(
-                "request of protocol version {}, the structure speaks {PROTOCOL_VERSION}",
-                h.protocol_version
-            ));
+            return Err(InvalidRequest::Version(h.protocol_version));
         }
         let flags = StepFlags(h.flags);
         if flags.0 & !StepFlags::ALL.0 != 0 {
-            return Err(format!(
-                "unknown flag bits {:#x}",
-                flags.0 & !StepFlags::ALL.0
-            ));
+            return Err(InvalidRequest::UnknownFlags(flags.0 & !StepFlags::ALL.0));
         }
         if h.len as usize != loads.len() {
-            return Err(format!(
-                "header announces {} values but the payload holds {}",
-                h.len,
-                loads.len()
-            ));
+            return Err(InvalidRequest::PayloadLength {
+                announced: h.len,
+                held: loads.len(),
+            });
         }
-        let kind = LoadKind::from_code(h.load_kind)
-            .ok_or_else(|| format!("unknown load kind {}", h.load_kind))?;
+        let kind = LoadKind::from_code(h.load_kind).ok_or(InvalidRequest::LoadKind(h.load_kind))?;
         if flags.contains(StepFlags::SHUTDOWN) {
             return Ok(kind);
         }
         let n = self.surface.node_count();
         let c = kind.components(self.surface.geometry.dimension());
         if h.components as usize != c {
-            return Err(format!(
-                "{kind:?} loads have {c} components per node here, the request says {}",
-                h.components
-            ));
+            return Err(InvalidRequest::Components {
+                kind,
+                expected: c,
+                got: h.components,
+            });
         }
         let added_mass = flags.contains(StepFlags::ADDED_MASS);
         if added_mass
             && !(self.accelerations && self.capabilities.iter().any(|k| k == CAP_ADDED_MASS))
         {
-            return Err(format!(
-                "an added-mass operator was sent, but this structure did not declare the '{CAP_ADDED_MASS}' and '{CAP_ACCELERATIONS}' capabilities"
-            ));
+            return Err(InvalidRequest::AddedMassNotDeclared);
         }
         let d = self.surface.geometry.dimension();
         let expected = if added_mass {
@@ -291,57 +346,57 @@ impl<S: StructureSolver> ServerCore<S> {
         };
         if loads.len() != expected {
             return Err(if added_mass {
-                format!(
-                    "{} values for {n} wetted nodes x {c} load components and the {} x {} added-mass operator (expected {expected})",
-                    loads.len(),
-                    n * c,
-                    n * d
-                )
+                InvalidRequest::AddedMassLength {
+                    got: loads.len(),
+                    nodes: n,
+                    components: c,
+                    dimension: d,
+                    expected,
+                }
             } else {
-                format!(
-                    "{} load values for {n} wetted nodes x {c} components (expected {expected})",
-                    loads.len()
-                )
+                InvalidRequest::LoadLength {
+                    got: loads.len(),
+                    nodes: n,
+                    components: c,
+                    expected,
+                }
             });
         }
         if !(h.dt > 0.0 && h.dt.is_finite()) {
-            return Err(format!("dt = {} is not a positive finite time", h.dt));
+            return Err(InvalidRequest::TimeStep(h.dt));
         }
         if flags.contains(StepFlags::INITIAL_LOADS) {
             if flags != StepFlags::INITIAL_LOADS
                 && flags != StepFlags::INITIAL_LOADS | StepFlags::ADDED_MASS
             {
-                return Err(format!(
-                    "initial-loads can be combined only with added-mass (flags {:#x})",
-                    flags.0
-                ));
+                return Err(InvalidRequest::InitialLoadsFlags(flags.0));
             }
             if h.step != 0 || h.iteration != 0 {
-                return Err(format!(
-                    "initial-loads must be sent as step 0 iteration 0, not step {} iteration {}",
-                    h.step, h.iteration
-                ));
+                return Err(InvalidRequest::InitialLoadsStep {
+                    step: h.step,
+                    iteration: h.iteration,
+                });
             }
-            if let Some((s, it)) = self.last {
-                return Err(format!(
-                    "initial-loads after the first advance (step {s} iteration {it})"
-                ));
+            if let Some((step, iteration)) = self.last {
+                return Err(InvalidRequest::InitialLoadsAfterAdvance { step, iteration });
             }
             if self.initial_loads_done {
-                return Err("initial-loads sent twice".into());
+                return Err(InvalidRequest::InitialLoadsTwice);
             }
             return Ok(kind);
         }
         if flags.contains(StepFlags::RESTORE_CHECKPOINT) && !self.have_checkpoint {
-            return Err("restore-checkpoint requested but no checkpoint was written".into());
+            return Err(InvalidRequest::NoCheckpoint);
         }
         if let Some((s, it)) = self.last {
             let ok = h.step > s || (h.step == s && h.iteration > it);
             if !ok {
-                return Err(format!(
-                    "step {} iteration {} does not follow step {s} iteration {it}",
-                    h.step, h.iteration
-                ));
+                return Err(InvalidRequest::OutOfOrder {
+                    step: h.step,
+                    iteration: h.iteration,
+                    last_step: s,
+                    last_iteration: it,
+                });
             }
         }
         Ok(kind)
@@ -359,8 +414,8 @@ impl<S: StructureSolver> ServerCore<S> {
     ) -> Result<Control, ProtocolError> {
         let kind = match self.check_request(h, loads) {
             Ok(k) => k,
-            Err(text) => {
-                self.send_error(h, &text, out)?;
+            Err(invalid) => {
+                self.send_error(h, &invalid.to_string(), out)?;
                 return Ok(Control::Continue);
             }
         };

@@ -54,5 +54,5 @@ pub fn run_coupled_to_dir(
         "a body's motion has no description in a fluid input (a motion written in code)".to_string()
     })?;
     write_resolved_case(dir, &resolved)?;
-    run_fluid_to_dir(&input, dir, extra, links)
+    run_fluid_to_dir(&input, dir, extra, links).map_err(|e| e.to_string())
 }

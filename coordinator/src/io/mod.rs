@@ -16,7 +16,8 @@ use std::path::Path;
 
 /// Reads and resolves a case file; every problem is an input error naming the file.
 pub fn load_case(path: &Path) -> Result<Resolved, CommandError> {
-    let text = fluid_bem::io::output::read_case(path).map_err(CommandError::Input)?;
+    let text =
+        fluid_bem::io::output::read_case(path).map_err(|e| CommandError::Input(e.to_string()))?;
     crate::case::resolve_str(&text)
         .map_err(|e| CommandError::Input(format!("{}: {e}", path.display())))
 }

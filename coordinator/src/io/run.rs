@@ -180,7 +180,7 @@ fn run_in_process(
 /// A run that failed outside the fluid's steps: its summary (written) says why.
 fn failed_outcome(input: &FluidInput, dir: &Path, error: String) -> Result<Outcome, CommandError> {
     let summary = failed_summary(input, error);
-    write_summary(dir, &summary).map_err(CommandError::Failed)?;
+    write_summary(dir, &summary).map_err(|e| CommandError::Failed(e.to_string()))?;
     Ok(Outcome {
         summary,
         interrupted: interrupted(),
@@ -284,7 +284,7 @@ fn run_processes(
                 "{why}; the fluid then: {}",
                 s.error.unwrap_or_default()
             ));
-            write_summary(dir, &s).map_err(failed)?;
+            write_summary(dir, &s).map_err(|e| failed(e.to_string()))?;
             s
         }
         (Some(s), _) if end.status.success() || s.status != RunStatus::Completed => s,
@@ -297,7 +297,7 @@ fn run_processes(
                 error = format!("{why}; {error}");
             }
             let s = failed_summary(&input, error);
-            write_summary(dir, &s).map_err(failed)?;
+            write_summary(dir, &s).map_err(|e| failed(e.to_string()))?;
             s
         }
     };

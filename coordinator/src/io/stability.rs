@@ -13,7 +13,7 @@ use crate::case::{
 use crate::io::in_process::run_coupled_to_dir;
 use crate::CommandError;
 use fluid_bem::coupling::CouplingError;
-use fluid_bem::driver::{Observer, RunError};
+use fluid_bem::driver::{Observer, ObserverError, RunError};
 use fluid_bem::summary::RunStatus;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -268,7 +268,7 @@ impl Observer for Interrupt {
         &mut self,
         _: &fluid_bem::dynamics::Simulation,
         _: &fluid_bem::dynamics::Diagnostics,
-    ) -> Result<(), String> {
+    ) -> Result<(), ObserverError> {
         Ok(())
     }
 
@@ -290,11 +290,7 @@ fn classify(outcome: &Result<fluid_bem::driver::Stop, RunError>, completed: bool
         Err(RunError::Coupling(CouplingError::WindowUnderflow { .. })) => {
             ("unstable", "window-underflow")
         }
-        Err(RunError::Coupling(CouplingError::Structure { message, .. }))
-            if message.contains("does not take the added-mass operator") =>
-        {
-            ("n/a", "")
-        }
+        Err(RunError::Coupling(CouplingError::AddedMassRefused { .. })) => ("n/a", ""),
         Err(_) => ("failed", ""),
     }
 }

@@ -8,7 +8,7 @@ use super::processes::{spawn_structures, StructureProcess};
 use crate::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
-use fluid_bem::coupling::{InterfaceState, StructureLink};
+use fluid_bem::coupling::{InterfaceState, LinkError, StructureLink};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -280,7 +280,7 @@ impl StructureLink for SupervisedLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         self.link.initialize(pressures, added_mass)
     }
     fn advance(
@@ -291,14 +291,14 @@ impl StructureLink for SupervisedLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         self.link
             .advance(step, t, dt, iteration, pressures, added_mass)
     }
     fn accepts_added_mass(&self) -> bool {
         self.link.accepts_added_mass()
     }
-    fn accept(&mut self, step: u64) -> Result<(), String> {
+    fn accept(&mut self, step: u64) -> Result<(), LinkError> {
         self.link.accept(step)
     }
     fn name(&self) -> String {
@@ -310,7 +310,7 @@ impl StructureLink for SupervisedLink {
     fn solve_seconds(&self) -> Option<f64> {
         self.link.solve_seconds()
     }
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         let result = self.link.finish();
         if let Some(p) = self.process.take() {
             let grace = if result.is_ok() {
@@ -343,10 +343,17 @@ pub fn open_links(
     if *mode == StructureMode::InProcess {
         for spec in specs {
             let ep = crate::case::structure_endpoint(spec, format!("'{}'", spec.name));
-            links.push(match in_process_structure(spec)? {
-                Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales)?,
-                Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales)?,
-            });
+            links.push(
+                match in_process_structure(spec)? {
+                    Structure::Rigid(s) => {
+                        fluid_bem::link::local_link(s, "rigid body", &ep, scales)
+                    }
+                    Structure::Fe(s) => {
+                        fluid_bem::link::local_link(s, "finite elements", &ep, scales)
+                    }
+                }
+                .map_err(|e| e.to_string())?,
+            );
         }
         return Ok(links);
     }
@@ -371,7 +378,7 @@ pub fn open_links(
                 for p in pending {
                     p.stop(Duration::ZERO);
                 }
-                return Err(e);
+                return Err(e.to_string());
             }
         }
     }

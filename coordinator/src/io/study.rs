@@ -17,7 +17,7 @@ use crate::io::in_process::run_to_dir;
 use crate::plot::{Figure, Series};
 use crate::CommandError;
 use fluid_bem::bem::Wall;
-use fluid_bem::driver::Observer;
+use fluid_bem::driver::{Observer, ObserverError};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::rayleigh_plesset::{RayleighPlesset, RpSolution};
 use fluid_bem::summary::RunStatus;
@@ -31,7 +31,7 @@ struct RadiusError<'a> {
 }
 
 impl Observer for RadiusError<'_> {
-    fn on_step(&mut self, _: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, _: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         self.max = self
             .max
             .max((d.equivalent_radius - self.rp.radius_at(d.t)).abs());

@@ -71,7 +71,7 @@ fn run(input: &FluidInput, dir: &Path, quiet: bool) -> anyhow::Result<bool> {
         match fluid_bem::link::connect_ipc(structure, input.scales, &mut abort) {
             Ok(link) => links.push(link),
             Err(e) => {
-                let summary = failed_summary(input, e.clone());
+                let summary = failed_summary(input, e.to_string());
                 write_summary(dir, &summary).map_err(anyhow::Error::msg)?;
                 tracing::error!("{e}");
                 return Ok(false);

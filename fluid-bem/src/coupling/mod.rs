@@ -46,6 +46,55 @@ impl InterfaceState {
     }
 }
 
+/// Why a structure link failed: the errors of [`StructureLink`]'s methods (the caller names
+/// the structure: [`CouplingError::Structure`]). A link written elsewhere builds one from its
+/// message (`LinkError::from("...")`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LinkError {
+    /// The exchange with the structure failed: transport, peer gone or timed out, or the
+    /// structure's error reply.
+    #[error(transparent)]
+    Protocol(#[from] protocol::ProtocolError),
+    /// The session with the structure has already ended.
+    #[error("the structure session has ended")]
+    SessionEnded,
+    /// A [`SubsetLink`]'s wetted-node list names a body node the body lacks, or one twice.
+    #[error("wetted node list of {link}: body node {node} is out of range (0..{body_node_count}) or listed twice")]
+    WettedNodeList {
+        /// The structure's name.
+        link: String,
+        /// The offending body node index.
+        node: usize,
+        /// Nodes of the body.
+        body_node_count: usize,
+    },
+    /// A reply whose fields do not hold two values (r, z) per wetted node.
+    #[error("{link} replied {values} values per field for {nodes} wetted nodes")]
+    ReplyLength {
+        /// The structure's name.
+        link: String,
+        /// Values in the reply's displacements.
+        values: usize,
+        /// Wetted nodes of the structure.
+        nodes: usize,
+    },
+    /// Any other failure, in the words of the link that had it.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<String> for LinkError {
+    fn from(message: String) -> Self {
+        LinkError::Other(message)
+    }
+}
+
+impl From<&str> for LinkError {
+    fn from(message: &str) -> Self {
+        LinkError::Other(message.to_string())
+    }
+}
+
 /// The structure side of one coupled body.
 pub trait StructureLink {
     /// Hands the structure the loads at t = 0 (P / P_o per wetted node) and returns its
@@ -56,7 +105,7 @@ pub trait StructureLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String>;
+    ) -> Result<InterfaceState, LinkError>;
     /// Advances over the window [t, t + dt] from the last accepted state under the nodal
     /// pressures at the end of the window (P / P_o, one per wetted node), in coupling iteration
     /// `iteration` of window `step`; returns the state at the end of the window. With
@@ -70,14 +119,14 @@ pub trait StructureLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String>;
+    ) -> Result<InterfaceState, LinkError>;
     /// Whether the structure takes the liquid's added-mass operator into its solve (and
     /// reports accelerations).
     fn accepts_added_mass(&self) -> bool {
         false
     }
     /// Window `step` is accepted: the structure commits its last result.
-    fn accept(&mut self, step: u64) -> Result<(), String>;
+    fn accept(&mut self, step: u64) -> Result<(), LinkError>;
     /// A name for messages (the structure process).
     fn name(&self) -> String;
     /// Wall time spent waiting for the structure so far (its solve and the transport), s.
@@ -91,7 +140,7 @@ pub trait StructureLink {
     }
     /// Ends the session with the structure (it accepts the last committed state and stops);
     /// Err when the structure did not acknowledge it.
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         Ok(())
     }
 }
@@ -116,14 +165,15 @@ impl SubsetLink {
         inner: Box<dyn StructureLink>,
         body_nodes: Vec<usize>,
         body_node_count: usize,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LinkError> {
         let mut seen = vec![false; body_node_count];
         for &j in &body_nodes {
             if j >= body_node_count || std::mem::replace(&mut seen[j], true) {
-                return Err(format!(
-                    "wetted node list of {}: body node {j} is out of range (0..{body_node_count}) or listed twice",
-                    inner.name()
-                ));
+                return Err(LinkError::WettedNodeList {
+                    link: inner.name(),
+                    node: j,
+                    body_node_count,
+                });
             }
         }
         Ok(SubsetLink {
@@ -170,18 +220,17 @@ impl SubsetLink {
         }
     }
 
-    fn check(&self, s: &InterfaceState) -> Result<(), String> {
+    fn check(&self, s: &InterfaceState) -> Result<(), LinkError> {
         let m = 2 * self.body_nodes.len();
         let bad = s.displacement.len() != m
             || s.velocity.len() != m
             || s.acceleration.as_ref().is_some_and(|a| a.len() != m);
         if bad {
-            return Err(format!(
-                "{} replied {} values per field for {} wetted nodes",
-                self.inner.name(),
-                s.displacement.len(),
-                self.body_nodes.len()
-            ));
+            return Err(LinkError::ReplyLength {
+                link: self.inner.name(),
+                values: s.displacement.len(),
+                nodes: self.body_nodes.len(),
+            });
         }
         Ok(())
     }
@@ -207,7 +256,7 @@ impl StructureLink for SubsetLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let with = self.restrict(pressures, added_mass);
         let s = self
             .inner
@@ -224,7 +273,7 @@ impl StructureLink for SubsetLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let with = self.restrict(pressures, added_mass);
         let s = self.inner.advance(
             step,
@@ -242,7 +291,7 @@ impl StructureLink for SubsetLink {
         self.inner.accepts_added_mass()
     }
 
-    fn accept(&mut self, step: u64) -> Result<(), String> {
+    fn accept(&mut self, step: u64) -> Result<(), LinkError> {
         self.inner.accept(step)
     }
 
@@ -257,7 +306,7 @@ impl StructureLink for SubsetLink {
     fn solve_seconds(&self) -> Option<f64> {
         self.inner.solve_seconds()
     }
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         self.inner.finish()
     }
 }
@@ -340,8 +389,26 @@ impl Default for CouplingOptions {
 pub enum CouplingError {
     #[error("{0}")]
     Fluid(#[from] SimError),
-    #[error("structure {name}: {message}")]
-    Structure { name: String, message: String },
+    /// A structure link failed.
+    #[error("structure {name}: {source}")]
+    Structure {
+        /// The structure's name ([`StructureLink::name`]).
+        name: String,
+        /// What failed.
+        source: LinkError,
+    },
+    /// Added-mass coupling was asked for, and a structure does not take the operator.
+    #[error("structure {name}: added-mass coupling was asked for, but this structure does not take the added-mass operator (it must declare the 'added-mass' and 'accelerations' capabilities); set [coupling] added_mass = false")]
+    AddedMassRefused {
+        /// The structure's name.
+        name: String,
+    },
+    /// Added-mass coupling without the structure's accelerations in the window's input.
+    #[error("structure {name}: added-mass coupling needs the structure's accelerations")]
+    NoAccelerations {
+        /// The structure's name.
+        name: String,
+    },
     #[error("coupled window {step} at t = {t:.6} T: the step fell to {dt:.3e} T without an acceptable window; last problem: {reason} ({cause})")]
     WindowUnderflow {
         step: u64,
@@ -375,7 +442,9 @@ impl CouplingError {
     pub fn time(&self) -> Option<f64> {
         match self {
             CouplingError::Fluid(e) => Some(e.time()),
-            CouplingError::Structure { .. } => None,
+            CouplingError::Structure { .. }
+            | CouplingError::AddedMassRefused { .. }
+            | CouplingError::NoAccelerations { .. } => None,
             CouplingError::WindowUnderflow { t, .. }
             | CouplingError::NotConverged { t, .. }
             | CouplingError::Diverged { t, .. } => Some(*t),
@@ -788,7 +857,7 @@ mod tests {
     }
 
     impl Recorder {
-        fn reply(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+        fn reply(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, LinkError> {
             assert_eq!(p.len(), self.m);
             self.pressures = p.to_vec();
             self.operator = s.map(<[f64]>::to_vec).unwrap_or_default();
@@ -803,7 +872,11 @@ mod tests {
     }
 
     impl StructureLink for std::rc::Rc<std::cell::RefCell<Recorder>> {
-        fn initialize(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+        fn initialize(
+            &mut self,
+            p: &[f64],
+            s: Option<&[f64]>,
+        ) -> Result<InterfaceState, LinkError> {
             self.borrow_mut().reply(p, s)
         }
         fn advance(
@@ -814,13 +887,13 @@ mod tests {
             _: u32,
             p: &[f64],
             s: Option<&[f64]>,
-        ) -> Result<InterfaceState, String> {
+        ) -> Result<InterfaceState, LinkError> {
             self.borrow_mut().reply(p, s)
         }
         fn accepts_added_mass(&self) -> bool {
             true
         }
-        fn accept(&mut self, _: u64) -> Result<(), String> {
+        fn accept(&mut self, _: u64) -> Result<(), LinkError> {
             Ok(())
         }
         fn name(&self) -> String {

@@ -34,9 +34,8 @@ pub fn coupled_step<S: Discretisation>(
     let step = sim.steps as u64;
     if opts.added_mass {
         if let Some(b) = bodies.iter().find(|b| !b.link.accepts_added_mass()) {
-            return Err(CouplingError::Structure {
+            return Err(CouplingError::AddedMassRefused {
                 name: b.link.name(),
-                message: "added-mass coupling was asked for, but this structure does not take the added-mass operator (it must declare the 'added-mass' and 'accelerations' capabilities); set [coupling] added_mass = false".into(),
             });
         }
     }
@@ -185,25 +184,22 @@ fn try_window<S: Discretisation>(
         let mut outputs = Vec::with_capacity(bodies.len());
         for (bi, b) in bodies.iter_mut().enumerate() {
             let p = &pressures.bodies[b.body];
-            let out =
-                if opts.added_mass {
-                    let a_in = inputs[bi].acceleration.as_ref().ok_or_else(|| {
-                        CouplingError::Structure {
-                            name: b.link.name(),
-                            message: "added-mass coupling needs the structure's accelerations"
-                                .into(),
-                        }
-                    })?;
-                    let op = &operators[bi];
-                    let rest = pressures_without_added_mass(p, op, a_in);
-                    b.link.advance(step, t, dt, *exchanges, &rest, Some(op))
-                } else {
-                    b.link.advance(step, t, dt, *exchanges, p, None)
-                }
-                .map_err(|message| CouplingError::Structure {
-                    name: b.link.name(),
-                    message,
+            let out = if opts.added_mass {
+                let a_in = inputs[bi].acceleration.as_ref().ok_or_else(|| {
+                    CouplingError::NoAccelerations {
+                        name: b.link.name(),
+                    }
                 })?;
+                let op = &operators[bi];
+                let rest = pressures_without_added_mass(p, op, a_in);
+                b.link.advance(step, t, dt, *exchanges, &rest, Some(op))
+            } else {
+                b.link.advance(step, t, dt, *exchanges, p, None)
+            }
+            .map_err(|source| CouplingError::Structure {
+                name: b.link.name(),
+                source,
+            })?;
             let (x_in, x_out) = (inputs[bi].flat(), out.flat());
             let rn = norm(&difference(&x_out, &x_in));
             let bound = opts.relative_tolerance * norm(&x_out) + opts.absolute_tolerance;
@@ -230,9 +226,9 @@ fn try_window<S: Discretisation>(
             for (bi, (b, out)) in bodies.iter_mut().zip(outputs).enumerate() {
                 b.link
                     .accept(step)
-                    .map_err(|message| CouplingError::Structure {
+                    .map_err(|source| CouplingError::Structure {
                         name: b.link.name(),
-                        message,
+                        source,
                     })?;
                 if implicit.is_none() {
                     b.record_explicit_mismatch(&history[bi][0], step, t + dt)?;

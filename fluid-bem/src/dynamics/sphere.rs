@@ -17,6 +17,17 @@ use std::f64::consts::PI;
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SphericalBubble;
 
+/// Why a scene cannot be run as a spherical bubble.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum NotSpherical {
+    /// The scene has bodies or probes.
+    #[error("a spherical bubble has no bodies and no probes")]
+    BodiesOrProbes,
+    /// The scene has a wall or gravity.
+    #[error("a bubble near a wall or under gravity does not stay a sphere")]
+    WallOrGravity,
+}
+
 /// The boundary-value problem of the spherical bubble, solved.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphericalSolution {
@@ -30,12 +41,12 @@ pub struct SphericalSolution {
 impl SphericalBubble {
     /// The one-mode discretisation of `scene`, refused for a scene whose bubble would not stay
     /// a sphere (bodies, a wall, gravity) or that asks for liquid pressures (probes).
-    pub fn new(scene: &Scene) -> Result<Self, String> {
+    pub fn new(scene: &Scene) -> Result<Self, NotSpherical> {
         if !scene.bodies.is_empty() || !scene.probes.is_empty() {
-            return Err("a spherical bubble has no bodies and no probes".into());
+            return Err(NotSpherical::BodiesOrProbes);
         }
         if scene.wall != crate::bem::Wall::None || scene.gravity != 0.0 {
-            return Err("a bubble near a wall or under gravity does not stay a sphere".into());
+            return Err(NotSpherical::WallOrGravity);
         }
         Ok(SphericalBubble)
     }
@@ -147,7 +158,7 @@ impl Discretisation for SphericalBubble {
 mod tests {
     use super::*;
     use crate::bem::Wall;
-    use crate::driver::{drive, Observer, Stop};
+    use crate::driver::{drive, Observer, ObserverError, Stop};
     use crate::dynamics::{Diagnostics, Simulation};
     use crate::rayleigh_plesset::{RayleighPlesset, RpSolution};
     use crate::scene::{BubbleSpec, Numerics};
@@ -193,7 +204,7 @@ mod tests {
             &mut self,
             sim: &Simulation<SphericalBubble>,
             d: &Diagnostics,
-        ) -> Result<(), String> {
+        ) -> Result<(), ObserverError> {
             let r = sim.state()[0];
             assert_eq!(d.equivalent_radius, (3.0 * d.volume / (4.0 * PI)).cbrt());
             self.worst = self.worst.max((r - self.rp.radius_at(d.t)).abs());

@@ -4,7 +4,7 @@
 //! written before a failure stays readable.
 
 use super::vtk::{write_vtp, MeridianSurface, PvdWriter};
-use crate::driver::Observer;
+use crate::driver::{Observer, ObserverError};
 use crate::dynamics::{Diagnostics, Simulation};
 use crate::input::FluidInput;
 use crate::scales::Scales;
@@ -41,13 +41,47 @@ pub struct RunWriter {
     body_reference: Option<Vec<(Vec<f64>, Vec<f64>)>>,
 }
 
-fn io_err(path: &Path, e: std::io::Error) -> String {
-    format!("{}: {e}", path.display())
+/// Why a run's outputs could not be written (or its case file read).
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// A file or directory of the run could not be created or written.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+    /// `summary.json` could not be encoded.
+    #[error("{0}")]
+    SummaryJson(#[from] serde_json::Error),
+    /// The case file could not be read.
+    #[error("cannot read case file {}: {source}", .path.display())]
+    ReadCase {
+        /// The case file.
+        path: PathBuf,
+        /// What the system said.
+        source: std::io::Error,
+    },
+}
+
+/// An output error stops the run; the run's error names it.
+impl From<OutputError> for ObserverError {
+    fn from(e: OutputError) -> Self {
+        ObserverError::from(e.to_string())
+    }
+}
+
+fn io_err(path: &Path, source: std::io::Error) -> OutputError {
+    OutputError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 impl RunWriter {
     /// Creates the directory and the files that exist from the start.
-    pub fn create(dir: &Path, input: &FluidInput) -> Result<Self, String> {
+    pub fn create(dir: &Path, input: &FluidInput) -> Result<Self, OutputError> {
         fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
         let s = input.scales;
         let body_names = input.body_names();
@@ -106,7 +140,7 @@ impl RunWriter {
         })
     }
 
-    fn write_surfaces(&mut self, sim: &Simulation, step: usize) -> Result<(), String> {
+    fn write_surfaces(&mut self, sim: &Simulation, step: usize) -> Result<(), OutputError> {
         let Some(pvd) = self.pvd.as_mut() else {
             return Ok(());
         };
@@ -172,7 +206,7 @@ impl RunWriter {
     }
 
     /// Writes the final surface (if not already written) and flushes everything.
-    pub fn finish(&mut self, sim: Option<&Simulation>) -> Result<(), String> {
+    pub fn finish(&mut self, sim: Option<&Simulation>) -> Result<(), OutputError> {
         if let Some(sim) = sim {
             let step = self.steps_seen.saturating_sub(1);
             if self.last_vtk_step != Some(step) {
@@ -188,7 +222,7 @@ impl RunWriter {
 }
 
 impl Observer for RunWriter {
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let s = self.scales;
         let step = self.steps_seen;
         self.steps_seen += 1;
@@ -263,7 +297,7 @@ fn append_contours(
     step: usize,
     t_s: f64,
     surfaces: &[MeridianSurface],
-) -> Result<(), String> {
+) -> Result<(), OutputError> {
     let mut text = String::new();
     for s in surfaces {
         for (j, (r, z)) in s.r.iter().zip(s.z).enumerate() {
@@ -276,8 +310,8 @@ fn append_contours(
 }
 
 /// Writes `summary.json` atomically (temporary file, then rename).
-pub fn write_summary(dir: &Path, summary: &Summary) -> Result<(), String> {
-    let text = serde_json::to_string_pretty(summary).map_err(|e| e.to_string())?;
+pub fn write_summary(dir: &Path, summary: &Summary) -> Result<(), OutputError> {
+    let text = serde_json::to_string_pretty(summary)?;
     let tmp = dir.join(".summary.json.tmp");
     let path = dir.join("summary.json");
     fs::write(&tmp, text + "\n").map_err(|e| io_err(&tmp, e))?;
@@ -285,6 +319,9 @@ pub fn write_summary(dir: &Path, summary: &Summary) -> Result<(), String> {
 }
 
 /// Reads a case file.
-pub fn read_case(path: &Path) -> Result<String, String> {
-    fs::read_to_string(path).map_err(|e| format!("cannot read case file {}: {e}", path.display()))
+pub fn read_case(path: &Path) -> Result<String, OutputError> {
+    fs::read_to_string(path).map_err(|source| OutputError::ReadCase {
+        path: path.to_path_buf(),
+        source,
+    })
 }

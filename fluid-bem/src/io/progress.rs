@@ -2,7 +2,7 @@
 //! stop a signal asks for (SIGINT or SIGTERM sets a flag, the run stops after its step); and
 //! the log both binaries write (stderr, and a run's `run.log`).
 
-use crate::driver::Observer;
+use crate::driver::{Observer, ObserverError};
 use crate::dynamics::{Diagnostics, Simulation};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -58,7 +58,7 @@ impl Observer for Progress {
             .then(|| INTERRUPTED_REASON.to_string())
     }
 
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let frac = (d.t / self.end).clamp(0.0, 1.0);
         let msg = format!(
             "t = {:.4} ms, R_eq = {:.4} R_max, step {}",

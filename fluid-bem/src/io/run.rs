@@ -1,9 +1,9 @@
 //! Runs a fluid input into a run directory: the one place where a simulation, its outputs
 //! and its summary meet. Used by the `fluid-bem` binary and, in process, by the coordinator.
 
-use super::output::{write_summary, RunWriter};
+use super::output::{write_summary, OutputError, RunWriter};
 use crate::coupling::{CoupledBody, CouplingError, CouplingStats, StructureLink};
-use crate::driver::{drive_coupled, Observer, RunError, Stop, Tracker};
+use crate::driver::{drive_coupled, Observer, ObserverError, RunError, Stop, Tracker};
 use crate::dynamics::{Diagnostics, Simulation};
 use crate::input::FluidInput;
 use crate::scene::Scene;
@@ -18,13 +18,29 @@ struct Both<'a, 'b> {
 }
 
 impl Observer for Both<'_, '_> {
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         self.a.on_step(sim, d)?;
         self.b.on_step(sim, d)
     }
     fn stop_requested(&self) -> Option<String> {
         self.a.stop_requested().or_else(|| self.b.stop_requested())
     }
+}
+
+/// Why a run directory could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RunDirError {
+    /// Not one structure link per structure-driven body.
+    #[error("{links} structure links for {bodies} structure-driven bodies")]
+    LinkCount {
+        /// Links given.
+        links: usize,
+        /// Structure-driven bodies of the input.
+        bodies: usize,
+    },
+    /// An output of the run directory could not be written.
+    #[error(transparent)]
+    Output(#[from] OutputError),
 }
 
 /// The result of a run whose outputs were written.
@@ -74,13 +90,12 @@ pub fn run_fluid_to_dir(
     dir: &Path,
     extra: &mut dyn Observer,
     links: Vec<Box<dyn StructureLink>>,
-) -> Result<RunReport, String> {
+) -> Result<RunReport, RunDirError> {
     if links.len() != input.structures.len() {
-        return Err(format!(
-            "{} structure links for {} structure-driven bodies",
-            links.len(),
-            input.structures.len()
-        ));
+        return Err(RunDirError::LinkCount {
+            links: links.len(),
+            bodies: input.structures.len(),
+        });
     }
     let start = Instant::now();
     let mut writer = RunWriter::create(dir, input)?;
@@ -118,10 +133,10 @@ pub fn run_fluid_to_dir(
                         link,
                         state0.acceleration,
                     )),
-                    Err(message) => {
+                    Err(source) => {
                         failure = Some(RunError::Coupling(CouplingError::Structure {
                             name: link.name(),
-                            message,
+                            source,
                         }));
                         break;
                     }

@@ -7,7 +7,7 @@
 
 use bubblefsi_tests::{case_text, fitted_omega, period_from_crossings, run_in_process};
 use coordinator::case::{resolve_str, Resolved, ShellMass, StructureKind};
-use fluid_bem::driver::{Observer, Stop};
+use fluid_bem::driver::{Observer, ObserverError, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::scene::BodyGeometry;
 use std::f64::consts::PI;
@@ -28,7 +28,7 @@ struct Breathing {
 }
 
 impl Observer for Breathing {
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let k = &sim.snapshot().bodies[self.body];
         let v = BodyGeometry {
             r: k.r.clone(),

@@ -6,7 +6,7 @@
 use fluid_bem::bem::Wall;
 use fluid_bem::coupling::{
     coupled_step, Acceleration, CoupledBody, CouplingError, CouplingOptions, CouplingStats,
-    InterfaceState, Scheme, StructureLink, WindowMotion,
+    InterfaceState, LinkError, Scheme, StructureLink, WindowMotion,
 };
 use fluid_bem::dynamics::Simulation;
 use fluid_bem::scene::{Body, BodyGeometry, BubbleSpec, Numerics, Scene};
@@ -39,7 +39,7 @@ impl StructureLink for RigidLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         self.body
             .set_initial_load_with_added_mass(pressures, added_mass)
             .map_err(|e| e.to_string())?;
@@ -53,7 +53,7 @@ impl StructureLink for RigidLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         if iteration == 0 {
             self.body.checkpoint();
         } else {
@@ -67,7 +67,7 @@ impl StructureLink for RigidLink {
     fn accepts_added_mass(&self) -> bool {
         true
     }
-    fn accept(&mut self, _step: u64) -> Result<(), String> {
+    fn accept(&mut self, _step: u64) -> Result<(), LinkError> {
         Ok(())
     }
     fn name(&self) -> String {
@@ -358,7 +358,7 @@ struct StubbornAboveLimit {
 }
 
 impl StructureLink for StubbornAboveLimit {
-    fn initialize(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+    fn initialize(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, LinkError> {
         self.inner.initialize(p, s)
     }
     fn advance(
@@ -369,7 +369,7 @@ impl StructureLink for StubbornAboveLimit {
         exchange: u32,
         p: &[f64],
         s: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let mut out = self.inner.advance(step, t, dt, exchange, p, s)?;
         if dt > self.dt_limit {
             for u in &mut out.displacement {
@@ -381,7 +381,7 @@ impl StructureLink for StubbornAboveLimit {
     fn accepts_added_mass(&self) -> bool {
         true
     }
-    fn accept(&mut self, step: u64) -> Result<(), String> {
+    fn accept(&mut self, step: u64) -> Result<(), LinkError> {
         self.inner.accept(step)
     }
     fn name(&self) -> String {

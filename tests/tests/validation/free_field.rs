@@ -3,7 +3,7 @@
 //! table of docs/REFERENCES.md s. 1).
 
 use bubblefsi_tests::case_text;
-use fluid_bem::driver::{drive, Observer, Stop};
+use fluid_bem::driver::{drive, Observer, ObserverError, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::rayleigh_plesset::{RayleighPlesset, RpSolution};
 
@@ -14,7 +14,7 @@ struct Compare<'a> {
 }
 
 impl Observer for Compare<'_> {
-    fn on_step(&mut self, _: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, _: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         self.max_radius_error = self
             .max_radius_error
             .max((d.equivalent_radius - self.rp.radius_at(d.t)).abs());

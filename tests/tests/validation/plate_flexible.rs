@@ -28,7 +28,7 @@
 use bubblefsi_tests::{case_text, run_in_process, NodeTracks};
 use coordinator::case::resolve_str;
 use coordinator::io::figures::{displacement_events, DisplacementEvent};
-use fluid_bem::driver::{Observer, Stop};
+use fluid_bem::driver::{Observer, ObserverError, Stop};
 use fluid_bem::dynamics::{Diagnostics, Event, Simulation};
 use fluid_bem::scene::ProbeLocation;
 use std::f64::consts::PI;
@@ -142,7 +142,7 @@ struct LoadAtMaximum<'a> {
 }
 
 impl Observer for LoadAtMaximum<'_> {
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let p = &sim.pressures().ok_or("no body pressures")?.bodies[0];
         let load: Vec<f64> = self.pairs.iter().map(|&(t, b)| p[b] - p[t]).collect();
         if d.volume > self.largest_volume {

@@ -8,7 +8,7 @@
 
 use bubblefsi_tests::case_text;
 use coordinator::case::resolve_str;
-use fluid_bem::driver::{drive, Observer, Stop};
+use fluid_bem::driver::{drive, Observer, ObserverError, Stop};
 use fluid_bem::dynamics::{Diagnostics, Event, Simulation};
 
 /// Keeps the last two (t, V) samples.
@@ -18,7 +18,7 @@ struct LastTwo {
 }
 
 impl Observer for LastTwo {
-    fn on_step(&mut self, _: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, _: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         self.samples.push((d.t, d.volume));
         if self.samples.len() > 2 {
             self.samples.remove(0);

@@ -21,7 +21,7 @@ use bubblefsi_tests::{
 };
 use coordinator::case::{resolve_str, FePlate, Resolved, StructureKind};
 use coordinator::io::modes::{add_liquid_mass, fe_model, nodal_circles, wetted_displacements};
-use fluid_bem::driver::{Observer, Stop};
+use fluid_bem::driver::{Observer, ObserverError, Stop};
 use fluid_bem::dynamics::{Diagnostics, Simulation};
 use fluid_bem::scene::BodyGeometry;
 use std::f64::consts::PI;
@@ -105,7 +105,7 @@ struct Swept {
 }
 
 impl Observer for Swept {
-    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), String> {
+    fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let k = &sim.snapshot().bodies[self.body];
         let g = BodyGeometry {
             r: k.r.clone(),
