@@ -30,7 +30,9 @@ pub struct Axisymmetric {
 
 /// The boundary-value problem solved at one state.
 pub struct AxisymmetricSolution {
+    /// The meridian at this state (splines, quadrature points).
     pub geom: Geometry,
+    /// The discrete boundary operators on it.
     pub ops: Operators,
     /// The factorised mixed system.
     pub system: MixedSystem,
@@ -689,6 +691,7 @@ impl Simulation<Axisymmetric> {
         Simulation::with_discretisation(scene, surface)
     }
 
+    /// The node numbering and pieces of the meridian.
     pub fn topology(&self) -> &Topology {
         self.discretisation().topology()
     }

@@ -46,7 +46,9 @@ impl Default for QuadratureOptions {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Wall {
+    /// An unbounded liquid.
     None,
+    /// A rigid plane wall at z = 0, the liquid in z > 0.
     PlaneZ0,
 }
 
@@ -54,8 +56,11 @@ pub enum Wall {
 /// `h = H - diag(c)`, so every row sums to -4 pi. `g[p]` is n x (nodes of piece p).
 #[derive(Clone, Debug)]
 pub struct Operators {
+    /// Number of nodes.
     pub n: usize,
+    /// Double-layer operator with the free term, n x n, row-major.
     pub h: Vec<f64>,
+    /// Single-layer operator per piece, n x (nodes of the piece), row-major, R_max.
     pub g: Vec<Vec<f64>>,
 }
 
@@ -382,6 +387,7 @@ pub fn potential_at(
 /// Errors of the linear solve.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolveError {
+    /// The factorisation met a zero or non-finite pivot.
     #[error("the boundary-element system is singular or not finite (a surface may intersect another or itself)")]
     NotFinite,
 }

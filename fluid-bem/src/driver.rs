@@ -56,19 +56,25 @@ impl<S: Discretisation> Observer<S> for NoObserver {
 /// Why a run stopped.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Stop {
+    /// The scene's end time was reached.
     EndTime,
+    /// An event ended the first cycle.
     Event(Event),
 }
 
 /// Why a run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RunError {
+    /// The fluid's step failed.
     #[error("{0}")]
     Simulation(#[from] SimError),
+    /// The coupling failed.
     #[error("{0}")]
     Coupling(#[from] CouplingError),
+    /// An observer failed (an output could not be written).
     #[error("output: {0}")]
     Output(ObserverError),
+    /// An observer asked the run to stop (an interrupt), for this reason.
     #[error("stopped: {0}")]
     Stopped(String),
     /// The run could not start, or ended outside the fluid's steps (a structure that could
@@ -103,10 +109,13 @@ impl RunError {
 /// Nondimensional summary numbers of a run (scaled to SI by the caller).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tracker {
+    /// First maximum of the volume: (time, volume), R_max sqrt(rho / P_o) and R_max^3.
     pub max_volume: Option<(f64, f64)>,
+    /// First minimum of the volume after that maximum: (time, volume).
     pub first_min_volume: Option<(f64, f64)>,
     /// Smallest equivalent radius seen at any step.
     pub min_radius_seen: f64,
+    /// Largest equivalent radius seen at any step.
     pub max_radius_seen: f64,
     /// (peak pressure, time) per probe in the collapse phase (after the first maximum of the
     /// volume): the jet and collapse loading.
@@ -114,9 +123,13 @@ pub struct Tracker {
     /// (peak pressure, time) per probe in the growth phase (up to the first maximum). In an
     /// incompressible model the impulsive start puts a spurious instantaneous peak here.
     pub probe_peaks_growth: Vec<Option<(f64, f64)>>,
+    /// Total energy at t = 0, P_o R_max^3.
     pub initial_energy: f64,
+    /// max |E(t) - E(0)| over the free-field bubble energy ([`energy_scale`]).
     pub max_energy_drift: f64,
+    /// Largest sphericity error seen ([`Diagnostics::sphericity_error`]).
     pub max_sphericity_error: f64,
+    /// Why the run stopped, once it has.
     pub stop: Option<Stop>,
     /// Diagnostics at the last step.
     pub last: Diagnostics,

@@ -52,9 +52,13 @@ pub fn complete_k_e(m: f64) -> (f64, f64) {
 /// `log_e = -(K(m1) - E(m1)) / pi` (the classical series of K and E about m = 1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LogSplit {
+    /// Analytic part of K.
     pub smooth_k: f64,
+    /// Analytic part of E.
     pub smooth_e: f64,
+    /// Coefficient of ln(m1) in K.
     pub log_k: f64,
+    /// Coefficient of ln(m1) in E.
     pub log_e: f64,
 }
 

@@ -22,11 +22,16 @@ use std::path::PathBuf;
 pub struct FluidInput {
     /// The case's name (summary.json, logs).
     pub name: String,
+    /// The reference scales (the only SI of the scene).
     pub scales: Scales,
+    /// The charge the bubble was resolved from, if any (for summary.json).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub charge: Option<ChargeResolution>,
+    /// What the run directory receives.
     pub output: OutputSettings,
+    /// Coupling scheme and tolerances (unused without structures).
     pub coupling: CouplingOptions,
+    /// The nondimensional scene.
     pub scene: SceneInput,
     /// One per structure-driven body, in body order.
     #[serde(default, rename = "structure", skip_serializing_if = "Vec::is_empty")]
@@ -47,14 +52,20 @@ pub struct OutputSettings {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SceneInput {
+    /// The bubble.
     pub bubble: BubbleSpec,
     /// rho g R_max / P_o (0: no gravity).
     pub gravity: f64,
+    /// Whether a rigid wall bounds the liquid at z = 0.
     pub wall: Wall,
+    /// Time at which the run ends, R_max sqrt(rho / P_o).
     pub end_time: f64,
+    /// Numerical settings.
     pub numerics: Numerics,
+    /// The bodies, in node order after the bubble.
     #[serde(default, rename = "body", skip_serializing_if = "Vec::is_empty")]
     pub bodies: Vec<BodyInput>,
+    /// The pressure probes.
     #[serde(default, rename = "probe", skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<Probe>,
 }
@@ -63,8 +74,11 @@ pub struct SceneInput {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BodyInput {
+    /// Name for outputs and messages.
     pub name: String,
+    /// What moves it.
     pub motion: MotionInput,
+    /// Reference meridian (at rest), R_max.
     pub geometry: BodyGeometry,
 }
 
@@ -72,10 +86,13 @@ pub struct BodyInput {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", tag = "kind", deny_unknown_fields)]
 pub enum MotionInput {
+    /// Held fixed ([`Fixed`]).
     Fixed,
     /// [`PrescribedTranslation`]: axial velocity history (nondimensional times, velocities).
     Prescribed {
+        /// Sample times, increasing, R_max sqrt(rho / P_o).
         times: Vec<f64>,
+        /// Axial velocity at each sample time, sqrt(P_o / rho).
         velocities: Vec<f64>,
     },
     /// Moved by a structure over the coupling protocol (at rest until its first reply).
@@ -150,8 +167,10 @@ pub struct IpcEndpoint {
 /// A fluid input file that cannot be read.
 #[derive(Debug, thiserror::Error)]
 pub enum InputError {
+    /// Not TOML, or not the schema of a fluid input.
     #[error("{0}")]
     Toml(#[from] toml::de::Error),
+    /// Keys that do not fit together (a structure of a body that does not exist, ...).
     #[error("{0}")]
     Invalid(String),
 }

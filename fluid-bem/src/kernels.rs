@@ -25,9 +25,13 @@ fn count() {
 /// A point of a source meridian: position and unit normal (into the liquid).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SourcePoint {
+    /// Radial coordinate, R_max.
     pub r: f64,
+    /// Axial coordinate, R_max.
     pub z: f64,
+    /// Radial component of the unit normal.
     pub nr: f64,
+    /// Axial component of the unit normal.
     pub nz: f64,
 }
 

@@ -58,6 +58,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![warn(missing_docs)]
 // Index loops over nodes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 

@@ -92,27 +92,38 @@ pub enum BoundaryKind {
     Neumann,
 }
 
+/// One spline piece of a surface: its nodes and how its two ends are treated.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PieceSpec {
-    /// First and last global node ids (inclusive, contiguous).
+    /// First global node id.
     pub first: usize,
+    /// Last global node id (inclusive; the ids are contiguous).
     pub last: usize,
+    /// How the piece starts and ends (axis point or corner).
     pub ends: [EndType; 2],
 }
 
+/// One surface of the meridian (the bubble or a body): its nodes and pieces.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SurfaceSpec {
+    /// Name for messages ("bubble" or the body's name).
     pub name: String,
+    /// Which datum the boundary integral equation takes as known on it.
     pub kind: BoundaryKind,
+    /// First global node id.
     pub first: usize,
+    /// Last global node id (inclusive).
     pub last: usize,
+    /// Its pieces, from the top axis point down, split at the corners.
     pub pieces: Vec<PieceSpec>,
 }
 
 /// The node numbering and piece structure; fixed between redistributions.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Topology {
+    /// The surfaces, bubble first, in global node order.
     pub surfaces: Vec<SurfaceSpec>,
+    /// Nodes of all surfaces.
     pub n_nodes: usize,
 }
 
@@ -183,6 +194,7 @@ impl Topology {
 /// A precomputed regular quadrature point of a segment.
 #[derive(Clone, Copy, Debug)]
 pub struct QuadPoint {
+    /// Position and unit normal at the point, R_max.
     pub src: SourcePoint,
     /// Gauss weight times |dx/dxi| times the segment's parameter length.
     pub w: f64,
@@ -193,16 +205,23 @@ pub struct QuadPoint {
 /// One spline piece evaluated for the current node positions.
 #[derive(Clone, Debug)]
 pub struct Piece {
+    /// Index of its surface in the topology.
     pub surface: usize,
+    /// Global id of its first node.
     pub first: usize,
+    /// How it starts and ends (axis point or corner).
     pub ends: [EndType; 2],
     /// Spline basis for functions odd about an axis end (r).
     pub odd: CardinalSpline,
     /// Spline basis for functions even about an axis end (z, potential, normal velocity).
     pub even: CardinalSpline,
+    /// Radial coordinates of its nodes, R_max.
     pub r: Vec<f64>,
+    /// Axial coordinates of its nodes, R_max.
     pub z: Vec<f64>,
+    /// Spline second derivatives of r at its nodes (odd basis), R_max per unit parameter squared.
     pub mr: Vec<f64>,
+    /// Spline second derivatives of z at its nodes (even basis), R_max per unit parameter squared.
     pub mz: Vec<f64>,
     /// Regular quadrature points per segment.
     pub quad: Vec<Vec<QuadPoint>>,
@@ -219,14 +238,17 @@ fn end_condition(end: EndType, odd: bool) -> EndCondition {
 }
 
 impl Piece {
+    /// Number of nodes.
     pub fn len(&self) -> usize {
         self.r.len()
     }
 
+    /// True if the piece has no nodes.
     pub fn is_empty(&self) -> bool {
         self.r.is_empty()
     }
 
+    /// Number of segments (nodes less one).
     pub fn segments(&self) -> usize {
         self.r.len() - 1
     }
@@ -330,12 +352,19 @@ impl Piece {
 /// Local geometry at a node.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NodeFrame {
+    /// Radial coordinate, R_max.
     pub r: f64,
+    /// Axial coordinate, R_max.
     pub z: f64,
+    /// Radial component of the unit tangent (direction of travel).
     pub tr: f64,
+    /// Axial component of the unit tangent.
     pub tz: f64,
+    /// Radial component of the unit normal (into the liquid).
     pub nr: f64,
+    /// Axial component of the unit normal.
     pub nz: f64,
+    /// |dx/dxi|: arc length per unit spline parameter, R_max.
     pub jacobian: f64,
     /// Curvature of the meridian, positive for a sphere seen from outside (1/R).
     pub meridional_curvature: f64,
@@ -344,22 +373,31 @@ pub struct NodeFrame {
 /// All pieces for the current node positions.
 #[derive(Clone, Debug)]
 pub struct Geometry {
+    /// The pieces of every surface, in global node order.
     pub pieces: Vec<Piece>,
+    /// Radial coordinates of all nodes, R_max.
     pub r: Vec<f64>,
+    /// Axial coordinates of all nodes, R_max.
     pub z: Vec<f64>,
 }
 
 /// Error from an impossible meridian (coincident nodes, NaN coordinates).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum GeometryError {
+    /// Two consecutive nodes of a surface coincide, or one is not finite.
     #[error(
         "surface '{surface}': nodes {a} and {b} coincide or are not finite (r = {r}, z = {z})"
     )]
     DegenerateSegment {
+        /// The surface's name.
         surface: String,
+        /// Global id of the first node.
         a: usize,
+        /// Global id of the second node.
         b: usize,
+        /// Radial coordinate of node `b`, R_max.
         r: f64,
+        /// Axial coordinate of node `b`, R_max.
         z: f64,
     },
 }
@@ -456,6 +494,7 @@ impl Geometry {
         })
     }
 
+    /// Number of nodes of all surfaces.
     pub fn n_nodes(&self) -> usize {
         self.r.len()
     }

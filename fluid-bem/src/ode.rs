@@ -1,8 +1,10 @@
 //! Dormand-Prince 5(4) coefficients (Dormand & Prince 1980), shared by the BEM time stepper and
 //! the Rayleigh-Plesset reference. Seven stages, first-same-as-last.
 
+/// Nodes c_i of the stages (fractions of the step).
 pub const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
 
+/// Stage coefficients a_ij (row i: stage i from stages 0..i).
 pub const A: [[f64; 6]; 7] = [
     [0.0; 6],
     [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],

@@ -8,14 +8,18 @@ use std::sync::OnceLock;
 /// Nodes and weights of a quadrature rule on [0, 1].
 #[derive(Clone, Debug)]
 pub struct Rule {
+    /// Nodes in [0, 1], increasing.
     pub nodes: Vec<f64>,
+    /// Weights (they sum to 1 in both rules: the mass of dx and of -ln x dx on [0, 1]).
     pub weights: Vec<f64>,
 }
 
 impl Rule {
+    /// Number of nodes.
     pub fn len(&self) -> usize {
         self.nodes.len()
     }
+    /// True if the rule has no nodes.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
     }

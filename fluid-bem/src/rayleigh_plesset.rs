@@ -9,18 +9,26 @@
 /// Parameters of the nondimensional Rayleigh-Plesset equation.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayleighPlesset {
+    /// Initial gas pressure eps = P_g0 / P_o.
     pub strength: f64,
+    /// Polytropic index k of the gas.
     pub polytropic_index: f64,
+    /// Initial radius R0, R_max.
     pub initial_radius: f64,
+    /// Vapour pressure p_v = P_v / P_o.
     pub vapour_pressure: f64,
+    /// Surface tension s = sigma / (P_o R_max).
     pub surface_tension: f64,
 }
 
 /// A sampled solution with the events of the first cycle.
 #[derive(Clone, Debug, Default)]
 pub struct RpSolution {
+    /// Sample times, R_max sqrt(rho / P_o).
     pub t: Vec<f64>,
+    /// Radius at each sample, R_max.
     pub radius: Vec<f64>,
+    /// dR/dt at each sample, sqrt(P_o / rho).
     pub velocity: Vec<f64>,
     /// First maximum of R: (time, radius).
     pub max: Option<(f64, f64)>,

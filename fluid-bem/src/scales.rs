@@ -7,19 +7,26 @@ use serde::{Deserialize, Serialize};
 /// pressure P_o, time R_max sqrt(rho / P_o).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Scales {
+    /// R_max, m.
     pub length_m: f64,
+    /// P_o, the ambient pressure at the initial bubble centre, Pa.
     pub pressure_pa: f64,
+    /// T = R_max sqrt(rho / P_o), s.
     pub time_s: f64,
+    /// The liquid's density rho, kg/m^3.
     pub density_kg_m3: f64,
 }
 
 impl Scales {
+    /// Velocity R_max / T = sqrt(P_o / rho), m/s.
     pub fn velocity_m_s(&self) -> f64 {
         self.length_m / self.time_s
     }
+    /// Energy P_o R_max^3, J.
     pub fn energy_j(&self) -> f64 {
         self.pressure_pa * self.length_m.powi(3)
     }
+    /// Volume R_max^3, m^3.
     pub fn volume_m3(&self) -> f64 {
         self.length_m.powi(3)
     }
@@ -27,6 +34,7 @@ impl Scales {
     pub fn impulse_n_s(&self) -> f64 {
         self.pressure_pa * self.length_m.powi(2) * self.time_s
     }
+    /// Force P_o R_max^2, N.
     pub fn force_n(&self) -> f64 {
         self.pressure_pa * self.length_m.powi(2)
     }
@@ -44,10 +52,16 @@ impl Scales {
 /// What a charge resolves to.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ChargeResolution {
+    /// The explosive's name.
     pub explosive: String,
+    /// Free-field maximum radius by the similitude, m.
     pub similitude_max_radius_m: f64,
+    /// Free-field bubble period by the similitude, s.
     pub similitude_period_s: f64,
+    /// Initial bubble radius that reproduces both, m.
     pub initial_radius_m: f64,
+    /// Initial gas pressure that reproduces both, Pa.
     pub initial_gas_pressure_pa: f64,
+    /// Where the explosive's constants come from.
     pub source: String,
 }

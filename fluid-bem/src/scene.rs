@@ -8,11 +8,13 @@ use crate::bem::{QuadratureOptions, Wall};
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BubbleSpec {
+    /// Initial radius R0, R_max.
     pub initial_radius: f64,
     /// Initial centre on the axis.
     pub center_z: f64,
     /// P_g0 / P_o.
     pub strength: f64,
+    /// Polytropic index k of the gas (p_g V^k constant).
     pub polytropic_index: f64,
     /// P_v / P_o.
     pub vapour_pressure: f64,
@@ -28,7 +30,9 @@ pub struct BubbleSpec {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BodyGeometry {
+    /// Radial coordinates of the nodes, R_max.
     pub r: Vec<f64>,
+    /// Axial coordinates of the nodes, R_max.
     pub z: Vec<f64>,
     /// Indices of corner nodes (plate edges).
     pub corners: Vec<usize>,
@@ -97,10 +101,12 @@ impl BodyGeometry {
         }
     }
 
+    /// Number of nodes.
     pub fn len(&self) -> usize {
         self.r.len()
     }
 
+    /// True if the meridian has no nodes.
     pub fn is_empty(&self) -> bool {
         self.r.is_empty()
     }
@@ -205,11 +211,17 @@ pub fn face_radii(a: f64, n: usize, axis_spacing: Option<f64>) -> Vec<f64> {
 /// Positions, velocities and accelerations of a body's wetted-surface nodes.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct SurfaceKinematics {
+    /// Radial coordinates of the nodes, R_max.
     pub r: Vec<f64>,
+    /// Axial coordinates of the nodes, R_max.
     pub z: Vec<f64>,
+    /// Radial velocities, sqrt(P_o / rho).
     pub vr: Vec<f64>,
+    /// Axial velocities, sqrt(P_o / rho).
     pub vz: Vec<f64>,
+    /// Radial accelerations, P_o / (rho R_max).
     pub ar: Vec<f64>,
+    /// Axial accelerations, P_o / (rho R_max).
     pub az: Vec<f64>,
 }
 
@@ -217,6 +229,7 @@ pub struct SurfaceKinematics {
 /// time inside a step; a fixed body, a prescribed motion and (later) the structure process
 /// behind the coupling protocol all answer through this trait.
 pub trait BodyMotion: Send + Sync + std::fmt::Debug {
+    /// The surface's nodes at time `t` (R_max sqrt(rho / P_o)), from the body's reference meridian.
     fn kinematics(&self, t: f64, reference: &BodyGeometry) -> SurfaceKinematics;
     /// True if the surface never moves (its operators can be cached).
     fn is_fixed(&self) -> bool {
@@ -256,7 +269,9 @@ impl BodyMotion for Fixed {
 /// `(times[i], velocities[i])` (zero before the first time, held after the last).
 #[derive(Clone, Debug)]
 pub struct PrescribedTranslation {
+    /// Sample times, increasing, R_max sqrt(rho / P_o).
     pub times: Vec<f64>,
+    /// Axial velocity at each sample time, sqrt(P_o / rho).
     pub velocities: Vec<f64>,
 }
 
@@ -308,8 +323,11 @@ impl BodyMotion for PrescribedTranslation {
 /// A body in the scene.
 #[derive(Debug)]
 pub struct Body {
+    /// Name for outputs and messages.
     pub name: String,
+    /// Reference meridian (the body at t = 0).
     pub geometry: BodyGeometry,
+    /// What moves it.
     pub motion: Box<dyn BodyMotion>,
 }
 
@@ -318,15 +336,28 @@ pub struct Body {
 #[serde(rename_all = "kebab-case")]
 pub enum ProbeLocation {
     /// A node of a body's wetted surface.
-    BodyNode { body: usize, node: usize },
+    BodyNode {
+        /// Index of the body in the scene.
+        body: usize,
+        /// Index of the node on the body's meridian.
+        node: usize,
+    },
     /// A point of the liquid (or of the infinite wall).
-    Liquid { r: f64, z: f64 },
+    Liquid {
+        /// Radial coordinate, R_max.
+        r: f64,
+        /// Axial coordinate, R_max.
+        z: f64,
+    },
 }
 
+/// A pressure probe: a named point where the liquid's pressure is recorded every step.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Probe {
+    /// Name for outputs (`p_<name>_pa` in history.csv).
     pub name: String,
+    /// Where it reads.
     pub location: ProbeLocation,
 }
 
@@ -334,12 +365,15 @@ pub struct Probe {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Numerics {
+    /// Quadrature of the boundary integrals.
     pub quadrature: QuadratureOptions,
     /// Local error tolerance of the Dormand-Prince 5(4) step on positions and potential.
     pub tolerance: f64,
     /// Largest change of potential allowed in a step at any node.
     pub dphi_max: f64,
+    /// Longest step, R_max sqrt(rho / P_o).
     pub dt_max: f64,
+    /// First step, R_max sqrt(rho / P_o).
     pub dt_initial: f64,
     /// Redistribute the bubble nodes at equal arc length when the longest segment exceeds this
     /// ratio times the shortest.
@@ -354,6 +388,7 @@ pub struct Numerics {
     pub smoothing_interval: usize,
     /// Jet impact is declared when the axial gap between the poles falls below this.
     pub jet_gap: f64,
+    /// Accepted steps after which the run stops with an error.
     pub max_steps: usize,
 }
 
@@ -378,13 +413,19 @@ impl Default for Numerics {
 /// The whole nondimensional problem.
 #[derive(Debug)]
 pub struct Scene {
+    /// The bubble.
     pub bubble: BubbleSpec,
     /// Buoyancy parameter squared, rho g R_max / P_o (0: no gravity).
     pub gravity: f64,
+    /// Whether a rigid wall bounds the liquid at z = 0.
     pub wall: Wall,
+    /// The bodies, in node order after the bubble.
     pub bodies: Vec<Body>,
+    /// The pressure probes.
     pub probes: Vec<Probe>,
+    /// Numerical settings.
     pub numerics: Numerics,
+    /// Time at which the run ends (unless an event ends it first), R_max sqrt(rho / P_o).
     pub end_time: f64,
 }
 

@@ -13,8 +13,11 @@ pub const ATMOSPHERIC_HEAD_M: f64 = 10.1;
 /// Bubble constants of an explosive, SI: J in m^(4/3) kg^(-1/3), K in s m^(5/6) kg^(-1/3).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Explosive {
+    /// Name as case files spell it ("TNT", "CH-6").
     pub name: &'static str,
+    /// J of R_max = J (W / Z)^(1/3), m^(4/3) kg^(-1/3).
     pub radius_constant: f64,
+    /// K of T = K W^(1/3) / Z^(5/6), s m^(5/6) kg^(-1/3).
     pub period_constant: f64,
     /// Where the constants come from.
     pub source: &'static str,
@@ -40,6 +43,7 @@ pub const CH6: Explosive = Explosive {
         "TNT constants scaled by (1.047)^(1/3), calibrated to the seed paper's Seneca Lake shot 1",
 };
 
+/// The explosive of a name, in any case, with `_` or a space for `-` ("tnt", "ch6", "CH_6").
 pub fn explosive_by_name(name: &str) -> Option<Explosive> {
     match name.to_ascii_uppercase().replace(['_', ' '], "-").as_str() {
         "TNT" => Some(TNT),

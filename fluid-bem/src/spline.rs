@@ -111,6 +111,7 @@ impl CardinalSpline {
         }
     }
 
+    /// Knots: the parameter at each node, increasing (chord length along a mesh piece).
     pub fn knots(&self) -> &[f64] {
         &self.knots
     }
@@ -120,6 +121,7 @@ impl CardinalSpline {
         self.knots.len()
     }
 
+    /// True if the spline has no nodes.
     pub fn is_empty(&self) -> bool {
         self.knots.is_empty()
     }

@@ -12,43 +12,67 @@ use std::collections::BTreeMap;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RunStatus {
+    /// The end time or an event ended the run.
     Completed,
+    /// The run stopped on an error.
     Failed,
 }
 
+/// The contents of `summary.json`, SI.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
+    /// How the run ended.
     pub status: RunStatus,
+    /// Why the run failed (with the time in s when the error names one); null when completed.
     pub error: Option<String>,
+    /// The case's name.
     pub case: String,
     /// "end-time", "jet-impact", "contact", "pinch-off" or null when failed.
     pub stop_reason: Option<String>,
+    /// The run's reference scales.
     pub scales: ScalesOut,
+    /// The bubble's extrema and jet.
     pub bubble: BubbleOut,
+    /// Pressure peaks per probe, by name.
     pub probes: BTreeMap<String, ProbeOut>,
+    /// Energy conservation.
     pub energy: EnergyOut,
+    /// Cost and coupling counts.
     pub run: RunOut,
+    /// The charge the bubble was resolved from, if any.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub charge: Option<ChargeOut>,
 }
 
+/// The `scales` table: the units of the nondimensional scene.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ScalesOut {
+    /// R_max, m.
     pub length_m: f64,
+    /// P_o, Pa.
     pub pressure_pa: f64,
+    /// R_max sqrt(rho / P_o), s.
     pub time_s: f64,
 }
 
+/// The `bubble` table (null entries: the run ended before the event).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct BubbleOut {
+    /// Equivalent radius (3 V / 4 pi)^(1/3) at the first maximum of the volume, m.
     pub max_equivalent_radius_m: Option<f64>,
+    /// Time of the first maximum of the volume, s.
     pub time_of_max_volume_s: Option<f64>,
+    /// Equivalent radius at the first minimum of the volume after the maximum, m.
     pub min_equivalent_radius_m: Option<f64>,
+    /// Time of that minimum, s.
     pub time_of_min_volume_s: Option<f64>,
+    /// Time the jet reached the far side of the bubble, s.
     pub jet_impact_time_s: Option<f64>,
+    /// Axial speed of the jet tip at impact, m/s.
     pub jet_velocity_m_s: Option<f64>,
     /// Potential at the jet tip minus that at the impact point (m^2/s).
     pub circulation_at_impact_m2_s: Option<f64>,
+    /// Equivalent radius at jet impact, m.
     pub equivalent_radius_at_impact_m: Option<f64>,
     /// Axial Kelvin impulse at the last step (N s).
     pub kelvin_impulse_z_n_s: f64,
@@ -56,11 +80,13 @@ pub struct BubbleOut {
     pub max_sphericity_error: f64,
 }
 
+/// One probe's entry of the `probes` table.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ProbeOut {
     /// Peak after the first maximum of the bubble volume (collapse, jet impact); null if the
     /// run ended before it.
     pub peak_pressure_pa: Option<f64>,
+    /// Time of that peak, s.
     pub time_of_peak_pressure_s: Option<f64>,
     /// `peak_pressure_pa` less the hydrostatic pressure of the liquid at rest at the probe's
     /// initial position (`P_o - rho g (z - z_bubble)`): the peak overpressure, the pressure
@@ -69,29 +95,39 @@ pub struct ProbeOut {
     pub peak_overpressure_pa: Option<f64>,
     /// Peak during the growth phase (includes the impulsive start of an incompressible model).
     pub peak_pressure_growth_pa: Option<f64>,
+    /// Time of the growth-phase peak, s.
     pub time_of_peak_pressure_growth_s: Option<f64>,
 }
 
+/// The `energy` table.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct EnergyOut {
     /// max |E(t) - E(0)| over the free-field bubble energy (4 pi / 3)(P_o - P_v) R_max^3.
     pub max_relative_drift: f64,
 }
 
+/// The `run` table: cost and counts.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct RunOut {
+    /// Wall time of the run, s.
     pub wall_s: f64,
+    /// Accepted steps of the fluid.
     pub steps: usize,
+    /// Steps tried and rejected.
     pub rejected_steps: usize,
+    /// Redistributions of the bubble's nodes.
     pub redistributions: usize,
+    /// Nodes of the liquid's boundary at the last step (bubble and bodies).
     pub fluid_nodes: usize,
     /// Simulated time reached (s).
     pub end_time_s: f64,
     /// Coupled runs: accepted windows, mean coupling iterations per window, the most in one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coupling_windows: Option<u64>,
+    /// Coupled runs: mean coupling iterations per window.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub coupling_iterations: Option<f64>,
+    /// Coupled runs: the most coupling iterations in one window.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_coupling_iterations: Option<u32>,
     /// Coupled runs: windows tried again with half the step because their coupling did not
@@ -114,31 +150,48 @@ pub struct RunOut {
     pub exchange_s: Option<f64>,
 }
 
+/// The `charge` table: what the charge resolved to.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ChargeOut {
+    /// The explosive's name.
     pub explosive: String,
+    /// Free-field maximum radius by the similitude, m.
     pub similitude_max_radius_m: f64,
+    /// Free-field bubble period by the similitude, s.
     pub similitude_period_s: f64,
+    /// Initial bubble radius, m.
     pub initial_radius_m: f64,
+    /// Initial gas pressure, Pa.
     pub initial_gas_pressure_pa: f64,
+    /// Where the explosive's constants come from.
     pub source: String,
 }
 
 /// Everything `build` needs besides the tracker.
 pub struct RunFacts<'a> {
+    /// The case's name.
     pub case_name: &'a str,
+    /// The run's reference scales.
     pub scales: Scales,
+    /// The charge the bubble was resolved from, if any.
     pub charge: Option<&'a ChargeResolution>,
+    /// Probe names, in scene order.
     pub probe_names: Vec<String>,
     /// Hydrostatic pressure at each probe's initial position, Pa (`Scene::probe_hydrostatic_pressure`).
     pub probe_hydrostatic_pa: Vec<f64>,
+    /// Wall time of the run, s.
     pub wall_s: f64,
+    /// Accepted steps.
     pub steps: usize,
+    /// Rejected steps.
     pub rejected_steps: usize,
+    /// Redistributions of the bubble's nodes.
     pub redistributions: usize,
+    /// Nodes of the liquid's boundary at the last step.
     pub fluid_nodes: usize,
 }
 
+/// The summary of a run: its outcome, the tracker's numbers and the facts, scaled to SI.
 pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Summary {
     let s = f.scales;
     let (status, error) = match outcome {

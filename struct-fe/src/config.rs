@@ -32,10 +32,13 @@ fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
 pub struct StructureFile {
     /// "rigid" or "fe".
     pub kind: String,
+    /// `[rigid]`: a rigid body's mass properties and constraints.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid: Option<RigidTable>,
+    /// `[surface]`: a rigid body's wetted surface.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub surface: Option<SurfaceTable>,
+    /// `[fe]`: a finite-element model.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub fe: Option<FeTable>,
 }
@@ -44,14 +47,20 @@ pub struct StructureFile {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RigidTable {
+    /// Mass, kg.
     pub mass_kg: f64,
+    /// Centre of mass in the reference configuration, m.
     pub centre_of_mass_m: [f64; 3],
+    /// Inertia tensor about the centre of mass, body axes, kg m^2.
     pub inertia_kg_m2: [[f64; 3]; 3],
+    /// Gravitational acceleration, m/s^2.
     pub gravity_m_s2: [f64; 3],
     /// x, y, z, rx, ry, rz: "free", "fixed" or a prescribed-velocity table.
     pub dofs: Vec<toml::Value>,
+    /// Initial velocity of the centre of mass, m/s (default 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_velocity_m_s: Option<[f64; 3]>,
+    /// Initial angular velocity, rad/s (default 0).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_angular_velocity_rad_s: Option<[f64; 3]>,
 }
@@ -62,9 +71,12 @@ pub struct RigidTable {
 pub struct SurfaceTable {
     /// "axisymmetric" or "3d".
     pub geometry: String,
+    /// Nodes, m: [r, z] (axisymmetric) or [x, y, z] (3d).
     pub nodes_m: Vec<Vec<f64>>,
+    /// 3d: triangles as node indices from 0, counter-clockwise seen from the liquid.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub triangles: Vec<[usize; 3]>,
+    /// 3d: quadrilaterals, likewise.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub quads: Vec<[usize; 4]>,
 }
@@ -75,13 +87,16 @@ pub struct SurfaceTable {
 pub struct FeTable {
     /// "plate", "sphere" or "gmsh".
     pub mesh: String,
+    /// `[fe.plate]`, with `mesh = "plate"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plate: Option<PlateTable>,
+    /// `[fe.sphere]`, with `mesh = "sphere"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sphere: Option<SphereTable>,
     /// Gmsh file (relative paths from the structure file's folder).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub gmsh_file: Option<PathBuf>,
+    /// The material.
     pub material: MaterialTable,
     /// Material of a plate's rigid rim (default: `material`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -99,14 +114,19 @@ pub struct FeTable {
     /// "rest" (default) or "static-equilibrium".
     #[serde(skip_serializing_if = "Option::is_none")]
     pub initial_state: Option<String>,
+    /// Edge group in contact with the liquid (default: the generated mesh's wetted face).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wetted_group: Option<String>,
+    /// Fixed displacement components.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub supports: Vec<SupportTable>,
+    /// Element groups that move as one rigid body (default: a plate's rim).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid_regions: Option<Vec<String>>,
+    /// Constant pressure on `internal_pressure_group`, Pa.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub internal_pressure_pa: Option<f64>,
+    /// Edge group of the constant pressure (default: the generated mesh's dry face).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub internal_pressure_group: Option<String>,
     /// Gravitational acceleration `[x, y, z]`, m/s^2, along the axis (default none).
@@ -118,14 +138,21 @@ pub struct FeTable {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PlateTable {
+    /// Radius of the flexible part, m.
     pub flexible_radius_m: f64,
+    /// Thickness, m.
     pub thickness_m: f64,
+    /// Elements along the radius of the flexible part.
     pub radial_elements: usize,
+    /// Elements through the thickness.
     pub thickness_elements: usize,
+    /// Outer radius of a rigid rim, m (none: no rim).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid_outer_radius_m: Option<f64>,
+    /// Elements along the radius of the rim.
     #[serde(default)]
     pub rigid_radial_elements: usize,
+    /// Height of the bottom face, m.
     #[serde(default)]
     pub z_bottom_m: f64,
 }
@@ -134,10 +161,15 @@ pub struct PlateTable {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SphereTable {
+    /// Inner radius, m.
     pub inner_radius_m: f64,
+    /// Outer radius, m.
     pub outer_radius_m: f64,
+    /// Elements along the meridian, pole to pole.
     pub circumferential_elements: usize,
+    /// Elements through the thickness.
     pub thickness_elements: usize,
+    /// Height of the centre on the axis, m.
     #[serde(default)]
     pub centre_z_m: f64,
 }
@@ -146,11 +178,16 @@ pub struct SphereTable {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialTable {
+    /// Young's modulus, Pa.
     pub youngs_modulus_pa: f64,
+    /// Poisson's ratio.
     pub poisson_ratio: f64,
+    /// Density, kg/m^3.
     pub density_kg_m3: f64,
+    /// Mass-proportional Rayleigh coefficient alpha, 1/s.
     #[serde(default)]
     pub rayleigh_alpha_per_s: f64,
+    /// Stiffness-proportional Rayleigh coefficient beta, s.
     #[serde(default)]
     pub rayleigh_beta_s: f64,
 }
@@ -159,9 +196,12 @@ pub struct MaterialTable {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SupportTable {
+    /// Node group of the mesh.
     pub group: String,
+    /// Fix the radial displacement u_r.
     #[serde(default)]
     pub fix_r: bool,
+    /// Fix the axial displacement u_z.
     #[serde(default)]
     pub fix_z: bool,
 }
@@ -169,7 +209,9 @@ pub struct SupportTable {
 /// A structure ready to serve (built once per process: the variants' sizes do not matter).
 #[allow(clippy::large_enum_variant)]
 pub enum Structure {
+    /// A rigid body.
     Rigid(RigidServer),
+    /// A finite-element model.
     Fe(FeServer),
 }
 

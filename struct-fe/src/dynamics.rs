@@ -46,17 +46,27 @@ pub enum TimeScheme {
     /// Newmark beta = 1/4, gamma = 1/2: no numerical dissipation, energy conserving.
     AverageAcceleration,
     /// HHT-alpha, `alpha` in [-1/3, 0] (0 is average acceleration).
-    Hht { alpha: f64 },
+    Hht {
+        /// The HHT parameter.
+        alpha: f64,
+    },
     /// Generalised-alpha with the spectral radius at infinite frequency `rho_inf` in [0, 1].
-    GeneralizedAlpha { rho_inf: f64 },
+    GeneralizedAlpha {
+        /// Spectral radius at infinite frequency.
+        rho_inf: f64,
+    },
 }
 
 /// Parameters of the family: balance at `n+1-alpha_f` (forces) and `n+1-alpha_m` (inertia).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SchemeParameters {
+    /// Weight of t_n in the inertia balance.
     pub alpha_m: f64,
+    /// Weight of t_n in the force balance.
     pub alpha_f: f64,
+    /// Newmark beta.
     pub beta: f64,
+    /// Newmark gamma.
     pub gamma: f64,
 }
 
@@ -105,16 +115,23 @@ impl TimeScheme {
 /// Displacement, velocity, acceleration (equation space).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EquationKinematics {
+    /// Displacements, m.
     pub u: Vec<f64>,
+    /// Velocities, m/s.
     pub v: Vec<f64>,
+    /// Accelerations, m/s^2.
     pub a: Vec<f64>,
 }
 
 /// A linear second-order system as the stepping algorithm sees it.
 pub trait SecondOrderSystem {
+    /// Number of equations.
     fn size(&self) -> usize;
+    /// y = M x (kg).
     fn mul_mass(&self, x: &[f64], y: &mut [f64]);
+    /// y = C x (kg/s).
     fn mul_damping(&self, x: &[f64], y: &mut [f64]);
+    /// y = K x (N/m).
     fn mul_stiffness(&self, x: &[f64], y: &mut [f64]);
     /// Solves `(c_m M + c_c C + c_k K) x = rhs` in place; `dt` identifies the coefficients.
     fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> Result<()>;
@@ -267,7 +284,7 @@ struct CorrectionCache {
 }
 
 /// The assembled model seen as a second-order system, with the factorisation cache.
-pub struct SparseSystem {
+pub(crate) struct SparseSystem {
     pub model: Model,
     cache: Option<EffectiveFactor>,
     /// Number of numeric factorisations of the effective matrix so far.
@@ -496,7 +513,9 @@ impl SparseSystem {
 /// balance) and measures the numerical dissipation of the dissipative schemes.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct EnergyBalance {
+    /// Kinetic energy now.
     pub kinetic_j: f64,
+    /// Strain energy now.
     pub strain_j: f64,
     /// Work of the external forces since the start (trapezoidal in force, exact for linear
     /// load variation within a step).
@@ -525,7 +544,9 @@ pub enum InitialState {
     StaticEquilibrium,
     /// Given nodal displacements and velocities (r, z); a consistent.
     Given {
+        /// Displacement (r, z) of every mesh node, m.
         displacement_m: Vec<[f64; 2]>,
+        /// Velocity (r, z) of every mesh node, m/s.
         velocity_m_s: Vec<[f64; 2]>,
     },
 }
@@ -533,9 +554,13 @@ pub enum InitialState {
 /// Motion of the wetted nodes at the end of a step.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepState {
+    /// Time at the end of the step, s.
     pub time_s: f64,
+    /// Displacement (r, z) of each wetted node, m.
     pub displacement_m: Vec<[f64; 2]>,
+    /// Velocity (r, z) of each wetted node, m/s.
     pub velocity_m_s: Vec<[f64; 2]>,
+    /// Acceleration (r, z) of each wetted node, m/s^2.
     pub acceleration_m_s2: Vec<[f64; 2]>,
 }
 
@@ -613,6 +638,7 @@ impl TransientSolver {
         Ok(())
     }
 
+    /// The assembled model.
     pub fn model(&self) -> &Model {
         &self.sys.model
     }
@@ -620,12 +646,15 @@ impl TransientSolver {
     pub fn into_model(self) -> Model {
         self.sys.model
     }
+    /// Time of the current state, s.
     pub fn time_s(&self) -> f64 {
         self.state.time_s
     }
+    /// Steps taken since the start.
     pub fn steps(&self) -> usize {
         self.state.steps
     }
+    /// The energy bookkeeping now.
     pub fn energy(&self) -> EnergyBalance {
         self.state.energy
     }
@@ -642,12 +671,15 @@ impl TransientSolver {
     pub fn added_mass_factorisations(&self) -> usize {
         self.sys.added_mass_factorisations
     }
+    /// Displacements, velocities and accelerations now (equation space).
     pub fn kinematics(&self) -> &EquationKinematics {
         &self.state.kin
     }
+    /// Displacement (r, z) of every mesh node now, m (0 on fixed DOFs).
     pub fn nodal_displacements_m(&self) -> Vec<[f64; 2]> {
         self.sys.model.expand(&self.state.kin.u)
     }
+    /// Velocity (r, z) of every mesh node now, m/s.
     pub fn nodal_velocities_m_s(&self) -> Vec<[f64; 2]> {
         self.sys.model.expand(&self.state.kin.v)
     }

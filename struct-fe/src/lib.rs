@@ -14,6 +14,7 @@
 //! [`rigid::RigidBody`] to the coupling protocol, and `config` builds either from a structure
 //! file (`docs/STRUCTURE.md`).
 
+#![warn(missing_docs)]
 // Index loops over DOF components and equations mirror the formulas; iterator chains would not.
 #![allow(clippy::needless_range_loop)]
 

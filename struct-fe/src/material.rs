@@ -10,18 +10,27 @@ use nalgebra::{Cholesky, Matrix4};
 pub enum Elasticity {
     /// Isotropic: Young's modulus and Poisson's ratio.
     Isotropic {
+        /// Young's modulus, Pa.
         youngs_modulus_pa: f64,
+        /// Poisson's ratio.
         poisson_ratio: f64,
     },
     /// Orthotropic with material axes along r, z and theta. `poisson_ab` is the contraction in
     /// `b` for a stress in `a` (so `poisson_ab / e_a = poisson_ba / e_b`).
     Orthotropic {
+        /// Young's modulus along r, Pa.
         e_r_pa: f64,
+        /// Young's modulus along z, Pa.
         e_z_pa: f64,
+        /// Young's modulus along theta, Pa.
         e_theta_pa: f64,
+        /// Poisson's ratio: contraction in z for a stress in r.
         poisson_rz: f64,
+        /// Poisson's ratio: contraction in theta for a stress in r.
         poisson_rtheta: f64,
+        /// Poisson's ratio: contraction in theta for a stress in z.
         poisson_ztheta: f64,
+        /// Shear modulus in the (r, z) plane, Pa.
         shear_modulus_rz_pa: f64,
     },
 }
@@ -29,8 +38,11 @@ pub enum Elasticity {
 /// A material: elasticity, density and Rayleigh damping `C = alpha M + beta K`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
+    /// Name for messages.
     pub name: String,
+    /// Elastic constants.
     pub elasticity: Elasticity,
+    /// Density, kg/m^3.
     pub density_kg_m3: f64,
     /// Mass-proportional Rayleigh coefficient alpha (1/s). It is never applied to the rigid
     /// axial translation of a free part (see `model`).

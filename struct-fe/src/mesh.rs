@@ -30,6 +30,7 @@ pub struct Mesh {
     pub nodes_rz_m: Vec<[f64; 2]>,
     /// Node tags shown in messages (Gmsh node tags, or index + 1).
     pub node_tags: Vec<usize>,
+    /// The elements.
     pub elements: Vec<Element>,
     /// Named node sets (supports, probes).
     pub node_groups: BTreeMap<String, Vec<usize>>,
@@ -219,13 +220,19 @@ fn corner_determinants(x: &[[f64; 2]; 4], triangle: bool) -> Vec<(usize, f64)> {
 /// `0 <= r <= flexible_radius_m` and an optional rigid rim out to `rigid_outer_radius_m`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlateMesh {
+    /// Radius of the flexible part, m.
     pub flexible_radius_m: f64,
+    /// Thickness, m.
     pub thickness_m: f64,
+    /// Elements along the radius of the flexible part.
     pub radial_elements: usize,
+    /// Elements through the thickness.
     pub thickness_elements: usize,
     /// Outer radius of the rigid rim (`None`: no rim).
     pub rigid_outer_radius_m: Option<f64>,
+    /// Elements along the radius of the rim.
     pub rigid_radial_elements: usize,
+    /// Height of the bottom face, m.
     pub z_bottom_m: f64,
 }
 
@@ -344,10 +351,15 @@ impl PlateMesh {
 /// `thickness_elements` through the thickness.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SphereMesh {
+    /// Inner radius, m.
     pub inner_radius_m: f64,
+    /// Outer radius, m.
     pub outer_radius_m: f64,
+    /// Elements along the meridian, pole to pole.
     pub circumferential_elements: usize,
+    /// Elements through the thickness.
     pub thickness_elements: usize,
+    /// Height of the centre on the axis, m.
     pub centre_z_m: f64,
 }
 

@@ -22,8 +22,11 @@ use std::f64::consts::PI;
 /// Fixed displacement components on the nodes of a group.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Support {
+    /// Node group of the mesh.
     pub group: String,
+    /// Fix the radial displacement u_r.
     pub fix_r: bool,
+    /// Fix the axial displacement u_z.
     pub fix_z: bool,
 }
 
@@ -49,18 +52,24 @@ impl Support {
 /// A uniform pressure held constant on an edge group (for instance a sphere's interior at P_o).
 #[derive(Clone, Debug, PartialEq)]
 pub struct EdgePressure {
+    /// Edge group of the mesh.
     pub group: String,
+    /// Pressure on it, Pa.
     pub pressure_pa: f64,
 }
 
 /// Everything needed to build a model.
 #[derive(Clone, Debug)]
 pub struct ModelSpec {
+    /// The mesh.
     pub mesh: Mesh,
     /// Materials, indexed by `Element::material`.
     pub materials: Vec<Material>,
+    /// Element formulation.
     pub formulation: Formulation,
+    /// Consistent or lumped mass.
     pub mass_matrix: MassMatrix,
+    /// Fixed displacement components.
     pub supports: Vec<Support>,
     /// Groups that move as one rigid body (an axial translation: u_r = 0, one shared u_z).
     /// A group that is also supported in z is a fixed rigid region.
@@ -111,14 +120,15 @@ pub struct FreePart {
     pub node: usize,
     /// Equations of the part's axial translation (phi = 1 on them).
     pub axial_equations: Vec<usize>,
+    /// Mass of the part, kg.
     pub mass_kg: f64,
 }
 
 /// Symmetric low-rank update `U S U'` (the damping correction of free parts).
 #[derive(Clone, Debug, Default)]
-pub struct LowRank {
-    pub columns: Vec<Vec<f64>>,
-    pub s: nalgebra::DMatrix<f64>,
+pub(crate) struct LowRank {
+    pub(crate) columns: Vec<Vec<f64>>,
+    pub(crate) s: nalgebra::DMatrix<f64>,
 }
 
 impl LowRank {
@@ -171,19 +181,27 @@ impl AddedMass {
 
 /// The assembled model.
 pub struct Model {
+    /// The mesh.
     pub mesh: Mesh,
+    /// Materials, indexed by `Element::material`.
     pub materials: Vec<Material>,
+    /// Element formulation.
     pub formulation: Formulation,
     /// Equation of each nodal DOF (`2 node + 0` radial, `+ 1` axial); `None` when fixed.
     pub dof_equation: Vec<Option<usize>>,
+    /// Sparsity pattern of the stiffness, mass and damping matrices (equation space).
     pub pattern: SymmetricPattern,
+    /// Stiffness matrix values on `pattern`, N/m.
     pub stiffness: Vec<f64>,
+    /// Mass matrix values on `pattern`, kg.
     pub mass: Vec<f64>,
     /// Sparse part of the damping matrix, sum over elements of alpha M_e + beta K_e.
     pub damping: Vec<f64>,
     /// Correction removing mass-proportional damping of free rigid motion.
-    pub damping_correction: LowRank,
+    pub(crate) damping_correction: LowRank,
+    /// Connected parts free to translate along the axis.
     pub free_parts: Vec<FreePart>,
+    /// The wetted meridian (empty without a wetted group).
     pub wetted: WettedMeridian,
     /// Nodal force (equation space) per unit wetted pressure: (equation, wetted node, N/Pa).
     pressure_to_force: Vec<(usize, usize, f64)>,

@@ -11,7 +11,9 @@ pub const DENSE_MODES_LIMIT: usize = 4000;
 /// One natural mode.
 #[derive(Clone, Debug)]
 pub struct Mode {
+    /// Circular frequency, rad/s.
     pub omega_rad_s: f64,
+    /// Frequency, Hz.
     pub frequency_hz: f64,
     /// Mass-normalised shape in equation space (`phi' M phi = 1`).
     pub shape: Vec<f64>,

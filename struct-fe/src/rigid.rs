@@ -109,7 +109,9 @@ fn cayley(w: V3) -> M3 {
 /// How a degree of freedom moves.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Dof {
+    /// Free: moved by the loads.
     Free,
+    /// Held at zero.
     Fixed,
     /// Velocity history (piecewise linear in time: `(time_s, velocity)` samples; m/s or rad/s).
     Prescribed(Vec<(f64, f64)>),
@@ -144,16 +146,23 @@ impl Dof {
 #[derive(Clone, Debug, PartialEq)]
 pub enum RigidSurface {
     /// Meridian nodes (r, z) from the top axis point to the bottom one (liquid outside).
-    Axisymmetric { nodes: Vec<[f64; 2]> },
+    Axisymmetric {
+        /// Node coordinates (r, z), m.
+        nodes: Vec<[f64; 2]>,
+    },
     /// 3D nodes with triangles and quadrilaterals, counter-clockwise seen from the liquid.
     Mesh {
+        /// Node coordinates (x, y, z), m.
         nodes: Vec<V3>,
+        /// Triangles as node indices.
         triangles: Vec<[usize; 3]>,
+        /// Quadrilaterals as node indices.
         quads: Vec<[usize; 4]>,
     },
 }
 
 impl RigidSurface {
+    /// Number of wetted nodes.
     pub fn node_count(&self) -> usize {
         match self {
             RigidSurface::Axisymmetric { nodes } => nodes.len(),
@@ -254,6 +263,7 @@ impl RigidSurface {
 /// Mass properties and constraints.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigidBodySpec {
+    /// Mass, kg.
     pub mass_kg: f64,
     /// Centre of mass in the reference configuration, m.
     pub centre_of_mass_m: V3,
@@ -263,15 +273,18 @@ pub struct RigidBodySpec {
     pub gravity_m_s2: V3,
     /// x, y, z translation, then rotation about x, y, z (body axes).
     pub dofs: [Dof; 6],
+    /// The wetted surface.
     pub surface: RigidSurface,
 }
 
 /// The state of the body.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RigidState {
+    /// Time, s.
     pub time_s: f64,
     /// Displacement of the centre of mass, m.
     pub displacement_m: V3,
+    /// Velocity of the centre of mass, m/s.
     pub velocity_m_s: V3,
     /// Attitude: body to world.
     pub rotation: M3,
@@ -279,16 +292,25 @@ pub struct RigidState {
     pub angular_velocity: V3,
     /// Force and moment (world axes, about the centre of mass) of the last loads.
     pub force_n: V3,
+    /// Moment of the last loads about the centre of mass, N m.
     pub moment_n_m: V3,
 }
 
 /// Errors of the rigid-body solver.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum RigidError {
+    /// A specification out of range (mass, inertia, a prescribed history).
     #[error("rigid body: {0}")]
     Invalid(String),
+    /// Loads that do not match the wetted nodes.
     #[error("rigid body: {given} pressures for {expected} wetted nodes")]
-    LoadSize { given: usize, expected: usize },
+    LoadSize {
+        /// Pressures given.
+        given: usize,
+        /// Wetted nodes.
+        expected: usize,
+    },
+    /// The state became NaN or infinite, at this time (s).
     #[error("rigid body: non-finite state at t = {0} s")]
     NotFinite(f64),
 }
@@ -296,12 +318,15 @@ pub enum RigidError {
 /// A rigid body under surface pressures.
 #[derive(Clone, Debug)]
 pub struct RigidBody {
+    /// Mass properties, constraints and wetted surface.
     pub spec: RigidBodySpec,
+    /// The current state.
     pub state: RigidState,
     saved: Option<RigidState>,
 }
 
 impl RigidBody {
+    /// A body at rest in its reference configuration; the specification is checked.
     pub fn new(spec: RigidBodySpec) -> Result<Self, RigidError> {
         if !(spec.mass_kg.is_finite() && spec.mass_kg > 0.0) {
             return Err(RigidError::Invalid(format!(
@@ -658,10 +683,12 @@ impl RigidBody {
             .collect()
     }
 
+    /// Saves the current state.
     pub fn checkpoint(&mut self) {
         self.saved = Some(self.state.clone());
     }
 
+    /// Returns to the last saved state (none saved: stays where it is).
     pub fn restore(&mut self) {
         if let Some(s) = &self.saved {
             self.state = s.clone();

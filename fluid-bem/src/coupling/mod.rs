@@ -17,8 +17,11 @@ use crate::scene::{BodyGeometry, BodyMotion, SurfaceKinematics};
 /// End-of-window state of a structure's wetted nodes: (r, z) pairs per node.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct InterfaceState {
+    /// Displacements from the reference meridian, R_max.
     pub displacement: Vec<f64>,
+    /// Velocities, sqrt(P_o / rho).
     pub velocity: Vec<f64>,
+    /// Accelerations, P_o / (rho R_max), if the structure provides them.
     pub acceleration: Option<Vec<f64>>,
 }
 
@@ -315,15 +318,21 @@ impl StructureLink for SubsetLink {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Acceleration {
+    /// Constant under-relaxation: the next input is `x + omega (x_out - x)`.
     Constant {
+        /// Relaxation factor.
         omega: f64,
     },
+    /// Aitken's dynamic relaxation.
     Aitken {
+        /// Relaxation factor of each window's first iteration.
         initial_omega: f64,
     },
     /// IQN-ILS with columns kept from the last `reuse` windows.
     IqnIls {
+        /// Relaxation factor of the first iteration without columns.
         initial_omega: f64,
+        /// Past windows whose columns are kept (0: this window's only).
         reuse: usize,
     },
 }
@@ -338,13 +347,17 @@ pub enum Scheme {
     Implicit(Acceleration),
 }
 
+/// How the fluid couples with its structures (the fluid input's `[coupling]`).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingOptions {
+    /// Explicit, or implicit with its interface acceleration.
     pub scheme: Scheme,
     /// Convergence: |residual| <= relative_tolerance * |state| + absolute_tolerance.
     pub relative_tolerance: f64,
+    /// See `relative_tolerance` (nondimensional, as the interface state).
     pub absolute_tolerance: f64,
+    /// Coupling iterations per window before the window counts as not converged.
     pub max_iterations: u32,
     /// A window that has not converged after `max_iterations` is tried again from its start
     /// with half the step, up to this many times, before the run stops with
@@ -387,6 +400,7 @@ impl Default for CouplingOptions {
 /// Why a coupled run cannot go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CouplingError {
+    /// The fluid's step failed.
     #[error("{0}")]
     Fluid(#[from] SimError),
     /// A structure link failed.
@@ -409,30 +423,47 @@ pub enum CouplingError {
         /// The structure's name.
         name: String,
     },
+    /// The window shrank below 1e-12 T without an acceptable one.
     #[error("coupled window {step} at t = {t:.6} T: the step fell to {dt:.3e} T without an acceptable window; last problem: {reason} ({cause})")]
     WindowUnderflow {
+        /// Window index.
         step: u64,
+        /// Start of the window, R_max sqrt(rho / P_o).
         t: f64,
+        /// The last window length tried, R_max sqrt(rho / P_o).
         dt: f64,
+        /// Why the last try was rejected.
         reason: String,
         /// A fold or a pinch of the bubble's meridian if it shows one
         /// (`Simulation::surface_diagnosis`), else the usual suspects.
         cause: String,
     },
+    /// The coupling iterations did not converge, also in the halved windows.
     #[error("coupling did not converge in window {step} at t = {t:.6} T: residual {residual:.3e} after {iterations} iterations, also with the window halved {retries} times ([coupling] max_iterations, non_convergence_retries)")]
     NotConverged {
+        /// Window index.
         step: u64,
+        /// Start of the window, R_max sqrt(rho / P_o).
         t: f64,
+        /// Iterations of the last try.
         iterations: u32,
+        /// The largest residual over its convergence bound in the last iteration.
         residual: f64,
+        /// Times the window was halved.
         retries: u32,
     },
+    /// Explicit coupling shows the added-mass instability.
     #[error("explicit coupling diverges at t = {t:.6} T (window {step}): the interface mismatch flipped sign without decaying for {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling ([coupling] scheme = \"implicit\"), or hand the structure the added-mass operator ([coupling] added_mass = true)")]
     Diverged {
+        /// Window index.
         step: u64,
+        /// End of the window, R_max sqrt(rho / P_o).
         t: f64,
+        /// Growth of the mismatch over those windows (last over first).
         growth: f64,
+        /// The last mismatch relative to the interface state.
         share: f64,
+        /// Windows over which the mismatch flipped sign without decaying.
         steps: usize,
     },
 }
@@ -457,9 +488,13 @@ impl CouplingError {
 /// accelerations its second derivative).
 #[derive(Clone, Debug)]
 pub struct WindowMotion {
+    /// Start of the window, R_max sqrt(rho / P_o).
     pub t0: f64,
+    /// End of the window, R_max sqrt(rho / P_o).
     pub t1: f64,
+    /// The state at `t0`.
     pub start: InterfaceState,
+    /// The state at `t1`.
     pub end: InterfaceState,
 }
 
@@ -560,6 +595,7 @@ impl BodyMotion for WindowMotion {
 pub struct CoupledBody {
     /// Index of the body in the scene (its nodes are the structure's wetted nodes).
     pub body: usize,
+    /// The structure that moves it.
     pub link: Box<dyn StructureLink>,
     /// Accepted state at the start of the current window.
     pub state: InterfaceState,
@@ -620,14 +656,18 @@ impl CoupledBody {
 /// Iteration counts of a coupled run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CouplingStats {
+    /// Accepted windows.
     pub windows: u64,
+    /// Coupling iterations of the accepted windows.
     pub iterations: u64,
+    /// The most iterations in one accepted window.
     pub max_iterations: u32,
     /// Windows tried again with half the step because the coupling did not converge.
     pub non_convergence_retries: u64,
 }
 
 impl CouplingStats {
+    /// Mean iterations per accepted window (0 without windows).
     pub fn mean_iterations(&self) -> f64 {
         if self.windows == 0 {
             0.0

@@ -21,32 +21,58 @@ use crate::scene::{Scene, SurfaceKinematics};
 /// Why a run cannot go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
+    /// The meridian cannot be splined (coincident or non-finite nodes).
     #[error("at t = {t:.6} T: {source}")]
     Geometry {
+        /// Time, R_max sqrt(rho / P_o).
         t: f64,
+        /// What is wrong with the meridian.
         source: crate::mesh::GeometryError,
     },
+    /// The boundary-element system cannot be solved.
     #[error("at t = {t:.6} T: {source}")]
     Solve {
+        /// Time, R_max sqrt(rho / P_o).
         t: f64,
+        /// Why the solve failed.
         source: crate::bem::SolveError,
     },
+    /// A NaN or infinity in the solution.
     #[error("non-finite value (NaN or infinity) in the solution at t = {t:.6} T, node {node}")]
-    NotFinite { t: f64, node: usize },
+    NotFinite {
+        /// Time, R_max sqrt(rho / P_o).
+        t: f64,
+        /// Global id of the node.
+        node: usize,
+    },
+    /// The step controller shrank the step below 1e-12 T without an acceptable step.
     #[error(
         "time step underflow at t = {t:.6} T (dt = {dt:.3e} T): {surface}; last problem: {reason}"
     )]
     StepUnderflow {
+        /// Time, R_max sqrt(rho / P_o).
         t: f64,
+        /// The last step tried, R_max sqrt(rho / P_o).
         dt: f64,
         /// What the bubble's surface shows (`Simulation::surface_diagnosis`).
         surface: String,
+        /// Why the last attempt was rejected.
         reason: String,
     },
+    /// `numerics.max_steps` accepted steps without reaching the end.
     #[error("maximum number of steps ({steps}) reached at t = {t:.6} T")]
-    MaxSteps { steps: usize, t: f64 },
+    MaxSteps {
+        /// Steps taken.
+        steps: usize,
+        /// Time, R_max sqrt(rho / P_o).
+        t: f64,
+    },
+    /// The bubble's volume became zero or negative.
     #[error("the bubble volume became non-positive at t = {t:.6} T")]
-    Volume { t: f64 },
+    Volume {
+        /// Time, R_max sqrt(rho / P_o).
+        t: f64,
+    },
 }
 
 impl SimError {
@@ -68,50 +94,81 @@ impl SimError {
 pub enum Event {
     /// The re-entrant jet meets the far side of the bubble (axial gap closed).
     JetImpact {
+        /// Time, R_max sqrt(rho / P_o).
         time: f64,
-        /// Speed of the jet tip at impact.
+        /// Speed of the jet tip at impact, sqrt(P_o / rho).
         jet_speed: f64,
-        /// Potential at the jet tip minus potential at the impact point.
+        /// Potential at the jet tip minus potential at the impact point, R_max sqrt(P_o / rho).
         circulation: f64,
         /// 0: the jet comes from the top pole (downwards), 1: from the bottom pole.
         from_bottom: bool,
     },
     /// The bubble surface touched the wall or a body.
-    Contact { time: f64, what: String },
+    Contact {
+        /// Time, R_max sqrt(rho / P_o).
+        time: f64,
+        /// What it touched ("the wall", "body 'name'").
+        what: String,
+    },
     /// An interior node reached the axis (pinch-off of a neck).
-    PinchOff { time: f64, node: usize },
+    PinchOff {
+        /// Time, R_max sqrt(rho / P_o).
+        time: f64,
+        /// Index of the node on the bubble.
+        node: usize,
+    },
 }
 
-/// Per-step diagnostics.
+/// Per-step diagnostics (nondimensional: lengths R_max, times R_max sqrt(rho / P_o),
+/// velocities sqrt(P_o / rho), potentials R_max sqrt(P_o / rho), pressures P_o, energies
+/// P_o R_max^3).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Diagnostics {
+    /// Time.
     pub t: f64,
+    /// The step that led here (0 at the initial state).
     pub dt: f64,
+    /// Bubble volume, R_max^3.
     pub volume: f64,
     /// dV/dt, the flux of the normal velocity through the bubble surface.
     pub volume_rate: f64,
+    /// Equivalent radius (3 V / 4 pi)^(1/3).
     pub equivalent_radius: f64,
+    /// Height of the top pole.
     pub z_top: f64,
+    /// Height of the bottom pole.
     pub z_bottom: f64,
+    /// Axial velocity of the top pole.
     pub uz_top: f64,
+    /// Axial velocity of the bottom pole.
     pub uz_bottom: f64,
+    /// Potential at the top pole.
     pub phi_top: f64,
+    /// Potential at the bottom pole.
     pub phi_bottom: f64,
     /// Axial Kelvin impulse, integral of phi n_z over the bubble with n into the bubble.
     pub kelvin_impulse_z: f64,
+    /// Kinetic energy of the liquid.
     pub kinetic_energy: f64,
     /// (1 - p_v) V: work against the ambient pressure less the vapour's.
     pub ambient_work: f64,
+    /// Energy stored in the gas, p_g V / (k - 1) (`-eps V0 ln(V / V0)` for an isothermal gas).
     pub gas_energy: f64,
+    /// Surface energy, s times the bubble's area.
     pub surface_energy: f64,
+    /// Potential energy in the hydrostatic field of the liquid the bubble and the bodies
+    /// displace, `-gravity` times their first moment about the initial centre.
     pub gravity_energy: f64,
     /// Work done on the liquid by moving bodies since t = 0.
     pub body_work: f64,
+    /// Total energy (conserved up to the integrator's error).
     pub total_energy: f64,
     /// Largest deviation of the node distances from the centroid, relative to R_eq (0 for a
     /// sphere).
     pub sphericity_error: f64,
+    /// Gas pressure in the bubble.
     pub gas_pressure: f64,
+    /// Liquid pressure at each probe, in scene order.
     pub probe_pressures: Vec<f64>,
 }
 
@@ -120,6 +177,7 @@ pub struct Diagnostics {
 pub struct Pressures {
     /// Per body, per node.
     pub bodies: Vec<Vec<f64>>,
+    /// At each probe, in scene order.
     pub probes: Vec<f64>,
     /// Axial force on each body (from the liquid).
     pub forces_z: Vec<f64>,
@@ -145,8 +203,11 @@ pub struct SurfaceMotion {
 /// meridian): height, vertical velocity and potential.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pole {
+    /// Height, R_max.
     pub z: f64,
+    /// Axial velocity, sqrt(P_o / rho).
     pub uz: f64,
+    /// Potential, R_max sqrt(P_o / rho).
     pub phi: f64,
 }
 
@@ -167,8 +228,9 @@ pub struct SurfaceIntegrals {
     pub body_volume: f64,
     /// First moment of the bodies' volume about the bubble's initial centre.
     pub body_first_moment: f64,
-    /// Top and bottom of the bubble.
+    /// Top of the bubble.
     pub top: Pole,
+    /// Bottom of the bubble.
     pub bottom: Pole,
 }
 

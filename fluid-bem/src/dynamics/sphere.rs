@@ -31,6 +31,7 @@ pub enum NotSpherical {
 /// The boundary-value problem of the spherical bubble, solved.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SphericalSolution {
+    /// Radius R, R_max.
     pub radius: f64,
     /// Potential on the surface.
     pub potential: f64,

@@ -11,6 +11,7 @@ use std::f64::consts::PI;
 
 /// The state the integrator carries, with everything solved at it.
 pub struct Snapshot<S: Discretisation> {
+    /// Time, R_max sqrt(rho / P_o).
     pub t: f64,
     /// The boundary-value problem solved at this state.
     pub solution: S::Solution,
@@ -18,8 +19,11 @@ pub struct Snapshot<S: Discretisation> {
     pub velocity: Vec<f64>,
     /// D phi / D t on the bubble nodes.
     pub dphidt: Vec<f64>,
+    /// Bubble volume, R_max^3.
     pub volume: f64,
+    /// Bubble surface area, R_max^2.
     pub area: f64,
+    /// Gas pressure in the bubble, P_o.
     pub gas_pressure: f64,
     /// Kinematics of each body at t.
     pub bodies: Vec<SurfaceKinematics>,
@@ -27,9 +31,11 @@ pub struct Snapshot<S: Discretisation> {
 
 /// A Dormand-Prince attempt that has not been committed.
 pub struct Attempt<S: Discretisation> {
+    /// The step tried, R_max sqrt(rho / P_o).
     pub dt: f64,
     y: Vec<f64>,
     k_end: Vec<f64>,
+    /// The state at the end of the step, solved.
     pub snap: Snapshot<S>,
     /// Local error over the tolerance (accepted when <= 1).
     pub error: f64,
@@ -46,8 +52,11 @@ pub struct Simulation<S: Discretisation = crate::axisym::Axisymmetric> {
     k0: Vec<f64>,
     snap: Snapshot<S>,
     dt: f64,
+    /// Accepted steps.
     pub steps: usize,
+    /// Steps tried and rejected.
     pub rejected_steps: usize,
+    /// Redistributions of the bubble's nodes.
     pub redistributions: usize,
     body_work: f64,
     last_power: f64,
@@ -165,14 +174,17 @@ impl<S: Discretisation> Simulation<S> {
         &self.surface
     }
 
+    /// Time of the last committed state, R_max sqrt(rho / P_o).
     pub fn time(&self) -> f64 {
         self.snap.t
     }
 
+    /// The last committed state, solved.
     pub fn snapshot(&self) -> &Snapshot<S> {
         &self.snap
     }
 
+    /// Number of bubble nodes.
     pub fn n_bubble(&self) -> usize {
         self.surface.bubble_nodes()
     }
@@ -182,6 +194,7 @@ impl<S: Discretisation> Simulation<S> {
         self.initial_energy
     }
 
+    /// Bubble volume at t = 0, R_max^3.
     pub fn initial_volume(&self) -> f64 {
         self.initial_volume
     }

@@ -216,6 +216,7 @@ impl RunWriter {
         self.history.flush().map_err(|e| io_err(&self.dir, e))
     }
 
+    /// The run directory.
     pub fn dir(&self) -> &Path {
         &self.dir
     }

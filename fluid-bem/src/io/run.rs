@@ -45,8 +45,11 @@ pub enum RunDirError {
 
 /// The result of a run whose outputs were written.
 pub struct RunReport {
+    /// The summary, as written to `summary.json`.
     pub summary: Summary,
+    /// How the run ended.
     pub outcome: Result<Stop, RunError>,
+    /// The run's nondimensional summary numbers.
     pub tracker: Tracker,
 }
 
