@@ -25,8 +25,8 @@ pub enum InProcessError {
     #[error("a body's motion has no description in a fluid input (a motion written in code)")]
     UndescribedMotion,
     /// The fluid could not write its run directory.
-    #[error("{0}")]
-    Fluid(String),
+    #[error(transparent)]
+    Fluid(#[from] fluid_bem::io::run::RunDirError),
 }
 
 /// The error of writing `path`.
@@ -80,5 +80,5 @@ pub fn run_coupled_to_dir(
 ) -> Result<RunReport, InProcessError> {
     let input = fluid_input(&resolved).ok_or(InProcessError::UndescribedMotion)?;
     write_resolved_case(dir, &resolved)?;
-    run_fluid_to_dir(&input, dir, extra, links).map_err(InProcessError::Fluid)
+    Ok(run_fluid_to_dir(&input, dir, extra, links)?)
 }

@@ -8,7 +8,7 @@ use super::processes::{spawn_structures, ProcessError, StructureProcess};
 use crate::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
-use fluid_bem::coupling::{InterfaceState, StructureLink};
+use fluid_bem::coupling::{InterfaceState, LinkError, StructureLink};
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -44,7 +44,7 @@ pub enum StructureError {
 
 /// Why the links to a case's structures could not be opened.
 #[derive(Debug, thiserror::Error)]
-pub enum LinkError {
+pub enum OpenLinksError {
     /// An in-process structure could not be built.
     #[error(transparent)]
     Structure(#[from] StructureError),
@@ -52,8 +52,8 @@ pub enum LinkError {
     #[error(transparent)]
     Process(#[from] ProcessError),
     /// The protocol's session with a structure could not be opened.
-    #[error("{0}")]
-    Connect(String),
+    #[error(transparent)]
+    Connect(#[from] fluid_bem::link::ConnectError),
 }
 
 /// Where structures run.
@@ -329,7 +329,7 @@ impl StructureLink for SupervisedLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         self.link.initialize(pressures, added_mass)
     }
     fn advance(
@@ -340,14 +340,14 @@ impl StructureLink for SupervisedLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         self.link
             .advance(step, t, dt, iteration, pressures, added_mass)
     }
     fn accepts_added_mass(&self) -> bool {
         self.link.accepts_added_mass()
     }
-    fn accept(&mut self, step: u64) -> Result<(), String> {
+    fn accept(&mut self, step: u64) -> Result<(), LinkError> {
         self.link.accept(step)
     }
     fn name(&self) -> String {
@@ -359,7 +359,7 @@ impl StructureLink for SupervisedLink {
     fn solve_seconds(&self) -> Option<f64> {
         self.link.solve_seconds()
     }
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         let result = self.link.finish();
         if let Some(p) = self.process.take() {
             let grace = if result.is_ok() {
@@ -387,7 +387,7 @@ pub fn open_links(
     mode: &StructureMode,
     run_dir: &Path,
     step_timeout_s: f64,
-) -> Result<Vec<Box<dyn StructureLink>>, LinkError> {
+) -> Result<Vec<Box<dyn StructureLink>>, OpenLinksError> {
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
     if *mode == StructureMode::InProcess {
         for spec in specs {
@@ -396,7 +396,7 @@ pub fn open_links(
                 Structure::Rigid(s) => fluid_bem::link::local_link(s, "rigid body", &ep, scales),
                 Structure::Fe(s) => fluid_bem::link::local_link(s, "finite elements", &ep, scales),
             };
-            links.push(link.map_err(LinkError::Connect)?);
+            links.push(link.map_err(OpenLinksError::Connect)?);
         }
         return Ok(links);
     }
@@ -421,7 +421,7 @@ pub fn open_links(
                 for p in pending {
                     p.stop(Duration::ZERO);
                 }
-                return Err(LinkError::Connect(e));
+                return Err(OpenLinksError::Connect(e));
             }
         }
     }

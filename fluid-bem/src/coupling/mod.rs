@@ -12,13 +12,16 @@ mod window;
 pub use window::coupled_step;
 
 use crate::dynamics::SimError;
-use crate::scene::{BodyGeometry, BodyMotion, Kinematics};
+use crate::scene::{BodyGeometry, BodyMotion, SurfaceKinematics};
 
 /// End-of-window state of a structure's wetted nodes: (r, z) pairs per node.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct InterfaceState {
+    /// Displacements from the reference meridian, R_max.
     pub displacement: Vec<f64>,
+    /// Velocities, sqrt(P_o / rho).
     pub velocity: Vec<f64>,
+    /// Accelerations, P_o / (rho R_max), if the structure provides them.
     pub acceleration: Option<Vec<f64>>,
 }
 
@@ -46,6 +49,55 @@ impl InterfaceState {
     }
 }
 
+/// Why a structure link failed: the errors of [`StructureLink`]'s methods (the caller names
+/// the structure: [`CouplingError::Structure`]). A link written elsewhere builds one from its
+/// message (`LinkError::from("...")`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LinkError {
+    /// The exchange with the structure failed: transport, peer gone or timed out, or the
+    /// structure's error reply.
+    #[error(transparent)]
+    Protocol(#[from] protocol::ProtocolError),
+    /// The session with the structure has already ended.
+    #[error("the structure session has ended")]
+    SessionEnded,
+    /// A [`SubsetLink`]'s wetted-node list names a body node the body lacks, or one twice.
+    #[error("wetted node list of {link}: body node {node} is out of range (0..{body_node_count}) or listed twice")]
+    WettedNodeList {
+        /// The structure's name.
+        link: String,
+        /// The offending body node index.
+        node: usize,
+        /// Nodes of the body.
+        body_node_count: usize,
+    },
+    /// A reply whose fields do not hold two values (r, z) per wetted node.
+    #[error("{link} replied {values} values per field for {nodes} wetted nodes")]
+    ReplyLength {
+        /// The structure's name.
+        link: String,
+        /// Values in the reply's displacements.
+        values: usize,
+        /// Wetted nodes of the structure.
+        nodes: usize,
+    },
+    /// Any other failure, in the words of the link that had it.
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<String> for LinkError {
+    fn from(message: String) -> Self {
+        LinkError::Other(message)
+    }
+}
+
+impl From<&str> for LinkError {
+    fn from(message: &str) -> Self {
+        LinkError::Other(message.to_string())
+    }
+}
+
 /// The structure side of one coupled body.
 pub trait StructureLink {
     /// Hands the structure the loads at t = 0 (P / P_o per wetted node) and returns its
@@ -56,7 +108,7 @@ pub trait StructureLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String>;
+    ) -> Result<InterfaceState, LinkError>;
     /// Advances over the window [t, t + dt] from the last accepted state under the nodal
     /// pressures at the end of the window (P / P_o, one per wetted node), in coupling iteration
     /// `iteration` of window `step`; returns the state at the end of the window. With
@@ -70,14 +122,14 @@ pub trait StructureLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String>;
+    ) -> Result<InterfaceState, LinkError>;
     /// Whether the structure takes the liquid's added-mass operator into its solve (and
     /// reports accelerations).
     fn accepts_added_mass(&self) -> bool {
         false
     }
     /// Window `step` is accepted: the structure commits its last result.
-    fn accept(&mut self, step: u64) -> Result<(), String>;
+    fn accept(&mut self, step: u64) -> Result<(), LinkError>;
     /// A name for messages (the structure process).
     fn name(&self) -> String;
     /// Wall time spent waiting for the structure so far (its solve and the transport), s.
@@ -91,7 +143,7 @@ pub trait StructureLink {
     }
     /// Ends the session with the structure (it accepts the last committed state and stops);
     /// Err when the structure did not acknowledge it.
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         Ok(())
     }
 }
@@ -116,14 +168,15 @@ impl SubsetLink {
         inner: Box<dyn StructureLink>,
         body_nodes: Vec<usize>,
         body_node_count: usize,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LinkError> {
         let mut seen = vec![false; body_node_count];
         for &j in &body_nodes {
             if j >= body_node_count || std::mem::replace(&mut seen[j], true) {
-                return Err(format!(
-                    "wetted node list of {}: body node {j} is out of range (0..{body_node_count}) or listed twice",
-                    inner.name()
-                ));
+                return Err(LinkError::WettedNodeList {
+                    link: inner.name(),
+                    node: j,
+                    body_node_count,
+                });
             }
         }
         Ok(SubsetLink {
@@ -170,18 +223,17 @@ impl SubsetLink {
         }
     }
 
-    fn check(&self, s: &InterfaceState) -> Result<(), String> {
+    fn check(&self, s: &InterfaceState) -> Result<(), LinkError> {
         let m = 2 * self.body_nodes.len();
         let bad = s.displacement.len() != m
             || s.velocity.len() != m
             || s.acceleration.as_ref().is_some_and(|a| a.len() != m);
         if bad {
-            return Err(format!(
-                "{} replied {} values per field for {} wetted nodes",
-                self.inner.name(),
-                s.displacement.len(),
-                self.body_nodes.len()
-            ));
+            return Err(LinkError::ReplyLength {
+                link: self.inner.name(),
+                values: s.displacement.len(),
+                nodes: self.body_nodes.len(),
+            });
         }
         Ok(())
     }
@@ -207,7 +259,7 @@ impl StructureLink for SubsetLink {
         &mut self,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let with = self.restrict(pressures, added_mass);
         let s = self
             .inner
@@ -224,7 +276,7 @@ impl StructureLink for SubsetLink {
         iteration: u32,
         pressures: &[f64],
         added_mass: Option<&[f64]>,
-    ) -> Result<InterfaceState, String> {
+    ) -> Result<InterfaceState, LinkError> {
         let with = self.restrict(pressures, added_mass);
         let s = self.inner.advance(
             step,
@@ -242,7 +294,7 @@ impl StructureLink for SubsetLink {
         self.inner.accepts_added_mass()
     }
 
-    fn accept(&mut self, step: u64) -> Result<(), String> {
+    fn accept(&mut self, step: u64) -> Result<(), LinkError> {
         self.inner.accept(step)
     }
 
@@ -257,7 +309,7 @@ impl StructureLink for SubsetLink {
     fn solve_seconds(&self) -> Option<f64> {
         self.inner.solve_seconds()
     }
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LinkError> {
         self.inner.finish()
     }
 }
@@ -266,15 +318,21 @@ impl StructureLink for SubsetLink {
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Acceleration {
+    /// Constant under-relaxation: the next input is `x + omega (x_out - x)`.
     Constant {
+        /// Relaxation factor.
         omega: f64,
     },
+    /// Aitken's dynamic relaxation.
     Aitken {
+        /// Relaxation factor of each window's first iteration.
         initial_omega: f64,
     },
     /// IQN-ILS with columns kept from the last `reuse` windows.
     IqnIls {
+        /// Relaxation factor of the first iteration without columns.
         initial_omega: f64,
+        /// Past windows whose columns are kept (0: this window's only).
         reuse: usize,
     },
 }
@@ -289,13 +347,17 @@ pub enum Scheme {
     Implicit(Acceleration),
 }
 
+/// How the fluid couples with its structures (the fluid input's `[coupling]`).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CouplingOptions {
+    /// Explicit, or implicit with its interface acceleration.
     pub scheme: Scheme,
     /// Convergence: |residual| <= relative_tolerance * |state| + absolute_tolerance.
     pub relative_tolerance: f64,
+    /// See `relative_tolerance` (nondimensional, as the interface state).
     pub absolute_tolerance: f64,
+    /// Coupling iterations per window before the window counts as not converged.
     pub max_iterations: u32,
     /// A window that has not converged after `max_iterations` is tried again from its start
     /// with half the step, up to this many times, before the run stops with
@@ -338,34 +400,70 @@ impl Default for CouplingOptions {
 /// Why a coupled run cannot go on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CouplingError {
+    /// The fluid's step failed.
     #[error("{0}")]
     Fluid(#[from] SimError),
-    #[error("structure {name}: {message}")]
-    Structure { name: String, message: String },
+    /// A structure link failed.
+    #[error("structure {name}: {source}")]
+    Structure {
+        /// The structure's name ([`StructureLink::name`]).
+        name: String,
+        /// What failed.
+        source: LinkError,
+    },
+    /// Added-mass coupling was asked for, and a structure does not take the operator.
+    #[error("structure {name}: added-mass coupling was asked for, but this structure does not take the added-mass operator (it must declare the 'added-mass' and 'accelerations' capabilities); set [coupling] added_mass = false")]
+    AddedMassRefused {
+        /// The structure's name.
+        name: String,
+    },
+    /// Added-mass coupling without the structure's accelerations in the window's input.
+    #[error("structure {name}: added-mass coupling needs the structure's accelerations")]
+    NoAccelerations {
+        /// The structure's name.
+        name: String,
+    },
+    /// The window shrank below 1e-12 T without an acceptable one.
     #[error("coupled window {step} at t = {t:.6} T: the step fell to {dt:.3e} T without an acceptable window; last problem: {reason} ({cause})")]
     WindowUnderflow {
+        /// Window index.
         step: u64,
+        /// Start of the window, R_max sqrt(rho / P_o).
         t: f64,
+        /// The last window length tried, R_max sqrt(rho / P_o).
         dt: f64,
+        /// Why the last try was rejected.
         reason: String,
         /// A fold or a pinch of the bubble's meridian if it shows one
         /// (`Simulation::surface_diagnosis`), else the usual suspects.
         cause: String,
     },
+    /// The coupling iterations did not converge, also in the halved windows.
     #[error("coupling did not converge in window {step} at t = {t:.6} T: residual {residual:.3e} after {iterations} iterations, also with the window halved {retries} times ([coupling] max_iterations, non_convergence_retries)")]
     NotConverged {
+        /// Window index.
         step: u64,
+        /// Start of the window, R_max sqrt(rho / P_o).
         t: f64,
+        /// Iterations of the last try.
         iterations: u32,
+        /// The largest residual over its convergence bound in the last iteration.
         residual: f64,
+        /// Times the window was halved.
         retries: u32,
     },
+    /// Explicit coupling shows the added-mass instability.
     #[error("explicit coupling diverges at t = {t:.6} T (window {step}): the interface mismatch flipped sign without decaying for {steps} windows (growth {growth:.2e}) and is {share:.2} of the interface state; this is the added-mass instability of a light structure: use implicit coupling ([coupling] scheme = \"implicit\"), or hand the structure the added-mass operator ([coupling] added_mass = true)")]
     Diverged {
+        /// Window index.
         step: u64,
+        /// End of the window, R_max sqrt(rho / P_o).
         t: f64,
+        /// Growth of the mismatch over those windows (last over first).
         growth: f64,
+        /// The last mismatch relative to the interface state.
         share: f64,
+        /// Windows over which the mismatch flipped sign without decaying.
         steps: usize,
     },
 }
@@ -375,7 +473,9 @@ impl CouplingError {
     pub fn time(&self) -> Option<f64> {
         match self {
             CouplingError::Fluid(e) => Some(e.time()),
-            CouplingError::Structure { .. } => None,
+            CouplingError::Structure { .. }
+            | CouplingError::AddedMassRefused { .. }
+            | CouplingError::NoAccelerations { .. } => None,
             CouplingError::WindowUnderflow { t, .. }
             | CouplingError::NotConverged { t, .. }
             | CouplingError::Diverged { t, .. } => Some(*t),
@@ -388,9 +488,13 @@ impl CouplingError {
 /// accelerations its second derivative).
 #[derive(Clone, Debug)]
 pub struct WindowMotion {
+    /// Start of the window, R_max sqrt(rho / P_o).
     pub t0: f64,
+    /// End of the window, R_max sqrt(rho / P_o).
     pub t1: f64,
+    /// The state at `t0`.
     pub start: InterfaceState,
+    /// The state at `t1`.
     pub end: InterfaceState,
 }
 
@@ -439,13 +543,13 @@ impl BodyMotion for WindowMotion {
     fn describe(&self) -> Option<crate::input::MotionInput> {
         Some(crate::input::MotionInput::Structure)
     }
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> Kinematics {
+    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
         let h = (self.t1 - self.t0).max(1e-300);
         let s = ((t - self.t0) / h).clamp(0.0, 1.0);
         let quintic = self.start.acceleration.is_some() && self.end.acceleration.is_some();
         let basis = hermite(s, quintic);
         let n = g.len();
-        let mut k = Kinematics {
+        let mut k = SurfaceKinematics {
             r: vec![0.0; n],
             z: vec![0.0; n],
             vr: vec![0.0; n],
@@ -491,6 +595,7 @@ impl BodyMotion for WindowMotion {
 pub struct CoupledBody {
     /// Index of the body in the scene (its nodes are the structure's wetted nodes).
     pub body: usize,
+    /// The structure that moves it.
     pub link: Box<dyn StructureLink>,
     /// Accepted state at the start of the current window.
     pub state: InterfaceState,
@@ -551,14 +656,18 @@ impl CoupledBody {
 /// Iteration counts of a coupled run.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CouplingStats {
+    /// Accepted windows.
     pub windows: u64,
+    /// Coupling iterations of the accepted windows.
     pub iterations: u64,
+    /// The most iterations in one accepted window.
     pub max_iterations: u32,
     /// Windows tried again with half the step because the coupling did not converge.
     pub non_convergence_retries: u64,
 }
 
 impl CouplingStats {
+    /// Mean iterations per accepted window (0 without windows).
     pub fn mean_iterations(&self) -> f64 {
         if self.windows == 0 {
             0.0
@@ -788,7 +897,7 @@ mod tests {
     }
 
     impl Recorder {
-        fn reply(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+        fn reply(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, LinkError> {
             assert_eq!(p.len(), self.m);
             self.pressures = p.to_vec();
             self.operator = s.map(<[f64]>::to_vec).unwrap_or_default();
@@ -803,7 +912,11 @@ mod tests {
     }
 
     impl StructureLink for std::rc::Rc<std::cell::RefCell<Recorder>> {
-        fn initialize(&mut self, p: &[f64], s: Option<&[f64]>) -> Result<InterfaceState, String> {
+        fn initialize(
+            &mut self,
+            p: &[f64],
+            s: Option<&[f64]>,
+        ) -> Result<InterfaceState, LinkError> {
             self.borrow_mut().reply(p, s)
         }
         fn advance(
@@ -814,13 +927,13 @@ mod tests {
             _: u32,
             p: &[f64],
             s: Option<&[f64]>,
-        ) -> Result<InterfaceState, String> {
+        ) -> Result<InterfaceState, LinkError> {
             self.borrow_mut().reply(p, s)
         }
         fn accepts_added_mass(&self) -> bool {
             true
         }
-        fn accept(&mut self, _: u64) -> Result<(), String> {
+        fn accept(&mut self, _: u64) -> Result<(), LinkError> {
             Ok(())
         }
         fn name(&self) -> String {
