@@ -26,12 +26,150 @@ fn err<T>(msg: impl Into<String>) -> Result<T, ConfigError> {
     Err(ConfigError(msg.into()))
 }
 
+/// `"a"`, `"a" or "b"`, `"a", "b" or "c"`: the values a key takes, for a message.
+fn quoted_alternatives(values: &[&str]) -> String {
+    let quoted: Vec<String> = values.iter().map(|v| format!("\"{v}\"")).collect();
+    match quoted.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    }
+}
+
+/// A key whose value is one of a few strings, as an enum: the spellings of the file (read and
+/// written identically), [`as_str`](StructureFileKind::as_str), and a refusal of any other value
+/// that names the key and lists the values it takes.
+macro_rules! string_key {
+    (
+        $(#[$meta:meta])*
+        $name:ident, $key:literal {
+            $($(#[$vmeta:meta])* $variant:ident = $text:literal,)+
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+        #[serde(try_from = "String", into = "&'static str")]
+        pub enum $name {
+            $($(#[$vmeta])* $variant,)+
+        }
+
+        impl $name {
+            /// Every value, in the order messages list them.
+            pub const ALL: &'static [$name] = &[$($name::$variant,)+];
+
+            /// The value as the file spells it.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $($name::$variant => $text,)+
+                }
+            }
+        }
+
+        impl From<$name> for &'static str {
+            fn from(value: $name) -> Self {
+                value.as_str()
+            }
+        }
+
+        impl std::str::FromStr for $name {
+            type Err = ConfigError;
+
+            fn from_str(text: &str) -> Result<Self, ConfigError> {
+                Self::ALL
+                    .iter()
+                    .copied()
+                    .find(|v| v.as_str() == text)
+                    .ok_or_else(|| {
+                        let values: Vec<&str> = Self::ALL.iter().map(|v| v.as_str()).collect();
+                        ConfigError(format!(
+                            "{} = \"{text}\": expected {}",
+                            $key,
+                            quoted_alternatives(&values)
+                        ))
+                    })
+            }
+        }
+
+        impl TryFrom<String> for $name {
+            type Error = ConfigError;
+
+            fn try_from(text: String) -> Result<Self, ConfigError> {
+                text.parse()
+            }
+        }
+    };
+}
+
+string_key! {
+    /// `kind`: what the file describes.
+    StructureFileKind, "kind" {
+        /// A rigid body (tables `[rigid]` and `[surface]`).
+        Rigid = "rigid",
+        /// An axisymmetric finite-element model (table `[fe]`).
+        Fe = "fe",
+    }
+}
+
+string_key! {
+    /// `surface.geometry`: how a rigid body's wetted surface is given.
+    SurfaceGeometry, "surface.geometry" {
+        /// A meridian, nodes (r, z) from the top axis point to the bottom one.
+        Axisymmetric = "axisymmetric",
+        /// 3D nodes (x, y, z) with triangles and quadrilaterals.
+        ThreeDimensional = "3d",
+    }
+}
+
+string_key! {
+    /// `fe.mesh`: where the finite-element mesh comes from.
+    FeMesh, "fe.mesh" {
+        /// Generated from `[fe.plate]` ([`PlateMesh`]).
+        Plate = "plate",
+        /// Generated from `[fe.sphere]` ([`SphereMesh`]).
+        Sphere = "sphere",
+        /// Read from `fe.gmsh_file`.
+        Gmsh = "gmsh",
+    }
+}
+
+string_key! {
+    /// `fe.formulation`: the element formulation ([`Formulation`]).
+    FeFormulation, "fe.formulation" {
+        /// Incompatible modes (the default; no shear locking in thin plates).
+        IncompatibleModes = "incompatible-modes",
+        /// Mean dilatation (nearly incompressible materials).
+        BBar = "b-bar",
+        /// The plain bilinear element.
+        Plain = "plain",
+    }
+}
+
+string_key! {
+    /// `fe.mass_matrix` ([`MassMatrix`]).
+    FeMassMatrix, "fe.mass_matrix" {
+        /// Consistent mass (the default).
+        Consistent = "consistent",
+        /// Lumped (diagonal) mass.
+        Lumped = "lumped",
+    }
+}
+
+string_key! {
+    /// `fe.initial_state`: how the transient run starts ([`InitialState`]).
+    FeInitialState, "fe.initial_state" {
+        /// At rest, u = v = 0 (the default).
+        Rest = "rest",
+        /// Static equilibrium under the initial loads.
+        StaticEquilibrium = "static-equilibrium",
+    }
+}
+
 /// The whole file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StructureFile {
-    /// "rigid" or "fe".
-    pub kind: String,
+    /// What the file describes.
+    pub kind: StructureFileKind,
     /// `[rigid]`: a rigid body's mass properties and constraints.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rigid: Option<RigidTable>,
@@ -69,8 +207,8 @@ pub struct RigidTable {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceTable {
-    /// "axisymmetric" or "3d".
-    pub geometry: String,
+    /// How the surface is given.
+    pub geometry: SurfaceGeometry,
     /// Nodes, m: [r, z] (axisymmetric) or [x, y, z] (3d).
     pub nodes_m: Vec<Vec<f64>>,
     /// 3d: triangles as node indices from 0, counter-clockwise seen from the liquid.
@@ -85,8 +223,8 @@ pub struct SurfaceTable {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FeTable {
-    /// "plate", "sphere" or "gmsh".
-    pub mesh: String,
+    /// Where the mesh comes from.
+    pub mesh: FeMesh,
     /// `[fe.plate]`, with `mesh = "plate"`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub plate: Option<PlateTable>,
@@ -101,19 +239,19 @@ pub struct FeTable {
     /// Material of a plate's rigid rim (default: `material`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rim_material: Option<MaterialTable>,
-    /// "incompatible-modes" (default), "b-bar" or "plain".
+    /// Element formulation (default: incompatible modes).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub formulation: Option<String>,
-    /// "consistent" (default) or "lumped".
+    pub formulation: Option<FeFormulation>,
+    /// Mass matrix (default: consistent).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub mass_matrix: Option<String>,
+    pub mass_matrix: Option<FeMassMatrix>,
     /// "average-acceleration" (default), `{ hht_alpha = .. }` or
     /// `{ generalized_alpha_rho_inf = .. }`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scheme: Option<toml::Value>,
-    /// "rest" (default) or "static-equilibrium".
+    /// How the run starts (default: at rest).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub initial_state: Option<String>,
+    pub initial_state: Option<FeInitialState>,
     /// Edge group in contact with the liquid (default: the generated mesh's wetted face).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub wetted_group: Option<String>,
@@ -262,8 +400,8 @@ pub fn load(path: &Path) -> Result<Structure, ConfigError> {
 
 /// Builds the structure (`dir`: where relative file names start).
 pub fn build(file: StructureFile, dir: &Path) -> Result<Structure, ConfigError> {
-    match file.kind.as_str() {
-        "rigid" => {
+    match file.kind {
+        StructureFileKind::Rigid => {
             if file.fe.is_some() {
                 return err("[fe] is for kind = \"fe\"; a rigid body has [rigid] and [surface]");
             }
@@ -277,7 +415,7 @@ pub fn build(file: StructureFile, dir: &Path) -> Result<Structure, ConfigError> 
                 rigid, surface,
             )?)))
         }
-        "fe" => {
+        StructureFileKind::Fe => {
             if file.rigid.is_some() || file.surface.is_some() {
                 return err(
                     "[rigid] and [surface] are for kind = \"rigid\"; a finite-element model has [fe]",
@@ -288,7 +426,6 @@ pub fn build(file: StructureFile, dir: &Path) -> Result<Structure, ConfigError> 
             };
             Ok(Structure::Fe(FeServer::new(build_fe(fe, dir)?)))
         }
-        other => err(format!("kind = \"{other}\": expected \"rigid\" or \"fe\"")),
     }
 }
 
@@ -367,8 +504,8 @@ fn parse_dof(i: usize, v: &toml::Value) -> Result<Dof, ConfigError> {
 
 fn build_surface(s: SurfaceTable) -> Result<RigidSurface, ConfigError> {
     let n = s.nodes_m.len();
-    match s.geometry.as_str() {
-        "axisymmetric" => {
+    match s.geometry {
+        SurfaceGeometry::Axisymmetric => {
             if !s.triangles.is_empty() || !s.quads.is_empty() {
                 return err("surface.triangles / surface.quads are for geometry = \"3d\"; an axisymmetric meridian is its node sequence");
             }
@@ -408,7 +545,7 @@ fn build_surface(s: SurfaceTable) -> Result<RigidSurface, ConfigError> {
             }
             Ok(surface)
         }
-        "3d" => {
+        SurfaceGeometry::ThreeDimensional => {
             let mut nodes = Vec::with_capacity(n);
             for (i, p) in s.nodes_m.iter().enumerate() {
                 let key = format!("surface.nodes_m[{i}]");
@@ -461,9 +598,6 @@ fn build_surface(s: SurfaceTable) -> Result<RigidSurface, ConfigError> {
             }
             Ok(surface)
         }
-        other => err(format!(
-            "surface.geometry = \"{other}\": expected \"axisymmetric\" or \"3d\""
-        )),
     }
 }
 
@@ -581,17 +715,20 @@ fn scheme(v: Option<&toml::Value>) -> Result<TimeScheme, ConfigError> {
 
 fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
     let fail = |e: crate::StructError| ConfigError(e.to_string());
-    let only = |key: &str, present: bool, mesh: &str| -> Result<(), ConfigError> {
+    let only = |key: &str, present: bool, mesh: FeMesh| -> Result<(), ConfigError> {
         if present {
-            return err(format!("fe.{key} is not used with fe.mesh = \"{mesh}\""));
+            return err(format!(
+                "fe.{key} is not used with fe.mesh = \"{}\"",
+                mesh.as_str()
+            ));
         }
         Ok(())
     };
     let mut materials = vec![material("fe.material", &fe.material)?];
-    let (mesh, default_wetted, default_internal, has_rim) = match fe.mesh.as_str() {
-        "plate" => {
-            only("sphere", fe.sphere.is_some(), "plate")?;
-            only("gmsh_file", fe.gmsh_file.is_some(), "plate")?;
+    let (mesh, default_wetted, default_internal, has_rim) = match fe.mesh {
+        FeMesh::Plate => {
+            only("sphere", fe.sphere.is_some(), FeMesh::Plate)?;
+            only("gmsh_file", fe.gmsh_file.is_some(), FeMesh::Plate)?;
             let Some(p) = fe.plate else {
                 return err("fe.mesh = \"plate\" needs an [fe.plate] table");
             };
@@ -610,9 +747,9 @@ fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
             let rim = p.rigid_outer_radius_m.is_some();
             (mesh, Some("top"), Some("bottom"), rim)
         }
-        "sphere" => {
-            only("plate", fe.plate.is_some(), "sphere")?;
-            only("gmsh_file", fe.gmsh_file.is_some(), "sphere")?;
+        FeMesh::Sphere => {
+            only("plate", fe.plate.is_some(), FeMesh::Sphere)?;
+            only("gmsh_file", fe.gmsh_file.is_some(), FeMesh::Sphere)?;
             let Some(s) = fe.sphere else {
                 return err("fe.mesh = \"sphere\" needs an [fe.sphere] table");
             };
@@ -628,9 +765,9 @@ fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
                 .map_err(|e| ConfigError(format!("fe.sphere: {e}")))?;
             (mesh, Some("outer"), Some("inner"), false)
         }
-        "gmsh" => {
-            only("plate", fe.plate.is_some(), "gmsh")?;
-            only("sphere", fe.sphere.is_some(), "gmsh")?;
+        FeMesh::Gmsh => {
+            only("plate", fe.plate.is_some(), FeMesh::Gmsh)?;
+            only("sphere", fe.sphere.is_some(), FeMesh::Gmsh)?;
             let Some(f) = &fe.gmsh_file else {
                 return err("fe.mesh = \"gmsh\" needs fe.gmsh_file");
             };
@@ -638,11 +775,6 @@ fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
             let mesh = crate::io::gmsh::read(&path)
                 .map_err(|e| ConfigError(format!("fe.gmsh_file: {e}")))?;
             (mesh, None, None, false)
-        }
-        other => {
-            return err(format!(
-                "fe.mesh = \"{other}\": expected \"plate\", \"sphere\" or \"gmsh\""
-            ))
         }
     };
     if has_rim {
@@ -652,34 +784,19 @@ fn build_fe(fe: FeTable, dir: &Path) -> Result<TransientSolver, ConfigError> {
         return err("fe.rim_material is only used by a plate with fe.plate.rigid_outer_radius_m");
     }
     let mut spec = ModelSpec::new(mesh, materials);
-    spec.formulation = match fe.formulation.as_deref() {
-        None | Some("incompatible-modes") => Formulation::IncompatibleModes,
-        Some("b-bar") => Formulation::MeanDilatation,
-        Some("plain") => Formulation::Plain,
-        Some(other) => {
-            return err(format!(
-            "fe.formulation = \"{other}\": expected \"incompatible-modes\", \"b-bar\" or \"plain\""
-        ))
-        }
+    spec.formulation = match fe.formulation {
+        None | Some(FeFormulation::IncompatibleModes) => Formulation::IncompatibleModes,
+        Some(FeFormulation::BBar) => Formulation::MeanDilatation,
+        Some(FeFormulation::Plain) => Formulation::Plain,
     };
-    spec.mass_matrix = match fe.mass_matrix.as_deref() {
-        None | Some("consistent") => MassMatrix::Consistent,
-        Some("lumped") => MassMatrix::Lumped,
-        Some(other) => {
-            return err(format!(
-                "fe.mass_matrix = \"{other}\": expected \"consistent\" or \"lumped\""
-            ))
-        }
+    spec.mass_matrix = match fe.mass_matrix {
+        None | Some(FeMassMatrix::Consistent) => MassMatrix::Consistent,
+        Some(FeMassMatrix::Lumped) => MassMatrix::Lumped,
     };
     let scheme = scheme(fe.scheme.as_ref())?;
-    let initial = match fe.initial_state.as_deref() {
-        None | Some("rest") => InitialState::Rest,
-        Some("static-equilibrium") => InitialState::StaticEquilibrium,
-        Some(other) => {
-            return err(format!(
-                "fe.initial_state = \"{other}\": expected \"rest\" or \"static-equilibrium\""
-            ))
-        }
+    let initial = match fe.initial_state {
+        None | Some(FeInitialState::Rest) => InitialState::Rest,
+        Some(FeInitialState::StaticEquilibrium) => InitialState::StaticEquilibrium,
     };
     let wetted = match (&fe.wetted_group, default_wetted) {
         (Some(g), _) => g.clone(),

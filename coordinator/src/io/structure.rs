@@ -13,8 +13,8 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 use struct_fe::config::{
-    FeTable, MaterialTable, PlateTable, RigidTable, SphereTable, Structure, StructureFile,
-    SupportTable, SurfaceTable,
+    FeMesh, FeTable, MaterialTable, PlateTable, RigidTable, SphereTable, Structure, StructureFile,
+    StructureFileKind, SupportTable, SurfaceGeometry, SurfaceTable,
 };
 use struct_fe::rigid::RigidBody;
 use struct_fe::SphereMesh;
@@ -101,15 +101,19 @@ fn scheme_value(scheme: FeScheme) -> toml::Value {
 }
 
 /// An `[fe]` table with nothing but its mesh kind, material, formulation and scheme set.
-fn fe_table(mesh: &str, material: MaterialTable, formulation: &str, scheme: FeScheme) -> FeTable {
+fn fe_table(mesh: FeMesh, material: MaterialTable, formulation: &str, scheme: FeScheme) -> FeTable {
     FeTable {
-        mesh: mesh.to_string(),
+        mesh,
         plate: None,
         sphere: None,
         gmsh_file: None,
         material,
         rim_material: None,
-        formulation: Some(formulation.to_string()),
+        formulation: Some(
+            formulation
+                .parse()
+                .expect("the case's formulation is one struct-fe takes"),
+        ),
         mass_matrix: None,
         scheme: Some(scheme_value(scheme)),
         initial_state: None,
@@ -140,7 +144,7 @@ fn fe_plate_file(fe: &FePlate) -> StructureFile {
         fe.rayleigh_alpha_per_s,
         fe.rayleigh_beta_s,
     );
-    let mut table = fe_table("plate", material, &fe.formulation, fe.scheme);
+    let mut table = fe_table(FeMesh::Plate, material, &fe.formulation, fe.scheme);
     table.wetted_group = Some(wetted.to_string());
     if let Some(g) = dry {
         table.internal_pressure_pa = Some(fe.dry_face_pressure_pa);
@@ -161,7 +165,7 @@ fn fe_plate_file(fe: &FePlate) -> StructureFile {
         z_bottom_m: fe.z_bottom_m,
     });
     StructureFile {
-        kind: "fe".into(),
+        kind: StructureFileKind::Fe,
         rigid: None,
         surface: None,
         fe: Some(table),
@@ -173,7 +177,7 @@ fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> StructureFile {
     let i = 0.4 * mass_kg * a * a;
     let dof = |d: &str| toml::Value::String(d.to_string());
     StructureFile {
-        kind: "rigid".into(),
+        kind: StructureFileKind::Rigid,
         rigid: Some(RigidTable {
             mass_kg,
             centre_of_mass_m: [0.0, 0.0, spec.centre_z_m],
@@ -187,7 +191,7 @@ fn rigid_file(spec: &StructureSpec, mass_kg: f64) -> StructureFile {
             initial_angular_velocity_rad_s: None,
         }),
         surface: Some(SurfaceTable {
-            geometry: "axisymmetric".into(),
+            geometry: SurfaceGeometry::Axisymmetric,
             nodes_m: spec.nodes_m.iter().map(|n| n.to_vec()).collect(),
             triangles: Vec::new(),
             quads: Vec::new(),
@@ -231,7 +235,7 @@ fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<(String, Struct
         fe.rayleigh_alpha_per_s,
         fe.rayleigh_beta_s,
     );
-    let mut table = fe_table("sphere", material, &fe.formulation, fe.scheme);
+    let mut table = fe_table(FeMesh::Sphere, material, &fe.formulation, fe.scheme);
     table.internal_pressure_pa = Some(fe.internal_pressure_pa);
     table.gravity_m_s2 = Some([0.0, 0.0, -spec.gravity_m_s2]);
     table.sphere = Some(SphereTable {
@@ -244,7 +248,7 @@ fn fe_sphere_file(spec: &StructureSpec, fe: &FeSphere) -> Result<(String, Struct
     Ok((
         what,
         StructureFile {
-            kind: "fe".into(),
+            kind: StructureFileKind::Fe,
             rigid: None,
             surface: None,
             fe: Some(table),

@@ -4,4 +4,6 @@
 //! each module is one former test file.
 
 mod bad_input;
+#[cfg(feature = "server")]
+mod config_keys;
 mod output;
