@@ -21,16 +21,29 @@ use plotters::prelude::*;
 pub enum PlotError {
     /// The file's extension is neither `.svg` nor `.png`.
     #[error("{}: figures are .svg or .png files", path.display())]
-    Format { path: PathBuf },
+    Format {
+        /// The figure's file.
+        path: PathBuf,
+    },
     /// plotters refused the bundled font.
     #[error("the bundled font DejaVu Sans was rejected")]
     Font,
     /// plotters could not lay out or draw the figure.
     #[error("drawing figure {title:?}: {message}")]
-    Draw { title: String, message: String },
+    Draw {
+        /// The figure's title.
+        title: String,
+        /// plotters' error.
+        message: String,
+    },
     /// The backend could not write the file.
     #[error("writing {}: {message}", path.display())]
-    Write { path: PathBuf, message: String },
+    Write {
+        /// The figure's file.
+        path: PathBuf,
+        /// The backend's error.
+        message: String,
+    },
 }
 
 /// One named curve of a [`Figure`].
@@ -45,13 +58,17 @@ pub struct Series {
 
 /// A 2-D line plot.
 pub struct Figure<'a> {
+    /// Above the chart.
     pub title: &'a str,
+    /// The x axis's label (with its unit).
     pub x_label: &'a str,
+    /// The y axis's label (with its unit).
     pub y_label: &'a str,
     /// Logarithmic (base 10) x axis.
     pub log_x: bool,
     /// Logarithmic (base 10) y axis.
     pub log_y: bool,
+    /// The curves, each with a legend entry.
     pub series: &'a [Series],
 }
 
@@ -255,7 +272,9 @@ impl Shade {
 
 /// A polyline of a [`ShapeFigure`] in data coordinates.
 pub struct Shape {
+    /// The vertices, in drawing order.
     pub points: Vec<(f64, f64)>,
+    /// Its colour.
     pub shade: Shade,
     /// Line width in pixels.
     pub width: u32,
@@ -263,9 +282,13 @@ pub struct Shape {
 
 /// Shapes drawn at equal scale on both axes (meridians), with a legend beside the chart.
 pub struct ShapeFigure<'a> {
+    /// Above the chart.
     pub title: &'a str,
+    /// The x axis's label (with its unit).
     pub x_label: &'a str,
+    /// The y axis's label (with its unit).
     pub y_label: &'a str,
+    /// The polylines, drawn in order.
     pub shapes: &'a [Shape],
     /// Legend entries (text and colour), in a column to the right of the chart.
     pub legend: &'a [(String, Shade)],

@@ -39,7 +39,10 @@ pub enum WallKind {
 #[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum BodyShape {
+    /// A sphere on the axis (`center_m`, `radius_m`, `segments` along its meridian).
     Sphere,
+    /// A disk on the axis (`center_m` at mid-thickness, `radius_m`, `thickness_m`, `segments`
+    /// per face, `edge_segments`, `axis_spacing_m`).
     Disk,
     /// A meridian given point by point (`points_m`).
     Meridian,
@@ -77,6 +80,7 @@ impl BodyInput {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum MotionKind {
+    /// Held in place (the default).
     #[default]
     Fixed,
     /// A translation along the axis at given velocities (`[body.prescribed]`).
@@ -99,9 +103,12 @@ pub enum StructureModel {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum FeFormulation {
+    /// Incompatible modes (Wilson-Taylor): no shear locking in thin plates (the default).
     #[default]
     IncompatibleModes,
+    /// Mean dilatation (B-bar), for nearly incompressible materials.
     BBar,
+    /// Plain bilinear elements, full 2 x 2 integration.
     Plain,
 }
 
@@ -131,92 +138,133 @@ pub enum CouplingSchemeKind {
 #[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum AccelerationKind {
+    /// Interface quasi-Newton with inverse least-squares (the default).
     #[default]
     IqnIls,
+    /// Aitken's dynamic relaxation.
     Aitken,
+    /// Constant relaxation by `relaxation`.
     Constant,
 }
 
+/// A case file as written: every table and key of `cases/README.md`, SI.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CaseFile {
+    /// Names the run directory `results/<name>/`; no path separators.
     pub name: String,
+    /// Free text.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
+    /// How the liquid's boundary is discretised.
     pub geometry: GeometryKind,
+    /// `[liquid]`.
     pub liquid: Liquid,
+    /// `[bubble]`.
     pub bubble: BubbleInput,
+    /// `[time]`.
     pub time: TimeInput,
+    /// `[wall]`: none without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub wall: Option<WallInput>,
+    /// `[[body]]`, in order.
     #[serde(default, rename = "body", skip_serializing_if = "Vec::is_empty")]
     pub bodies: Vec<BodyInput>,
+    /// `[[probe]]`, in order.
     #[serde(default, rename = "probe", skip_serializing_if = "Vec::is_empty")]
     pub probes: Vec<ProbeInput>,
+    /// `[numerics]`.
     #[serde(default)]
     pub numerics: NumericsInput,
+    /// `[coupling]`.
     #[serde(default)]
     pub coupling: CouplingInput,
+    /// `[output]`.
     #[serde(default)]
     pub output: OutputInput,
 }
 
+/// `[liquid]`: the liquid at rest.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Liquid {
+    /// rho, kg/m^3.
     pub density_kg_m3: f64,
+    /// P_o, the ambient pressure at the initial bubble centre, Pa.
     pub ambient_pressure_pa: f64,
+    /// P_v, Pa, acting inside the bubble; below P_o.
     pub vapour_pressure_pa: f64,
+    /// g along -z, m/s^2; 0 for none.
     pub gravity_m_s2: f64,
+    /// sigma, N/m.
     pub surface_tension_n_m: f64,
 }
 
+/// `[bubble]`: its initial state, given (R0, P_g0) or from a charge.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct BubbleInput {
+    /// Initial centre on the axis, m: `[0, 0, z]` or `[0, z]`.
     pub center_m: Vec<f64>,
+    /// R0, m (or a `charge`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_radius_m: Option<f64>,
+    /// P_g0, Pa (or a `charge`); 0 for an empty cavity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub initial_gas_pressure_pa: Option<f64>,
+    /// k in P_g0 (V0 / V)^k, between 1 and 5/3.
     pub polytropic_index: f64,
+    /// `[bubble.charge]`: R0 and P_g0 by similitude instead.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub charge: Option<ChargeInput>,
 }
 
+/// `[bubble.charge]`: an explosive charge whose bubble the similitude gives.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ChargeInput {
+    /// `"TNT"` or `"CH-6"`.
     pub explosive: String,
+    /// W, kg.
     pub mass_kg: f64,
+    /// Depth of the charge, m.
     pub depth_m: f64,
 }
 
+/// `[time]`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TimeInput {
+    /// Simulated time at which the run stops, s.
     pub end_s: f64,
 }
 
+/// `[wall]`.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct WallInput {
+    /// The wall's kind.
     pub kind: WallKind,
 }
 
+/// `[[body]]`: a body in the liquid, its shape and its motion.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct BodyInput {
+    /// Unique; names the body's output columns and probes' `body`.
     pub name: String,
+    /// The body's shape.
     pub shape: BodyShape,
-    /// Centre on the axis ([x, y, z] with x = y = 0, or [r, z] with r = 0).
+    /// Centre on the axis ([x, y, z] with x = y = 0, or [r, z] with r = 0), m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub center_m: Option<Vec<f64>>,
+    /// Sphere or disk: radius, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub radius_m: Option<f64>,
+    /// Disk: thickness, m.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness_m: Option<f64>,
-    /// For shape = "meridian": [r, z] points from the top axis point to the bottom one.
+    /// For shape = "meridian": [r, z] points, m, from the top axis point to the bottom one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub points_m: Option<Vec<[f64; 2]>>,
     /// For shape = "meridian": indices of corner points.
@@ -225,7 +273,7 @@ pub struct BodyInput {
     /// Sphere: segments of the meridian; disk: segments of each face.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub segments: Option<usize>,
-    /// Disk: node spacing at the axis (geometric growth towards the rim when finer than
+    /// Disk: node spacing at the axis, m (geometric growth towards the rim when finer than
     /// uniform spacing).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub axis_spacing_m: Option<f64>,
@@ -235,6 +283,7 @@ pub struct BodyInput {
     /// Fixed by default.
     #[serde(default)]
     pub motion: MotionKind,
+    /// For motion = "prescribed": its axial velocities.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prescribed: Option<PrescribedInput>,
     /// For motion = "structure": the structure that moves this body.
@@ -250,21 +299,24 @@ pub struct StructureInput {
     /// "rigid": a rigid body translating along the axis (the only free DOF in axisymmetry);
     /// "fe": a hollow elastic sphere (finite elements) whose outer surface is the body.
     pub kind: StructureModel,
-    /// Rigid: the body's mass. FE: the shell's total mass (or `density_kg_m3`).
+    /// Rigid: the body's mass, kg. FE sphere: the shell's total mass, kg (or `density_kg_m3`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_kg: Option<f64>,
-    /// FE sphere: wall thickness (the outer radius is the body's radius). FE disk wetted on one
-    /// face: the plate's thickness, if thinner than the disk (default: the disk's).
+    /// FE sphere: wall thickness, m (the outer radius is the body's radius). FE disk wetted on
+    /// one face: the plate's thickness, m, if thinner than the disk (default: the disk's).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thickness_m: Option<f64>,
+    /// FE: Young's modulus E, Pa.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub youngs_modulus_pa: Option<f64>,
+    /// FE: Poisson's ratio nu, in (-1, 0.5).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub poisson_ratio: Option<f64>,
-    /// FE: shell density (or `mass_kg`).
+    /// FE: the material's density, kg/m^3 (or `mass_kg`, `mass_per_area_kg_m2`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub density_kg_m3: Option<f64>,
-    /// FE: pressure inside the sphere (default: the liquid's ambient pressure at its centre).
+    /// FE: pressure inside the sphere, or on a plate's dry face, Pa (default: the liquid's
+    /// ambient pressure at the sphere's centre, at the dry face's height).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub internal_pressure_pa: Option<f64>,
     /// FE: elements through the thickness (default 1).
@@ -277,12 +329,13 @@ pub struct StructureInput {
     /// `{ generalized_alpha_rho_inf = R }`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scheme: Option<toml::Value>,
-    /// FE: Rayleigh damping `C = alpha M + beta K` (default 0, 0).
+    /// FE: the mass term alpha of Rayleigh damping `C = alpha M + beta K`, 1/s (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rayleigh_alpha_per_s: Option<f64>,
+    /// FE: the stiffness term beta of Rayleigh damping, s (default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rayleigh_beta_s: Option<f64>,
-    /// FE disk: radius of the flexible (elastic) centre, clamped at its edge; the disk beyond
+    /// FE disk: radius of the flexible (elastic) centre, m, clamped at its edge; the disk beyond
     /// it is rigid and fixed (default: the disk's radius, the whole disk flexible).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flexible_radius_m: Option<f64>,
@@ -290,7 +343,7 @@ pub struct StructureInput {
     /// rest of the body's `segments` grow geometrically from that spacing out to the rim.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub flexible_segments: Option<usize>,
-    /// FE disk: the plate's mass per unit area (or `density_kg_m3`).
+    /// FE disk: the plate's mass per unit area, kg/m^2 (or `density_kg_m3`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mass_per_area_kg_m2: Option<f64>,
     /// FE disk: the faces in the liquid, "both" (default), "bottom" or "top"; a dry face
@@ -309,6 +362,7 @@ pub struct StructureInput {
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct CouplingInput {
+    /// Implicit (iterated) by default.
     pub scheme: CouplingSchemeKind,
     /// Implicit: IQN-ILS by default.
     pub acceleration: AccelerationKind,
@@ -316,8 +370,12 @@ pub struct CouplingInput {
     pub relaxation: f64,
     /// IQN-ILS: windows whose columns are reused.
     pub reuse: usize,
+    /// A window converges when the change of the structure's end state (nondimensional) is
+    /// below `relative_tolerance * |state| + absolute_tolerance`.
     pub relative_tolerance: f64,
+    /// See `relative_tolerance`.
     pub absolute_tolerance: f64,
+    /// Iterations of a window before it counts as not converged.
     pub max_iterations: u32,
     /// Times a window that does not converge is tried again with half the step.
     pub non_convergence_retries: u32,
@@ -391,41 +449,63 @@ fn scheme_keys(
     }
 }
 
+/// `[body.prescribed]`: an axial velocity, piecewise linear in time, zero before the first
+/// time and held after the last.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct PrescribedInput {
+    /// Times, s, non-negative and increasing.
     pub times_s: Vec<f64>,
-    /// Axial velocity at those times (piecewise linear in between).
+    /// Axial velocity at those times, m/s (piecewise linear in between).
     pub velocities_m_s: Vec<f64>,
 }
 
+/// `[[probe]]`: a pressure probe.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ProbeInput {
+    /// Letters, digits, `-` and `_`: it names the `p_<name>_pa` column of `history.csv`.
     pub name: String,
-    /// A point ([x, y, z] or [r, z]); with `body` the nearest node of that body's surface.
+    /// A point ([x, y, z] or [r, z]), m; with `body` the nearest node of that body's surface.
     pub at_m: Vec<f64>,
+    /// The body whose node it is; a point of the liquid without it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub body: Option<String>,
 }
 
+/// `[numerics]`: the fluid's discretisation and step control, nondimensional (lengths in
+/// R_max, times in T = R_max sqrt(rho / P_o)).
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct NumericsInput {
+    /// Segments of the bubble's meridian (8 to 400).
     pub bubble_segments: usize,
+    /// Local error tolerance of the Dormand-Prince 5(4) step (relative to 1 + |value|).
     pub tolerance: f64,
+    /// Largest change of the potential at any node in one step, R_max^2 / T.
     pub dphi_max: f64,
+    /// Largest step, T.
     pub dt_max: f64,
+    /// Gauss points per regular segment.
     pub quadrature_points: usize,
+    /// Gauss points per rule on the two segments next to a collocation node.
     pub singular_quadrature_points: usize,
+    /// A segment nearer to the field point than this times its length is bisected.
     pub near_ratio: f64,
+    /// The bubble's nodes are redistributed when its segment lengths (density-weighted)
+    /// differ by more than this factor.
     pub redistribute_ratio: f64,
+    /// c in the node density sqrt(1 + (c kappa L / pi)^2) along the meridian; 0 for equal arc
+    /// length.
     pub curvature_refinement: f64,
     /// Cap on the curvature-refined node density, relative to equal arc length (none: no cap).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_node_density: Option<f64>,
+    /// 5-point smoothing every this many steps (0: never).
     pub smoothing_interval: usize,
+    /// Jet impact when the axial gap between the poles falls below this, R_max.
     pub jet_gap: f64,
+    /// A run that needs more steps stops with an error.
     pub max_steps: usize,
 }
 
@@ -450,6 +530,7 @@ impl Default for NumericsInput {
     }
 }
 
+/// `[output]`: the ParaView surfaces of a run.
 #[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct OutputInput {
@@ -472,14 +553,24 @@ impl Default for OutputInput {
 /// A case-file problem, with the key it concerns.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CaseError {
+    /// Not TOML, or a key or value the schema does not know (0, 0 when TOML gives no place).
     #[error("line {line}, column {column}: {message}")]
     Syntax {
+        /// From 1.
         line: usize,
+        /// From 1, in characters.
         column: usize,
+        /// TOML's message, on one line.
         message: String,
     },
+    /// A value the schema knows but the case cannot use.
     #[error("{key}: {message}")]
-    Invalid { key: String, message: String },
+    Invalid {
+        /// The key, as `table.key` (`body[0].structure.mass_kg`).
+        key: String,
+        /// What is wrong with its value.
+        message: String,
+    },
 }
 
 fn invalid(key: &str, message: impl Into<String>) -> CaseError {

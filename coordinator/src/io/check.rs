@@ -9,6 +9,7 @@ use fluid_bem::scene::ProbeLocation;
 use std::fmt::Write;
 use std::path::Path;
 
+/// `bubblefsi check CASE`: the case file at `path`, validated and described.
 pub fn check(path: &Path) -> Result<String, CommandError> {
     let r = load_case(path)?;
     Ok(describe(&r, &path.display().to_string()))

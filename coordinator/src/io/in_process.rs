@@ -15,7 +15,9 @@ pub enum InProcessError {
     /// The run directory or a file in it could not be written.
     #[error("{}: {source}", path.display())]
     Write {
+        /// The directory or file.
         path: PathBuf,
+        /// The system's error.
         source: std::io::Error,
     },
     /// The case could not be written as TOML.

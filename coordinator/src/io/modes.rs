@@ -34,9 +34,11 @@ pub struct StructureModes {
     pub dry_shapes: Vec<String>,
     /// Natural frequencies in the liquid, ascending (Hz).
     pub wet_hz: Vec<f64>,
+    /// Each wet mode's shape in the structure's terms.
     pub wet_shapes: Vec<String>,
     /// The wetted surface: node positions (r, z) in metres, in chain order, and its edges.
     pub wetted_rz_m: Vec<[f64; 2]>,
+    /// The wetted surface's edges, as pairs of indices into `wetted_rz_m`.
     pub wetted_edges: Vec<[usize; 2]>,
     /// Per wet mode, the wetted nodes' displacement (r, z), mass-normalised.
     pub wet_displacements: Vec<Vec<[f64; 2]>>,
@@ -48,10 +50,12 @@ pub struct StructureModes {
 /// What `bubblefsi modes` finds.
 #[derive(Clone, Debug)]
 pub struct ModesReport {
+    /// The case's name.
     pub case: String,
     /// The bubble's free-field period (Rayleigh-Plesset, first volume minimum), s; None for a
     /// bubble that does not grow and collapse from its initial state (one in equilibrium).
     pub bubble_period_s: Option<f64>,
+    /// The modes of each finite-element structure, in body order.
     pub structures: Vec<StructureModes>,
 }
 
@@ -206,13 +210,17 @@ pub fn nodal_circles(model: &Model, d: &[[f64; 2]]) -> Option<usize> {
 /// How a structure's mode shapes are described.
 #[derive(Clone, Copy, Debug)]
 pub enum ShapeKind {
-    /// A hollow sphere centred at this height (m): the Legendre order of the radial motion.
-    Sphere { centre_z_m: f64 },
+    /// A hollow sphere: the Legendre order of the radial motion.
+    Sphere {
+        /// The sphere's centre on the axis, m.
+        centre_z_m: f64,
+    },
     /// A plate: its nodal circles.
     Plate,
 }
 
 impl ShapeKind {
+    /// How the modes of the structure `spec` (its `model`) are described.
     pub fn of(spec: &StructureSpec, model: &Model) -> ShapeKind {
         match spec.kind {
             StructureKind::FeSphere(_) => {

@@ -19,7 +19,9 @@ pub enum ProcessError {
     /// The run directory or a structure file in it could not be written.
     #[error("{}: {source}", path.display())]
     Write {
+        /// The directory or file.
         path: PathBuf,
+        /// The system's error.
         source: std::io::Error,
     },
     /// A structure file could not be written.
@@ -27,24 +29,34 @@ pub enum ProcessError {
     StructureFile(#[from] StructureError),
     /// `--structure-cmd` or `--fluid-cmd` (`flag`) names no program.
     #[error("{flag} is empty")]
-    EmptyCommand { flag: String },
+    EmptyCommand {
+        /// The option.
+        flag: String,
+    },
     /// The structure process could not be started.
     #[error("cannot start the structure process {program}: {source}")]
     StartStructure {
+        /// The structure's program.
         program: String,
+        /// The system's error.
         source: std::io::Error,
     },
     /// The fluid process could not be started.
     #[error("cannot start the fluid process {program}: {source}")]
     StartFluid {
+        /// The fluid's program.
         program: String,
+        /// The system's error.
         source: std::io::Error,
     },
     /// The fluid process could not be waited for.
     #[error("fluid process {program} (pid {pid}): cannot wait for it: {source}")]
     WaitFluid {
+        /// The fluid's program.
         program: String,
+        /// Its process id.
         pid: u32,
+        /// The system's error.
         source: std::io::Error,
     },
 }
@@ -241,6 +253,7 @@ pub fn sibling_program(name: &str) -> PathBuf {
 
 /// How the fluid process ended.
 pub struct FluidEnd {
+    /// Its exit status.
     pub status: ExitStatus,
     /// The fluid's program and pid, for messages.
     pub label: String,

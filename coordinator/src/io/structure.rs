@@ -24,22 +24,42 @@ use struct_fe::{SphereMesh, StructError};
 pub enum StructureError {
     /// The body is a finite-element structure where a rigid body was asked for.
     #[error("body '{body}' is not a rigid body")]
-    NotRigid { body: String },
+    NotRigid {
+        /// The body's name.
+        body: String,
+    },
     /// The hollow sphere's mesh could not be generated (to find its volume).
     #[error("structure of body '{body}': {source}")]
-    Mesh { body: String, source: StructError },
+    Mesh {
+        /// The body's name.
+        body: String,
+        /// struct-fe's error.
+        source: StructError,
+    },
     /// struct-fe's schema could not be written as TOML.
     #[error("structure file of body '{body}': {source}")]
     Serialize {
+        /// The body's name.
         body: String,
+        /// The TOML writer's error.
         source: toml::ser::Error,
     },
     /// struct-fe refused the structure file.
     #[error("structure file of body '{body}': {source}")]
-    File { body: String, source: ConfigError },
+    File {
+        /// The body's name.
+        body: String,
+        /// struct-fe's error, naming the key.
+        source: ConfigError,
+    },
     /// struct-fe could not build the structure the file describes.
     #[error("structure of body '{body}': {source}")]
-    Build { body: String, source: ConfigError },
+    Build {
+        /// The body's name.
+        body: String,
+        /// struct-fe's error.
+        source: ConfigError,
+    },
 }
 
 /// Why the links to a case's structures could not be opened.
@@ -59,7 +79,9 @@ pub enum LinkError {
 /// Where structures run.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum StructureMode {
+    /// In this process, behind the protocol's in-process transport (`--structure in-process`).
     InProcess,
+    /// A `struct-fe serve` process each, over iceoryx2 (the default).
     Process,
     /// The user's program and arguments; `--prefix P --service S` are appended, and
     /// `{structure_file}` in the arguments is replaced by the path of the structure file the

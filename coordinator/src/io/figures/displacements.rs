@@ -9,7 +9,9 @@ use std::path::Path;
 pub struct DisplacementEvent {
     /// "start", "turn", "largest" or "end".
     pub event: &'static str,
+    /// When, s.
     pub t_s: f64,
+    /// The axial displacement then, m.
     pub uz_m: f64,
     /// Direction of the motion from here on (+1 up, -1 down; 0 at the end).
     pub then: i8,

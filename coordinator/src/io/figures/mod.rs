@@ -36,27 +36,47 @@ pub enum FigureError {
     /// A run's file could not be read.
     #[error("cannot read {}: {source}", path.display())]
     Read {
+        /// The file.
         path: PathBuf,
+        /// The system's error.
         source: std::io::Error,
     },
     /// `history.csv` has no header line.
     #[error("{} is empty", path.display())]
-    EmptyHistory { path: PathBuf },
+    EmptyHistory {
+        /// The file.
+        path: PathBuf,
+    },
     /// `history.csv` has its header but no complete data line.
     #[error("{} has no data rows", path.display())]
-    NoDataRows { path: PathBuf },
+    NoDataRows {
+        /// The file.
+        path: PathBuf,
+    },
     /// `history.csv` lacks a column every figure needs.
     #[error("{} has no column {column}", path.display())]
-    MissingColumn { path: PathBuf, column: &'static str },
+    MissingColumn {
+        /// The file.
+        path: PathBuf,
+        /// The column.
+        column: &'static str,
+    },
     /// A table or a directory could not be written.
     #[error("{}: {source}", path.display())]
     Write {
+        /// The directory or file.
         path: PathBuf,
+        /// The system's error.
         source: std::io::Error,
     },
     /// A figure could not be drawn or written.
     #[error("{}: {source}", path.display())]
-    Plot { path: PathBuf, source: PlotError },
+    Plot {
+        /// The figure's file.
+        path: PathBuf,
+        /// Why.
+        source: PlotError,
+    },
 }
 
 /// Contour figures show this many instants (evenly spaced in time, first and last included).
