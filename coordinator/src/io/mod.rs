@@ -6,12 +6,8 @@ pub mod in_process;
 pub mod modes;
 pub mod processes;
 pub mod run;
-// being reworked elsewhere (the long tests moving into the study): their docs come with that
-// work, and these two allowances go then
-#[allow(missing_docs)]
 pub mod stability;
 pub mod structure;
-#[allow(missing_docs)]
 pub mod study;
 
 use crate::case::Resolved;

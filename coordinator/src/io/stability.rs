@@ -49,6 +49,7 @@ pub fn scheme_label(key: &str) -> &'static str {
 pub struct StabilityOptions {
     /// Fraction of the case's end time each run covers, in (0, 1].
     pub end_fraction: f64,
+    /// Where the structures run (in process, struct-fe processes, the user's program).
     pub mode: StructureMode,
     /// Variant keys to run (all of [`VARIANTS`] by default).
     pub variants: Vec<String>,
@@ -220,18 +221,27 @@ pub fn apply_scheme(case: &mut CaseFile, scheme: &str) -> Result<(), String> {
 /// One (variant, scheme) run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Row {
+    /// The variant's key ("stiff", "light", ...).
     pub variant: String,
+    /// The coupling scheme's key ("explicit", "iqn-ils", ...).
     pub scheme: String,
     /// "stable", "unstable", "failed", "n/a" or "skipped".
     pub status: String,
     /// For "unstable": "diverged", "not-converged" or "window-underflow".
     pub reason: String,
+    /// Coupling windows run.
     pub windows: Option<u64>,
+    /// Coupling iterations per window, on average.
     pub mean_iterations: Option<f64>,
+    /// Most coupling iterations in one window.
     pub max_iterations: Option<u32>,
+    /// Wall-clock time of the run, s.
     pub wall_s: Option<f64>,
+    /// Simulated time reached, s.
     pub time_reached_s: Option<f64>,
+    /// The shortened end time the run aimed at, s.
     pub end_time_s: f64,
+    /// What ended the run, as the run reported it.
     pub message: String,
 }
 

@@ -73,6 +73,10 @@ struct Level {
     radius_error: Option<f64>,
 }
 
+/// `bubblefsi study CASE`: runs `levels` (2 to 6) resolutions of the case, from coarse to the
+/// finest (the reference), and writes `study.csv`, `study.md` (naming the coarsest level within
+/// 1 %) and the error-against-run-time figure into `out` (default `results/<case>-study`);
+/// returns that directory.
 pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, CommandError> {
     if !(2..=6).contains(&levels) {
         return Err(CommandError::Input(
