@@ -175,13 +175,10 @@ fn fe_only_keys(st: &StructureInput) -> Vec<&'static str> {
         ("scheme", st.scheme.is_some()),
         ("rayleigh_alpha_per_s", st.rayleigh_alpha_per_s.is_some()),
         ("rayleigh_beta_s", st.rayleigh_beta_s.is_some()),
-        ("flexible_radius_m", st.flexible_radius_m.is_some()),
-        ("flexible_segments", st.flexible_segments.is_some()),
-        ("mass_per_area_kg_m2", st.mass_per_area_kg_m2.is_some()),
-        ("wetted_faces", st.wetted_faces.is_some()),
     ]
     .into_iter()
     .filter_map(|(k, present)| present.then_some(k))
+    .chain(plate_only_keys(st))
     .collect()
 }
 
