@@ -1,7 +1,7 @@
 //! A validated case: the nondimensional scene, its scales, the coupling options and each
 //! structure's specification in SI.
 
-use super::CaseFile;
+use super::{CaseFile, FeFormulation};
 use fluid_bem::coupling::CouplingOptions;
 use fluid_bem::scales::{ChargeResolution, Scales};
 use fluid_bem::scene::Scene;
@@ -99,7 +99,7 @@ pub struct FePlate {
     /// Elements through the thickness.
     pub thickness_elements: usize,
     /// "incompatible-modes", "b-bar" or "plain".
-    pub formulation: String,
+    pub formulation: FeFormulation,
     /// The time integrator.
     pub scheme: FeScheme,
     /// Rayleigh damping's mass term alpha, 1/s.
@@ -141,7 +141,7 @@ pub struct FeSphere {
     /// Elements through the thickness.
     pub thickness_elements: usize,
     /// "incompatible-modes", "b-bar" or "plain".
-    pub formulation: String,
+    pub formulation: FeFormulation,
     /// The time integrator.
     pub scheme: FeScheme,
     /// Rayleigh damping's mass term alpha, 1/s.

@@ -422,7 +422,7 @@ fn fe_sphere_resolves_with_its_defaults() {
     assert_eq!(fe.shell, ShellMass::TotalKg(82251.0));
     assert_eq!(fe.circumferential_elements, 64);
     assert_eq!(fe.thickness_elements, 1);
-    assert_eq!(fe.formulation, "incompatible-modes");
+    assert_eq!(fe.formulation.as_str(), "incompatible-modes");
     assert_eq!(fe.scheme, FeScheme::AverageAcceleration);
     assert_eq!((fe.rayleigh_alpha_per_s, fe.rayleigh_beta_s), (0.0, 0.0));
     // the ambient pressure at the sphere's centre: P_o is at the bubble centre
@@ -445,7 +445,7 @@ fn fe_sphere_resolves_with_its_defaults() {
     assert_eq!(fe.shell, ShellMass::DensityKgM3(7850.0));
     assert_eq!(fe.internal_pressure_pa, 1e5);
     assert_eq!(fe.thickness_elements, 2);
-    assert_eq!(fe.formulation, "b-bar");
+    assert_eq!(fe.formulation.as_str(), "b-bar");
     assert_eq!(fe.scheme, FeScheme::GeneralizedAlpha { rho_inf: 0.9 });
     assert_eq!((fe.rayleigh_alpha_per_s, fe.rayleigh_beta_s), (1.0, 1e-6));
     let hht = FE_SPHERE.replace(

@@ -13,8 +13,9 @@ use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 use struct_fe::config::{
-    ConfigError, FeMesh, FeTable, MaterialTable, PlateTable, RigidTable, SphereTable, Structure,
-    StructureFile, StructureFileKind, SupportTable, SurfaceGeometry, SurfaceTable,
+    ConfigError, FeFormulation, FeMesh, FeTable, MaterialTable, PlateTable, RigidTable,
+    SphereTable, Structure, StructureFile, StructureFileKind, SupportTable, SurfaceGeometry,
+    SurfaceTable,
 };
 use struct_fe::rigid::RigidBody;
 use struct_fe::{SphereMesh, StructError};
@@ -168,7 +169,12 @@ fn scheme_value(scheme: FeScheme) -> toml::Value {
 }
 
 /// An `[fe]` table with nothing but its mesh kind, material, formulation and scheme set.
-fn fe_table(mesh: FeMesh, material: MaterialTable, formulation: &str, scheme: FeScheme) -> FeTable {
+fn fe_table(
+    mesh: FeMesh,
+    material: MaterialTable,
+    formulation: crate::case::FeFormulation,
+    scheme: FeScheme,
+) -> FeTable {
     FeTable {
         mesh,
         plate: None,
@@ -176,11 +182,11 @@ fn fe_table(mesh: FeMesh, material: MaterialTable, formulation: &str, scheme: Fe
         gmsh_file: None,
         material,
         rim_material: None,
-        formulation: Some(
-            formulation
-                .parse()
-                .expect("the case's formulation is one struct-fe takes"),
-        ),
+        formulation: Some(match formulation {
+            crate::case::FeFormulation::IncompatibleModes => FeFormulation::IncompatibleModes,
+            crate::case::FeFormulation::BBar => FeFormulation::BBar,
+            crate::case::FeFormulation::Plain => FeFormulation::Plain,
+        }),
         mass_matrix: None,
         scheme: Some(scheme_value(scheme)),
         initial_state: None,
@@ -211,7 +217,7 @@ fn fe_plate_file(fe: &FePlate) -> StructureFile {
         fe.rayleigh_alpha_per_s,
         fe.rayleigh_beta_s,
     );
-    let mut table = fe_table(FeMesh::Plate, material, &fe.formulation, fe.scheme);
+    let mut table = fe_table(FeMesh::Plate, material, fe.formulation, fe.scheme);
     table.wetted_group = Some(wetted.to_string());
     if let Some(g) = dry {
         table.internal_pressure_pa = Some(fe.dry_face_pressure_pa);
@@ -306,7 +312,7 @@ fn fe_sphere_file(
         fe.rayleigh_alpha_per_s,
         fe.rayleigh_beta_s,
     );
-    let mut table = fe_table(FeMesh::Sphere, material, &fe.formulation, fe.scheme);
+    let mut table = fe_table(FeMesh::Sphere, material, fe.formulation, fe.scheme);
     table.internal_pressure_pa = Some(fe.internal_pressure_pa);
     table.gravity_m_s2 = Some([0.0, 0.0, -spec.gravity_m_s2]);
     table.sphere = Some(SphereTable {

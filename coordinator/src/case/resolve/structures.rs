@@ -5,8 +5,8 @@
 use super::bodies::ShapeLayout;
 use super::Frame;
 use crate::case::{
-    invalid, non_negative, on_axis, positive, BodyInput, CaseError, FePlate, FeScheme,
-    FeSchemeInput, FeSphere, ShellMass, StructureInput, StructureKind, StructureModel,
+    invalid, non_negative, on_axis, positive, BodyInput, CaseError, FeFormulation, FePlate,
+    FeScheme, FeSchemeInput, FeSphere, ShellMass, StructureInput, StructureKind, StructureModel,
     StructureSpec, WettedFaces,
 };
 use fluid_bem::coupling::{InterfaceState, WindowMotion};
@@ -188,7 +188,7 @@ struct FeCommon {
     youngs_modulus_pa: f64,
     poisson_ratio: f64,
     thickness_elements: usize,
-    formulation: String,
+    formulation: FeFormulation,
     scheme: FeScheme,
     rayleigh_alpha_per_s: f64,
     rayleigh_beta_s: f64,
@@ -214,7 +214,7 @@ fn fe_common(st: &StructureInput, key: &dyn Fn(&str) -> String) -> Result<FeComm
             format!("must lie between 1 and 64 (got {thickness_elements})"),
         ));
     }
-    let formulation = st.formulation.unwrap_or_default().as_str().to_string();
+    let formulation = st.formulation.unwrap_or_default();
     let scheme = match st.scheme.unwrap_or_default() {
         FeSchemeInput::AverageAcceleration => FeScheme::AverageAcceleration,
         FeSchemeInput::HhtAlpha(alpha) if (-1.0 / 3.0..=0.0).contains(&alpha) => {
