@@ -1,5 +1,6 @@
 //! Speed of the axisymmetric BEM:
 //! - `kernel`: one ring-kernel evaluation (G and dG/dn, elliptic integrals by AGM);
+//! - `kernel_six_points`: a segment's six Gauss points one at a time and batched;
 //! - `assemble/N`: the operators for a sphere of N segments (N + 1 collocation nodes);
 //! - `lu/N`: the dense LU of the mixed system;
 //! - `step/N`: one accepted Dormand-Prince step of a free-field bubble (6 solves);
@@ -10,7 +11,7 @@
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion};
 use fluid_bem::bem::{assemble, MixedSystem, QuadratureOptions, Wall};
 use fluid_bem::dynamics::Simulation;
-use fluid_bem::kernels::{ring, SourcePoint};
+use fluid_bem::kernels::{ring, ring_batch, SourcePoint, RING_LANES};
 use fluid_bem::mesh::{BoundaryKind, Geometry, Topology};
 use fluid_bem::scene::{BubbleSpec, Numerics, Scene};
 use std::f64::consts::PI;
@@ -62,6 +63,35 @@ fn benches(c: &mut Criterion) {
             nz: 0.8,
         };
         b.iter(|| ring(black_box(s), black_box(0.3), black_box(-0.4)))
+    });
+    // A segment's six Gauss points, one at a time and as one batch (the assembly's way).
+    let six: Vec<SourcePoint> = (0..6)
+        .map(|i| {
+            let angle = 0.3 + 0.05 * i as f64;
+            SourcePoint {
+                r: 0.7 + 0.02 * i as f64,
+                z: 0.2 - 0.03 * i as f64,
+                nr: angle.cos(),
+                nz: angle.sin(),
+            }
+        })
+        .collect();
+    c.bench_function("kernel_six_points/one_at_a_time", |b| {
+        b.iter(|| {
+            let mut acc = 0.0;
+            for s in &six {
+                let (g, h) = ring(black_box(*s), black_box(0.3), black_box(-0.4));
+                acc += g + h;
+            }
+            acc
+        })
+    });
+    c.bench_function("kernel_six_points/batched", |b| {
+        let mut out = [(0.0, 0.0); RING_LANES];
+        b.iter(|| {
+            ring_batch(black_box(&six), black_box(0.3), black_box(-0.4), &mut out);
+            out.iter().take(6).map(|(g, h)| g + h).sum::<f64>()
+        })
     });
     let q = QuadratureOptions::default();
     let mut g = c.benchmark_group("assemble");

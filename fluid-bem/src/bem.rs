@@ -7,8 +7,8 @@
 //! the rigid-mode identity (a uniform potential carries no flux), so no solid angle is ever
 //! computed geometrically. An infinite rigid wall at z = 0 adds the image ring to both kernels.
 
-use crate::kernels::{ring, ring_log_split, SourcePoint};
-use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, Piece, Topology};
+use crate::kernels::{ring_batch, ring_log_split, SourcePoint, RING_LANES};
+use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, Piece, QuadPoint, Topology};
 use crate::quadrature::{cached_legendre, cached_log};
 use crate::spline;
 use faer::linalg::solvers::{PartialPivLu, Solve};
@@ -84,6 +84,31 @@ fn transform(src: SourcePoint, mirrored: bool) -> SourcePoint {
     }
 }
 
+/// A placeholder source point (batch buffers are overwritten before use).
+const ORIGIN: SourcePoint = SourcePoint {
+    r: 0.0,
+    z: 0.0,
+    nr: 0.0,
+    nz: 0.0,
+};
+
+/// The precomputed quadrature points of a whole segment, their kernels evaluated
+/// [`RING_LANES`] at a time (bitwise the point-by-point sum: same values, same order).
+#[inline]
+fn add_quad_points(points: &[QuadPoint], mirrored: bool, x0: (f64, f64), m: &mut Moments) {
+    let mut src = [ORIGIN; RING_LANES];
+    let mut kernels = [(0.0, 0.0); RING_LANES];
+    for chunk in points.chunks(RING_LANES) {
+        for (s, qp) in src.iter_mut().zip(chunk) {
+            *s = transform(qp.src, mirrored);
+        }
+        ring_batch(&src[..chunk.len()], x0.0, x0.1, &mut kernels);
+        for (qp, &(rg, rh)) in chunk.iter().zip(&kernels) {
+            add_point(m, rg, rh, qp.w, &qp.shape);
+        }
+    }
+}
+
 /// Regular integration of [t0, t1] of segment k, bisected near the field point.
 #[allow(clippy::too_many_arguments)]
 fn regular(
@@ -113,24 +138,34 @@ fn regular(
     let d = point_segment_distance(x0, pa, pm).min(point_segment_distance(x0, pm, pb));
     if d >= q.near_ratio * len || depth >= q.max_depth {
         if t0 == 0.0 && t1 == 1.0 {
-            for qp in &piece.quad[k] {
-                let (rg, rh) = ring(transform(qp.src, mirrored), x0.0, x0.1);
-                add_point(m, rg, rh, qp.w, &qp.shape);
-            }
+            add_quad_points(&piece.quad[k], mirrored, x0, m);
         } else {
             let h = piece.even.h(k);
             let rule = cached_legendre(q.regular_points);
-            for (x, w) in rule.nodes.iter().zip(&rule.weights) {
-                let t = t0 + (t1 - t0) * x;
-                let (src, jac) = piece.point(k, t);
-                let (rg, rh) = ring(transform(src, mirrored), x0.0, x0.1);
-                add_point(
-                    m,
-                    rg,
-                    rh,
-                    w * (t1 - t0) * h * jac,
-                    &spline::value_weights(t, h),
-                );
+            let mut src = [ORIGIN; RING_LANES];
+            let mut t_jac = [(0.0, 0.0); RING_LANES];
+            let mut kernels = [(0.0, 0.0); RING_LANES];
+            for (nodes, weights) in rule
+                .nodes
+                .chunks(RING_LANES)
+                .zip(rule.weights.chunks(RING_LANES))
+            {
+                for ((x, s), tj) in nodes.iter().zip(&mut src).zip(&mut t_jac) {
+                    let t = t0 + (t1 - t0) * x;
+                    let (point, jac) = piece.point(k, t);
+                    *s = transform(point, mirrored);
+                    *tj = (t, jac);
+                }
+                ring_batch(&src[..nodes.len()], x0.0, x0.1, &mut kernels);
+                for ((w, &(t, jac)), &(rg, rh)) in weights.iter().zip(&t_jac).zip(&kernels) {
+                    add_point(
+                        m,
+                        rg,
+                        rh,
+                        w * (t1 - t0) * h * jac,
+                        &spline::value_weights(t, h),
+                    );
+                }
             }
         }
     } else {
@@ -225,10 +260,7 @@ fn piece_row(
             Some(e) if !on_axis => singular(piece, k, e, x0, q, &mut m),
             Some(_) => {
                 // On the axis the kernels are analytic even at the coincident point.
-                for qp in &piece.quad[k] {
-                    let (rg, rh) = ring(qp.src, x0.0, x0.1);
-                    add_point(&mut m, rg, rh, qp.w, &qp.shape);
-                }
+                add_quad_points(&piece.quad[k], false, x0, &mut m);
             }
             None => regular(piece, k, 0.0, 1.0, x0, false, 0, q, &mut m),
         }

@@ -49,7 +49,7 @@ impl SourcePoint {
 }
 
 /// r G and r dG/dn for given values of the two elliptic integrals (linear in them).
-#[inline]
+#[inline(always)]
 fn ring_from_k_e(k: f64, e: f64, s: SourcePoint, r0: f64, z0: f64, a: f64, b: f64) -> (f64, f64) {
     let sa = a.sqrt();
     let dz = s.z - z0;
@@ -59,7 +59,7 @@ fn ring_from_k_e(k: f64, e: f64, s: SourcePoint, r0: f64, z0: f64, a: f64, b: f6
     (rg, -(s.nr * rtr + s.nz * rtz))
 }
 
-#[inline]
+#[inline(always)]
 fn a_b(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
     let dz = s.z - z0;
     let a = (s.r + r0) * (s.r + r0) + dz * dz;
@@ -74,6 +74,110 @@ pub fn ring(s: SourcePoint, r0: f64, z0: f64) -> (f64, f64) {
     let (a, b) = a_b(s, r0, z0);
     let (k, e) = complete_k_e_from_m1((b / a).min(1.0));
     ring_from_k_e(k, e, s, r0, z0, a, b)
+}
+
+/// Lanes of [`ring_batch`]: independent evaluations advanced together (as SIMD lanes where
+/// the CPU has them), so that their AGM iterations, chains of square roots that are slow one
+/// at a time, overlap.
+pub const RING_LANES: usize = 8;
+
+/// `(r G, r dG/dn)` at up to [`RING_LANES`] source points for one field point, bitwise equal
+/// to [`ring`] at each: every lane does the scalar operations in the scalar order (IEEE
+/// arithmetic without contraction, whatever the vector width), and a lane whose AGM has
+/// converged is frozen while the others iterate (its values are selected, not recomputed).
+/// `srcs` must hold 1 to `RING_LANES` points; `out[..srcs.len()]` is written.
+#[inline]
+pub fn ring_batch(srcs: &[SourcePoint], r0: f64, z0: f64, out: &mut [(f64, f64); RING_LANES]) {
+    assert!(
+        (1..=RING_LANES).contains(&srcs.len()),
+        "ring_batch takes 1 to {RING_LANES} points, not {}",
+        srcs.len()
+    );
+    // Padding lanes repeat the first point (finite, and as quick to converge).
+    let mut lanes = [srcs[0]; RING_LANES];
+    lanes[..srcs.len()].copy_from_slice(srcs);
+    for _ in srcs {
+        count();
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        unsafe { ring_lanes_avx2(&lanes, r0, z0, out) };
+        return;
+    }
+    ring_lanes(&lanes, r0, z0, out);
+}
+
+/// [`ring_lanes`] compiled for AVX2 (four lanes per instruction).
+///
+/// # Safety
+/// Only on a CPU with AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn ring_lanes_avx2(
+    lanes: &[SourcePoint; RING_LANES],
+    r0: f64,
+    z0: f64,
+    out: &mut [(f64, f64); RING_LANES],
+) {
+    ring_lanes(lanes, r0, z0, out)
+}
+
+/// `old` where `keep` is all ones, else `new` (a branch-free select the vectoriser keeps).
+#[inline(always)]
+fn select(keep: u64, old: f64, new: f64) -> f64 {
+    f64::from_bits((old.to_bits() & keep) | (new.to_bits() & !keep))
+}
+
+/// The kernels of all lanes: `a_b`, the AGM of `elliptic::complete_k_e_diff_from_m1` and
+/// `ring_from_k_e`, lane by lane.
+#[inline(always)]
+fn ring_lanes(
+    lanes: &[SourcePoint; RING_LANES],
+    r0: f64,
+    z0: f64,
+    out: &mut [(f64, f64); RING_LANES],
+) {
+    const L: usize = RING_LANES;
+    let (mut big_a, mut big_b, mut m1) = ([0.0_f64; L], [0.0_f64; L], [0.0_f64; L]);
+    for l in 0..L {
+        let (a, b) = a_b(lanes[l], r0, z0);
+        big_a[l] = a;
+        big_b[l] = b;
+        m1[l] = (b / a).min(1.0);
+    }
+    let mut a = [1.0_f64; L];
+    let mut b = [0.0_f64; L];
+    let mut sum = [0.0_f64; L];
+    // All ones once a lane has converged.
+    let mut frozen = [0_u64; L];
+    for l in 0..L {
+        b[l] = m1[l].sqrt();
+        sum[l] = 0.5 * (1.0 - m1[l]);
+    }
+    let mut pow2 = 0.5_f64;
+    for _ in 0..40 {
+        pow2 *= 2.0;
+        for l in 0..L {
+            let c = 0.5 * (a[l] - b[l]);
+            let sum_next = sum[l] + pow2 * c * c;
+            let a_next = 0.5 * (a[l] + b[l]);
+            let b_next = (a[l] * b[l]).sqrt();
+            let keep = frozen[l];
+            sum[l] = select(keep, sum[l], sum_next);
+            a[l] = select(keep, a[l], a_next);
+            b[l] = select(keep, b[l], b_next);
+            frozen[l] = keep | u64::from(c.abs() <= 1e-16 * a_next).wrapping_neg();
+        }
+        if frozen.iter().all(|&f| f != 0) {
+            break;
+        }
+    }
+    for l in 0..L {
+        let k = std::f64::consts::PI / (2.0 * a[l]);
+        let e = k * (1.0 - sum[l]);
+        out[l] = ring_from_k_e(k, e, lanes[l], r0, z0, big_a[l], big_b[l]);
+    }
 }
 
 /// The kernels split about their logarithmic singularity:
@@ -181,5 +285,34 @@ mod tests {
         };
         let (g, _) = ring(s, 0.0, 0.0);
         assert_relative_eq!(g, 0.6 * 2.0 * PI / 1.0, max_relative = 1e-14);
+    }
+
+    proptest::proptest! {
+        /// The batched kernel is the scalar one, bit for bit, lane by lane, whatever the mix
+        /// of near (slowly converging AGM) and far points in a batch and its length.
+        #[test]
+        fn batched_kernels_are_the_scalar_ones_bit_for_bit(
+            points in proptest::collection::vec(
+                (1e-6f64..3.0, -3.0f64..3.0, 0.0f64..std::f64::consts::TAU), 1..=RING_LANES),
+            r0 in 0.0f64..3.0,
+            z0 in -3.0f64..3.0,
+            near in 0usize..RING_LANES,
+        ) {
+            let mut srcs: Vec<SourcePoint> = points
+                .iter()
+                .map(|&(r, z, angle)| SourcePoint { r, z, nr: angle.cos(), nz: angle.sin() })
+                .collect();
+            // One lane within a hair of the field point: m1 -> 0, the longest AGM.
+            let lane = near % srcs.len();
+            srcs[lane].r = r0 + 1e-9;
+            srcs[lane].z = z0;
+            let mut out = [(0.0, 0.0); RING_LANES];
+            ring_batch(&srcs, r0, z0, &mut out);
+            for (s, (g, h)) in srcs.iter().zip(out) {
+                let (gs, hs) = ring(*s, r0, z0);
+                proptest::prop_assert_eq!(g.to_bits(), gs.to_bits());
+                proptest::prop_assert_eq!(h.to_bits(), hs.to_bits());
+            }
+        }
     }
 }
