@@ -120,6 +120,37 @@ pub fn run_in_process(resolved: Resolved, tag: &str, observer: &mut dyn Observer
     report
 }
 
+/// One run of a shipped case, shared by the tests of this binary that read it.
+pub struct SharedRun {
+    /// The run's outcome and summary.
+    pub report: RunReport,
+    /// The axial track of body 0's node 0 (the sphere's top in the sphere scenes).
+    pub top: NodeTracks,
+}
+
+/// `cases/{case}.toml` run once per test binary by [`run_in_process`], its body 0's node 0
+/// tracked, and handed to every test that asks for it (the sphere-1.5 scenes are read both by
+/// the energy test and by the Figure 5 trends). A test that asks while the run is under way
+/// waits for it instead of running it again.
+pub fn shared_case_run(case: &str) -> &'static SharedRun {
+    use std::collections::BTreeMap;
+    use std::sync::{Mutex, OnceLock};
+    type Cell = &'static OnceLock<SharedRun>;
+    static RUNS: Mutex<BTreeMap<String, Cell>> = Mutex::new(BTreeMap::new());
+    let cell: Cell = *RUNS
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+        .entry(case.to_string())
+        .or_insert_with(|| Box::leak(Box::new(OnceLock::new())));
+    cell.get_or_init(|| {
+        let resolved = resolve_str(&case_text(&format!("{case}.toml")))
+            .unwrap_or_else(|e| panic!("{case}: {e}"));
+        let mut top = NodeTracks::new(vec![(0, 0)]);
+        let report = run_in_process(resolved, case, &mut top);
+        SharedRun { report, top }
+    })
+}
+
 /// A step observer that records, at every accepted step, the time, the bubble's volume and the
 /// axial displacement of chosen body nodes from their first recorded position (all
 /// nondimensional: T, R_max^3, R_max).

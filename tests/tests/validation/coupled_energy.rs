@@ -7,14 +7,18 @@
 //! process, as `bubblefsi run --structure in-process` does, and asserts a drift under 0.5 % of the
 //! initial energy.
 
-use bubblefsi_tests::{case_text, run_in_process};
+use bubblefsi_tests::{case_text, shared_case_run};
 use coordinator::case::resolve_str;
-use fluid_bem::driver::{NoObserver, Stop};
+use fluid_bem::driver::Stop;
 
+/// The runs are `bubblefsi_tests::shared_case_run`'s: sphere_trends.rs reads the same ones.
 fn energy_drift(case: &str) -> (f64, f64, u64) {
-    let resolved = resolve_str(&case_text(&format!("{case}.toml"))).unwrap();
-    let end_s = resolved.case.time.end_s;
-    let report = run_in_process(resolved, &format!("energy-{case}"), &mut NoObserver);
+    let end_s = resolve_str(&case_text(&format!("{case}.toml")))
+        .unwrap()
+        .case
+        .time
+        .end_s;
+    let report = &shared_case_run(case).report;
     assert!(
         matches!(report.outcome, Ok(Stop::EndTime)),
         "{case}: {:?}",

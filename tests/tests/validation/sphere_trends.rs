@@ -31,17 +31,20 @@
 //!   run tabulates.
 
 use approx::assert_relative_eq;
-use bubblefsi_tests::{case_text, run_in_process, NodeTracks};
-use coordinator::case::resolve_str;
+use bubblefsi_tests::{shared_case_run, SharedRun};
 use coordinator::io::figures::displacement_events;
 use fluid_bem::summary::Summary;
 
-/// Runs `case`, `top` tracking the sphere's top node (its body's node 0).
-fn run(case: &str, top: &mut NodeTracks) -> Summary {
-    let resolved = resolve_str(&case_text(&format!("{case}.toml"))).unwrap();
-    let report = run_in_process(resolved, case, top);
-    assert!(report.outcome.is_ok(), "{case}: {:?}", report.outcome);
-    report.summary
+/// The shared run of `case` (`bubblefsi_tests::shared_case_run`: coupled_energy.rs reads the
+/// same runs), checked to have finished.
+fn run(case: &str) -> &'static SharedRun {
+    let shared = shared_case_run(case);
+    assert!(
+        shared.report.outcome.is_ok(),
+        "{case}: {:?}",
+        shared.report.outcome
+    );
+    shared
 }
 
 /// Peak pressure at the sphere top after the first volume maximum (Pa), the period (s), and
@@ -56,14 +59,11 @@ fn peak_and_period(s: &Summary) -> (f64, f64, f64) {
 
 #[test]
 fn flexible_sphere_lowers_the_peak_and_structure_motion_shortens_the_period() {
-    let mut top = NodeTracks::new(vec![(0, 0)]);
-    let fixed = peak_and_period(&run("sphere-1.5-fixed", &mut NodeTracks::new(vec![(0, 0)])));
-    let moving = peak_and_period(&run(
-        "sphere-1.5-moving",
-        &mut NodeTracks::new(vec![(0, 0)]),
-    ));
-    let flexible_summary = run("sphere-1.5-flexible", &mut top);
-    let flexible = peak_and_period(&flexible_summary);
+    let fixed = peak_and_period(&run("sphere-1.5-fixed").report.summary);
+    let moving = peak_and_period(&run("sphere-1.5-moving").report.summary);
+    let flexible_run = run("sphere-1.5-flexible");
+    let (flexible_summary, top) = (&flexible_run.report.summary, &flexible_run.top);
+    let flexible = peak_and_period(flexible_summary);
     // the hydrostatic pressure at the sphere's top, 0.665358 m below the bubble centre
     let hydrostatic_pa = 923016.0 + 1000.0 * 9.81 * 0.665358;
     assert_relative_eq!(fixed.0 - fixed.2, hydrostatic_pa, max_relative = 1e-9);
@@ -113,10 +113,7 @@ fn flexible_sphere_lowers_the_peak_and_structure_motion_shortens_the_period() {
     assert!(rel(moving, 1) < rel(flexible, 1));
     // with 5 % structural damping at the shell's n = 3 wet mode, the paper's order of the
     // periods (fixed > moving > flexible) and its peak overpressure about a quarter lower
-    let damped = peak_and_period(&run(
-        "sphere-1.5-flexible-damped-5pct",
-        &mut NodeTracks::new(vec![(0, 0)]),
-    ));
+    let damped = peak_and_period(&run("sphere-1.5-flexible-damped-5pct").report.summary);
     println!(
         "flexible, 5 % damping: peak overpressure {:+.2} %, period {:+.3} %",
         100.0 * rel(damped, 2),
