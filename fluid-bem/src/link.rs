@@ -318,6 +318,7 @@ impl<T: ClientTransport> ProtocolLink<T> {
         let result = client.step_into(&req, &mut self.reply);
         self.round_trip_s += start.elapsed().as_secs_f64();
         result?;
+        self.reply.check_finite(client.peer(), client.dimension())?;
         self.solve_s = match (self.solve_s, self.reply.solve_seconds) {
             (Some(total), Some(s)) => Some(total + s),
             _ => None,
@@ -389,10 +390,15 @@ impl<T: ClientTransport> StructureLink for ProtocolLink<T> {
         self.solve_s
     }
 
-    /// Ends the session: the structure accepts the last result and stops serving.
+    /// Ends the session. After an accepted window (a normal end) the structure commits it
+    /// (`SHUTDOWN | CONVERGED`); otherwise (a failure during a window, a refused or
+    /// non-finite reply, an interrupt) it is told to stop without committing (`SHUTDOWN`
+    /// alone: docs/PROTOCOL.md).
     fn finish(&mut self) -> Result<(), LinkError> {
+        let accepted = std::mem::take(&mut self.converged_pending);
         match self.client.take() {
-            Some(c) => Ok(c.shutdown().map(|_| ())?),
+            Some(c) if accepted => Ok(c.shutdown().map(|_| ())?),
+            Some(c) => Ok(c.abort().map(|_| ())?),
             None => Ok(()),
         }
     }

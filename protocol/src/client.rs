@@ -59,6 +59,35 @@ pub struct StepReply {
     pub solve_seconds: Option<f64>,
 }
 
+impl StepReply {
+    /// The first NaN or infinity among the reply's displacements, velocities and
+    /// accelerations, as [`ProtocolError::NonFiniteReply`] naming `peer`, the step, the
+    /// iteration, the field, the wetted node and the component (`dimension` values per node).
+    /// [`Client`] moves any bit pattern faithfully; a fluid calls this on every reply it uses.
+    pub fn check_finite(&self, peer: &str, dimension: usize) -> Result<(), ProtocolError> {
+        let fields = [
+            ("displacement", Some(&self.displacements)),
+            ("velocity", Some(&self.velocities)),
+            ("acceleration", self.accelerations.as_ref()),
+        ];
+        for (field, values) in fields {
+            let Some(values) = values else { continue };
+            if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+                return Err(ProtocolError::NonFiniteReply {
+                    peer: peer.to_string(),
+                    step: self.step,
+                    iteration: self.iteration,
+                    field,
+                    node: i / dimension,
+                    component: i % dimension,
+                    value: values[i],
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A step reply borrowed from the transport (shared memory for iceoryx2), valid inside the
 /// closure given to [`Client::step_with`].
 #[derive(Clone, Copy, Debug)]

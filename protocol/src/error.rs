@@ -106,6 +106,24 @@ pub enum ProtocolError {
         /// The structure's message.
         message: String,
     },
+    /// The structure's reply holds a NaN or an infinity.
+    #[error("{peer} replied to step {step} iteration {iteration} with a non-finite {field} ({value}) at wetted node {node}, component {component}")]
+    NonFiniteReply {
+        /// The peer.
+        peer: String,
+        /// Step.
+        step: u64,
+        /// Iteration.
+        iteration: u32,
+        /// "displacement", "velocity" or "acceleration".
+        field: &'static str,
+        /// The first offending wetted node (0-based, the handshake's order).
+        node: usize,
+        /// Its component (0-based: r, z axisymmetric; x, y, z in 3D).
+        component: usize,
+        /// The value.
+        value: f64,
+    },
     /// A message broke the protocol (bad magic, lengths, flags, order).
     #[error("protocol violation: {0}")]
     Malformed(String),

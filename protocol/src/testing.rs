@@ -146,6 +146,15 @@ pub enum EchoMode {
     HangAt(u64),
     /// Fail (error reply) at step `at`.
     FailAt(u64),
+    /// Reply a NaN velocity (the last wetted node's last component) at step `at`.
+    NanAt(u64),
+}
+
+/// Puts the NaN of [`EchoMode::NanAt`] into a reply.
+pub fn poison_reply(out: &mut Kinematics<'_>) {
+    if let Some(v) = out.velocities.last_mut() {
+        *v = f64::NAN;
+    }
 }
 
 /// A deterministic solver for transport tests: replies are sign flips of the loads (see
@@ -244,6 +253,9 @@ impl StructureSolver for EchoSolver {
         self.advances += 1;
         self.counter += 1;
         self.write(input, out);
+        if self.mode == EchoMode::NanAt(input.step) {
+            poison_reply(out);
+        }
         Ok(())
     }
 

@@ -207,3 +207,80 @@ fn a_hung_structure_leaves_nothing_of_its_run_behind() {
     assert!(left.is_empty(), "left behind: {left:?}");
     let _ = std::fs::remove_dir_all(&r.dir);
 }
+
+const NAN_AT: u64 = 20;
+
+/// A structure (held in place) that replies a NaN velocity in step `NAN_AT` stops the run at
+/// that step, its first iteration, with an error naming the structure, the step, the
+/// iteration, the field, the wetted node and the component: no shrinking of the window after
+/// the bad reply, the step not committed (the fluid aborts with `SHUTDOWN` alone), the steps
+/// before it committed, summary.json failed with the same error, nothing left behind.
+#[test]
+fn a_non_finite_reply_stops_the_run_at_its_step_naming_the_field_and_node() {
+    let peer = test_structure();
+    let dir = temp("nan-reply");
+    let cmd = format!(
+        "{} --fixed --accelerations --mode nan:{NAN_AT} --slice-ms 20 {{structure_file}}",
+        peer.display()
+    );
+    let run = dir.join("run");
+    let mut child = common::bubblefsi_command()
+        .arg("run")
+        .arg(root().join("cases/sphere-1.5-moving.toml"))
+        .args(["--quiet", "--structure-cmd", &cmd, "--out"])
+        .arg(&run)
+        .current_dir(&dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id();
+    let err = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || std::io::read_to_string(err).unwrap_or_default());
+    let limit = Duration::from_secs(120);
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            panic!("bubblefsi did not stop within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let stderr = reader.join().unwrap();
+    println!("{}", stderr.lines().last().unwrap_or(""));
+    assert!(!status.success());
+    let named = format!(
+        "replied to step {NAN_AT} iteration 0 with a non-finite velocity (NaN) at wetted node "
+    );
+    assert!(
+        stderr.contains(&named) && stderr.contains("'sphere'") && stderr.contains(", component 1"),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains("fell to"),
+        "the window was shrunk: {stderr}"
+    );
+    assert!(
+        stderr.contains(&format!("committed step {}\n", NAN_AT - 1))
+            && !stderr.contains(&format!("committed step {NAN_AT}\n")),
+        "{stderr}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["status"], "failed", "{summary}");
+    assert!(
+        summary["error"]
+            .as_str()
+            .is_some_and(|e| e.contains(&named)),
+        "{summary}"
+    );
+    let history = std::fs::read_to_string(run.join("history.csv")).unwrap();
+    let rows = history.lines().skip(1).count();
+    assert!(rows <= NAN_AT as usize + 1, "{rows} rows of history");
+    let left = leftovers_of_run(pid);
+    assert!(left.is_empty(), "left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -3,12 +3,13 @@
 //!
 //! ```text
 //! protocol-test-structure --prefix P --service BASE [--nodes N | --sphere LEVELS]
-//!     [--mode echo|hang:STEP|fail:STEP] [--fixed] [--accelerations] [--slice-ms MS]
+//!     [--mode echo|hang:STEP|fail:STEP|nan:STEP] [--fixed] [--accelerations] [--slice-ms MS]
 //!     [--spin-us US] [--idle-timeout-s S] [--initial-values N] [--root PATH] [STRUCTURE_FILE]
 //! ```
 //! `--fixed` answers every step with zero displacements, velocities and accelerations (a
 //! body held in place, which a coupled fluid run can use) instead of the echo of the loads;
-//! `--mode` applies to it as well. A trailing file argument (the `{structure_file}` of
+//! `--mode` applies to it as well (`nan:STEP` replies a NaN velocity at that step); the
+//! fixed body says on stderr which steps it commits ("committed step S"). A trailing file argument (the `{structure_file}` of
 //! `bubblefsi run --structure-cmd`) gives the axisymmetric wetted nodes (its `nodes_m`
 //! list) unless `--nodes` or `--sphere` is given.
 //!
@@ -17,7 +18,7 @@
 use std::process::ExitCode;
 use std::time::Duration;
 
-use protocol::testing::{axisymmetric_arc, icosphere, EchoMode, EchoSolver};
+use protocol::testing::{axisymmetric_arc, icosphere, poison_reply, EchoMode, EchoSolver};
 use protocol::{IpcConfig, Kinematics, SolverError, StepInput, StructureSolver, WettedSurface};
 
 /// A body held in place: zero kinematics at every step (`--fixed`), hanging or failing as
@@ -69,6 +70,9 @@ impl StructureSolver for FixedSolver {
             _ => {}
         }
         Self::write(out);
+        if self.mode == EchoMode::NanAt(input.step) {
+            poison_reply(out);
+        }
         Ok(())
     }
 
@@ -86,6 +90,11 @@ impl StructureSolver for FixedSolver {
     }
 
     fn restore(&mut self) -> Result<(), SolverError> {
+        Ok(())
+    }
+
+    fn converged(&mut self, step: u64) -> Result<(), SolverError> {
+        eprintln!("protocol-test-structure: committed step {step}");
         Ok(())
     }
 }
@@ -152,6 +161,9 @@ fn parse() -> Result<(IpcConfig, Peer), String> {
                     }
                     Some(("fail", s)) => {
                         EchoMode::FailAt(s.parse().map_err(|e| format!("--mode: {e}"))?)
+                    }
+                    Some(("nan", s)) => {
+                        EchoMode::NanAt(s.parse().map_err(|e| format!("--mode: {e}"))?)
                     }
                     _ => return Err(format!("--mode: unknown mode '{v}'")),
                 }
