@@ -409,3 +409,113 @@ impl<T: ClientTransport> Drop for ProtocolLink<T> {
         let _ = self.finish();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use protocol::testing::axisymmetric_arc;
+    use protocol::{Kinematics, SolverError, StepInput, StructureSolver, WettedSurface};
+    use std::sync::{Arc, Mutex};
+
+    /// A body held in place that records the steps it commits.
+    struct Recorder {
+        surface: WettedSurface,
+        commits: Arc<Mutex<Vec<u64>>>,
+    }
+
+    impl StructureSolver for Recorder {
+        fn wetted_surface(&self) -> WettedSurface {
+            self.surface.clone()
+        }
+        fn advance(
+            &mut self,
+            _: &StepInput<'_>,
+            out: &mut Kinematics<'_>,
+        ) -> Result<(), SolverError> {
+            out.displacements.fill(0.0);
+            out.velocities.fill(0.0);
+            Ok(())
+        }
+        fn initial_loads(
+            &mut self,
+            _: &StepInput<'_>,
+            out: &mut Kinematics<'_>,
+        ) -> Result<(), SolverError> {
+            out.displacements.fill(0.0);
+            out.velocities.fill(0.0);
+            Ok(())
+        }
+        fn checkpoint(&mut self) -> Result<(), SolverError> {
+            Ok(())
+        }
+        fn restore(&mut self) -> Result<(), SolverError> {
+            Ok(())
+        }
+        fn converged(&mut self, step: u64) -> Result<(), SolverError> {
+            self.commits.lock().unwrap().push(step);
+            Ok(())
+        }
+    }
+
+    /// An in-process link to a [`Recorder`] of four wetted nodes, and its commits.
+    fn recorded_link() -> (Box<dyn StructureLink>, Arc<Mutex<Vec<u64>>>) {
+        let surface = axisymmetric_arc(4);
+        let nodes_m: Vec<[f64; 2]> = surface
+            .node_coordinates_m
+            .chunks(2)
+            .map(|c| [c[0], c[1]])
+            .collect();
+        let endpoint = StructureEndpoint {
+            body: 0,
+            label: "'held'".into(),
+            body_nodes: (0..nodes_m.len()).collect(),
+            body_node_count: nodes_m.len(),
+            nodes_m,
+            centre_z_m: 0.0,
+            ipc: None,
+        };
+        let scales = Scales {
+            length_m: 1.0,
+            pressure_pa: 1e5,
+            time_s: 0.1,
+            density_kg_m3: 1000.0,
+        };
+        let commits = Arc::new(Mutex::new(Vec::new()));
+        let solver = Recorder {
+            surface,
+            commits: commits.clone(),
+        };
+        (
+            local_link(solver, "recorder", &endpoint, scales).unwrap(),
+            commits,
+        )
+    }
+
+    #[test]
+    fn an_accepted_last_window_is_committed_at_the_end() {
+        let (mut link, commits) = recorded_link();
+        let p = [1.0; 4];
+        link.initialize(&p, None).unwrap();
+        link.advance(1, 0.0, 0.01, 0, &p, None).unwrap();
+        link.advance(1, 0.0, 0.01, 1, &p, None).unwrap();
+        link.accept(1).unwrap();
+        link.advance(2, 0.01, 0.01, 0, &p, None).unwrap();
+        link.accept(2).unwrap();
+        link.finish().unwrap();
+        assert_eq!(*commits.lock().unwrap(), [1, 2]);
+    }
+
+    #[test]
+    fn a_window_cut_short_by_a_failure_is_not_committed() {
+        let (mut link, commits) = recorded_link();
+        let p = [1.0; 4];
+        link.initialize(&p, None).unwrap();
+        link.advance(1, 0.0, 0.01, 0, &p, None).unwrap();
+        link.accept(1).unwrap();
+        // window 2 is under way (its first request carries window 1's commit) when the run
+        // fails: the link is dropped, as a failing run drops it
+        link.advance(2, 0.01, 0.01, 0, &p, None).unwrap();
+        drop(link);
+        assert_eq!(*commits.lock().unwrap(), [1]);
+    }
+}

@@ -141,8 +141,9 @@ pub trait StructureLink {
     fn solve_seconds(&self) -> Option<f64> {
         None
     }
-    /// Ends the session with the structure (it accepts the last committed state and stops);
-    /// Err when the structure did not acknowledge it.
+    /// Ends the session with the structure: it commits the last window if that window was
+    /// accepted (a normal end) and stops; after a failure inside a window it stops without
+    /// committing the rejected result. Err when the structure did not acknowledge it.
     fn finish(&mut self) -> Result<(), LinkError> {
         Ok(())
     }
