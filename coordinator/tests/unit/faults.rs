@@ -8,7 +8,7 @@
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::common;
@@ -53,6 +53,35 @@ fn leftovers_of_run(pid: u32) -> Vec<PathBuf> {
     found
 }
 
+/// `bubblefsi run CASE --quiet --structure-cmd CMD --out RUN` in `dir`, its stderr piped.
+fn start_run(case: &Path, structure_cmd: &str, run: &Path, dir: &Path) -> Child {
+    common::bubblefsi_command()
+        .arg("run")
+        .arg(case)
+        .args(["--quiet", "--structure-cmd", structure_cmd, "--out"])
+        .arg(run)
+        .current_dir(dir)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// The exit status of `child`, killed (and the test failed) if it runs past `limit` from
+/// `started`.
+fn wait_within(child: &mut Child, started: Instant, limit: Duration) -> ExitStatus {
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            panic!("bubblefsi did not stop within {limit:?} of its start");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// What one run with a hung structure did.
 struct HungRun {
     /// The `bubblefsi` process (its domains are `bfsi<pid>x...`).
@@ -90,16 +119,7 @@ fn run_with_hung_structure(name: &str) -> HungRun {
     );
     let run = dir.join("run");
     let started = Instant::now();
-    let mut child = common::bubblefsi_command()
-        .arg("run")
-        .arg(&case)
-        .args(["--quiet", "--structure-cmd", &cmd, "--out"])
-        .arg(&run)
-        .current_dir(&dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = start_run(&case, &cmd, &run, &dir);
     let pid = child.id();
     // stderr (the coordinator's and the structure's), each line with the time it came
     let err = child.stderr.take().unwrap();
@@ -113,16 +133,7 @@ fn run_with_hung_structure(name: &str) -> HungRun {
     // The run reaches the hung step within seconds (a few fluid steps), then waits for the
     // step timeout; allow for a loaded machine on top.
     let limit = Duration::from_secs_f64(TIMEOUT_S) + Duration::from_secs(60);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            panic!("bubblefsi did not stop within {limit:?} of its start");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let status = wait_within(&mut child, started, limit);
     let stopped = Instant::now();
     let lines = reader.join().unwrap();
     let stderr: String = lines.iter().map(|(_, l)| format!("{l}\n")).collect();
@@ -224,31 +235,16 @@ fn a_non_finite_reply_stops_the_run_at_its_step_naming_the_field_and_node() {
         peer.display()
     );
     let run = dir.join("run");
-    let mut child = common::bubblefsi_command()
-        .arg("run")
-        .arg(root().join("cases/sphere-1.5-moving.toml"))
-        .args(["--quiet", "--structure-cmd", &cmd, "--out"])
-        .arg(&run)
-        .current_dir(&dir)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child = start_run(
+        &root().join("cases/sphere-1.5-moving.toml"),
+        &cmd,
+        &run,
+        &dir,
+    );
     let pid = child.id();
     let err = child.stderr.take().unwrap();
     let reader = std::thread::spawn(move || std::io::read_to_string(err).unwrap_or_default());
-    let limit = Duration::from_secs(120);
-    let started = Instant::now();
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if started.elapsed() > limit {
-            let _ = child.kill();
-            panic!("bubblefsi did not stop within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
+    let status = wait_within(&mut child, Instant::now(), Duration::from_secs(120));
     let stderr = reader.join().unwrap();
     println!("{}", stderr.lines().last().unwrap_or(""));
     assert!(!status.success());
