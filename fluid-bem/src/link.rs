@@ -423,6 +423,12 @@ mod tests {
         commits: Arc<Mutex<Vec<u64>>>,
     }
 
+    /// Zero displacements and velocities: the body does not move.
+    fn held_in_place(out: &mut Kinematics<'_>) {
+        out.displacements.fill(0.0);
+        out.velocities.fill(0.0);
+    }
+
     impl StructureSolver for Recorder {
         fn wetted_surface(&self) -> WettedSurface {
             self.surface.clone()
@@ -432,8 +438,7 @@ mod tests {
             _: &StepInput<'_>,
             out: &mut Kinematics<'_>,
         ) -> Result<(), SolverError> {
-            out.displacements.fill(0.0);
-            out.velocities.fill(0.0);
+            held_in_place(out);
             Ok(())
         }
         fn initial_loads(
@@ -441,8 +446,7 @@ mod tests {
             _: &StepInput<'_>,
             out: &mut Kinematics<'_>,
         ) -> Result<(), SolverError> {
-            out.displacements.fill(0.0);
-            out.velocities.fill(0.0);
+            held_in_place(out);
             Ok(())
         }
         fn checkpoint(&mut self) -> Result<(), SolverError> {
