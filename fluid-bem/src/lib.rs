@@ -1,13 +1,15 @@
-//! Axisymmetric boundary-element solver for a gas bubble in a potential-flow liquid near rigid,
-//! moving or (through the coupling protocol) deformable bodies.
+//! Boundary-element solver for a gas bubble in a potential-flow liquid near rigid, moving or
+//! (through the coupling protocol) deformable bodies.
 //!
 //! The bubble's dynamics (`dynamics`: physics, integrator, events, energies) are written once
 //! against the `dynamics::Discretisation` of the liquid's boundary, which the axisymmetric
-//! boundary-element method (`axisym`, on `mesh`, `bem`, `spline`) implements.
+//! boundary-element method (`axisym`, on `mesh`, `bem`, `spline`) implements, and the
+//! three-dimensional one on triangulated surfaces (`triangulated`: so far the bubble alone,
+//! with symmetry planes, the wall and gravity).
 //!
 //! Numerical kernels (`elliptic`, `quadrature`, `spline`, `kernels`, `mesh`, `bem`, `dynamics`,
-//! `axisym`, `rayleigh_plesset`) do no I/O; files are read and written only by `io` and the
-//! binary.
+//! `axisym`, `triangulated`, `rayleigh_plesset`) do no I/O; files are read and written only by
+//! `io` and the binary.
 //!
 //! # Embedding the solver
 //!
@@ -81,6 +83,7 @@ pub mod scene;
 pub mod similitude;
 pub mod spline;
 pub mod summary;
+pub mod triangulated;
 
 pub use axisym::Axisymmetric;
 pub use bem::Wall;

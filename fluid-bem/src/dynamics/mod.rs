@@ -29,6 +29,17 @@ pub enum SimError {
         /// What is wrong with the meridian.
         source: crate::mesh::GeometryError,
     },
+    /// A node of a triangulated surface cannot be fitted (its neighbours do not determine a
+    /// quadratic surface: a tangled or collapsed mesh).
+    #[error("at t = {t:.6} T: bubble node {node}: {source}")]
+    SurfaceFit {
+        /// Time, R_max sqrt(rho / P_o).
+        t: f64,
+        /// The node.
+        node: usize,
+        /// Why it cannot be fitted.
+        source: crate::triangulated::fit::FitError,
+    },
     /// The boundary-element system cannot be solved.
     #[error("at t = {t:.6} T: {source}")]
     Solve {
@@ -80,6 +91,7 @@ impl SimError {
     pub fn time(&self) -> f64 {
         match self {
             SimError::Geometry { t, .. }
+            | SimError::SurfaceFit { t, .. }
             | SimError::Solve { t, .. }
             | SimError::NotFinite { t, .. }
             | SimError::StepUnderflow { t, .. }

@@ -4,3 +4,5 @@
 //! each module is one former test file.
 
 mod body_pressure;
+mod free_field_3d;
+mod sphere_harmonics;
