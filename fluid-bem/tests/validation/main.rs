@@ -6,3 +6,4 @@
 mod body_pressure;
 mod free_field_3d;
 mod sphere_harmonics;
+mod wall_3d;
