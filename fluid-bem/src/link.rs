@@ -89,11 +89,14 @@ pub fn ipc_config(endpoint: &IpcEndpoint) -> IpcConfig {
 /// Connects to the structure of `structure` over iceoryx2 and checks its wetted nodes. The
 /// connection is tried in attempts of at most 0.5 s until the endpoint's connect timeout;
 /// between attempts `abort` may end the wait with its reason (the structure's process has
-/// exited, the run is interrupted).
+/// exited, the run is interrupted). `interrupt`, the flag a SIGINT / SIGTERM handler sets,
+/// ends every wait of the link within a slice and `protocol::ipc::INTERRUPT_GRACE`
+/// ([`IpcConfig::interrupt`]).
 pub fn connect_ipc(
     structure: &StructureEndpoint,
     scales: Scales,
     abort: &mut dyn FnMut() -> Option<String>,
+    interrupt: Option<&'static std::sync::atomic::AtomicBool>,
 ) -> Result<Box<dyn StructureLink>, ConnectError> {
     let endpoint = structure
         .ipc
@@ -102,6 +105,7 @@ pub fn connect_ipc(
             structure: structure.label.clone(),
         })?;
     let mut cfg = ipc_config(endpoint);
+    cfg.interrupt = interrupt;
     let total = cfg.connect_timeout;
     cfg.connect_timeout = total.min(Duration::from_millis(500));
     let started = Instant::now();
@@ -112,10 +116,21 @@ pub fn connect_ipc(
                 if let Some(why) = abort() {
                     return Err(ConnectError::Aborted(why));
                 }
-                if started.elapsed() >= total {
+                let interrupted = matches!(e, ProtocolError::Interrupted { .. });
+                if interrupted || started.elapsed() >= total {
+                    let source = match e {
+                        // the attempts' timeout is not what the run waited
+                        ProtocolError::ConnectTimeout { what, .. } => {
+                            ProtocolError::ConnectTimeout {
+                                what,
+                                timeout: round_ms(started.elapsed()),
+                            }
+                        }
+                        e => e,
+                    };
                     return Err(ConnectError::Protocol {
                         structure: structure.label.clone(),
-                        source: e,
+                        source,
                     });
                 }
             }
@@ -125,6 +140,11 @@ pub fn connect_ipc(
         ProtocolLink::connect(transport, structure.label.clone(), structure, scales)?,
         structure,
     )
+}
+
+/// A duration to the millisecond (for messages: "60.012s", not "60.012345678s").
+fn round_ms(d: Duration) -> Duration {
+    Duration::from_millis(d.as_millis() as u64)
 }
 
 /// A structure solver in this process, behind the in-process transport; `what` says what it

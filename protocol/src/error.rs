@@ -137,6 +137,12 @@ pub enum ProtocolError {
         /// The solver's error.
         message: String,
     },
+    /// A SIGINT / SIGTERM ended the wait (`IpcConfig::interrupt`).
+    #[error("interrupted (SIGINT or SIGTERM){during}")]
+    Interrupted {
+        /// What we were waiting for (" while waiting for the reply of ... to step 3 ...").
+        during: String,
+    },
     /// The session was already shut down.
     #[error("the coupling session is shut down")]
     ShutDown,

@@ -17,11 +17,12 @@
 
 use std::cell::Cell;
 use std::path::{Path as StdPath, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use iceoryx2::node::NodeView;
 use iceoryx2::port::client::Client as IoxClient;
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::server::Server as IoxServer;
 use iceoryx2::prelude::*;
@@ -29,7 +30,9 @@ use iceoryx2::service::port_factory::{event, request_response};
 
 use crate::error::ProtocolError;
 use crate::transport::{ClientTransport, ReplyHandler, RequestHandler, Responder, ServerTransport};
-use crate::wire::{self, HandshakeHeader, ServiceNames, StepReplyHeader, StepRequestHeader};
+use crate::wire::{
+    self, HandshakeHeader, ServiceNames, StepFlags, StepReplyHeader, StepRequestHeader,
+};
 
 type StepService =
     request_response::PortFactory<ipc::Service, [f64], StepRequestHeader, [f64], StepReplyHeader>;
@@ -85,7 +88,19 @@ pub struct IpcConfig {
     /// When this transport's node is the last one of the domain on drop, remove the domain's
     /// global management segment (safe only with one domain per run, the design here).
     pub remove_domain_on_exit: bool,
+    /// Fluid side: the flag a SIGINT / SIGTERM handler sets. Once it is set, every wait
+    /// (the structure's appearance, the handshake, a step's reply, the shutdown's) goes on for
+    /// at most [`INTERRUPT_GRACE`] and then fails with [`ProtocolError::Interrupted`], checked
+    /// after every slice: a structure that answers is still heard (the step in progress ends,
+    /// the shutdown reaches it), a hung or stopped one is not waited for. `None` (the
+    /// default): waits end only by their timeouts.
+    pub interrupt: Option<&'static AtomicBool>,
 }
+
+/// How long a wait goes on after [`IpcConfig::interrupt`] is set (and a shutdown's wait after
+/// it starts): long enough for a structure that is alive to answer, short enough for a stop
+/// within a second.
+pub const INTERRUPT_GRACE: Duration = Duration::from_millis(250);
 
 impl IpcConfig {
     /// Settings for one run: domain prefix `prefix`, service base `service_base`, default
@@ -104,6 +119,7 @@ impl IpcConfig {
             initial_max_values: 4096,
             iceoryx_signal_handlers: false,
             remove_domain_on_exit: true,
+            interrupt: None,
         }
     }
 
@@ -177,6 +193,7 @@ pub fn clean_domain(config: &IpcConfig) -> Result<usize, ProtocolError> {
         peer: None,
         role_of_peer: "none",
         spin_state: Cell::default(),
+        interrupted_at: Cell::new(None),
     };
     let mut dead = 0usize;
     Node::<ipc::Service>::list(&base.iox, |state| {
@@ -330,6 +347,8 @@ fn describe(role: &str, id: iceoryx2::identifiers::UniqueNodeId, iox: &Config) -
 enum Waited<R> {
     Got(R),
     TimedOut,
+    /// [`IpcConfig::interrupt`] was set and its grace passed.
+    Interrupted,
 }
 
 /// The state both transport ends share: node, config, peer, wait loop, clean-up on drop.
@@ -339,6 +358,8 @@ struct Base {
     peer: Option<Peer>,
     role_of_peer: &'static str,
     spin_state: Cell<SpinState>,
+    /// When this end first saw [`IpcConfig::interrupt`] set.
+    interrupted_at: Cell<Option<Instant>>,
 }
 
 /// Most waits skipped without a spin after spins that found nothing.
@@ -417,12 +438,15 @@ impl Base {
     }
 
     /// Waits in slices on `listener` until `poll` yields, checking the peer after every
-    /// slice and giving up at `deadline`.
+    /// slice and giving up at `deadline`, or at the interrupt's cut ([`Base::interrupt_cut`]
+    /// with `not_before`).
+    #[allow(clippy::too_many_arguments)]
     fn wait<R>(
         &self,
         node: &Node<ipc::Service>,
         listener: &Listener<ipc::Service>,
         deadline: Option<Instant>,
+        not_before: Option<Instant>,
         during: &str,
         peer_ports: &dyn Fn() -> usize,
         poll: &mut dyn FnMut() -> Result<Option<R>, ProtocolError>,
@@ -444,10 +468,18 @@ impl Base {
             if let Some(r) = poll()? {
                 return Ok(Waited::Got(r));
             }
-            let slice = wait_slice(deadline, Instant::now(), self.cfg.slice);
-            listener
-                .timed_wait(|_| {}, slice)
-                .map_err(|e| ProtocolError::ipc("wait for a wake-up event", e))?;
+            let cut = self.interrupt_cut(not_before);
+            let end = match (deadline, cut) {
+                (Some(d), Some(c)) => Some(d.min(c)),
+                (d, c) => d.or(c),
+            };
+            let slice = wait_slice(end, Instant::now(), self.cfg.slice);
+            match listener.timed_wait(|_| {}, slice) {
+                // a signal (the one that sets the interrupt flag, say) ended the wait early:
+                // the flag is looked at below, the wait goes on otherwise
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => return Err(ProtocolError::ipc("wait for a wake-up event", e)),
+            }
             let now = Instant::now();
             if now.duration_since(last_check) >= self.cfg.slice {
                 // A reply may have arrived with its wake-up lost: poll before judging.
@@ -462,6 +494,12 @@ impl Base {
                     return Ok(Waited::Got(r));
                 }
                 return Ok(Waited::TimedOut);
+            }
+            if cut.is_some_and(|c| now >= c) {
+                if let Some(r) = poll()? {
+                    return Ok(Waited::Got(r));
+                }
+                return Ok(Waited::Interrupted);
             }
         }
     }
@@ -508,14 +546,21 @@ impl Base {
         Ok(found)
     }
 
-    /// Polls `ready` every few milliseconds until it holds or `timeout` passes.
+    /// Polls `ready` every few milliseconds until it holds or `timeout` passes (or, with
+    /// `interrupt` set, at once).
     fn wait_for(
         timeout: Duration,
+        interrupt: Option<&AtomicBool>,
         what: &str,
         ready: &mut dyn FnMut() -> bool,
     ) -> Result<(), ProtocolError> {
         let start = Instant::now();
         while !ready() {
+            if interrupt.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                return Err(ProtocolError::Interrupted {
+                    during: format!(" while waiting: {what}"),
+                });
+            }
             if start.elapsed() > timeout {
                 return Err(ProtocolError::ConnectTimeout {
                     what: what.to_string(),
@@ -525,6 +570,23 @@ impl Base {
             std::thread::sleep(Duration::from_millis(2));
         }
         Ok(())
+    }
+
+    /// When a wait must end because of [`IpcConfig::interrupt`]: [`INTERRUPT_GRACE`] after
+    /// the flag was first seen set, or after `not_before` (a shutdown's start) if later.
+    fn interrupt_cut(&self, not_before: Option<Instant>) -> Option<Instant> {
+        let at = match self.interrupted_at.get() {
+            Some(t) => t,
+            None => {
+                if !self.cfg.interrupt?.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let now = Instant::now();
+                self.interrupted_at.set(Some(now));
+                now
+            }
+        };
+        Some(not_before.map_or(at, |t| t.max(at)) + INTERRUPT_GRACE)
     }
 
     /// After this end's node is gone: if no node of the domain is left (waiting up to
@@ -593,6 +655,9 @@ pub struct IpcClientTransport {
     /// session is stuck there, so every later exchange (the shutdown too) fails at once with
     /// the same error instead of waiting another step timeout.
     hung: Cell<Option<(u64, u32)>>,
+    /// A wait was cut by the interrupt without an answer: the structure is not answering, so
+    /// the shutdown is not waited for either.
+    cut: Cell<bool>,
 }
 
 impl IpcClientTransport {
@@ -641,6 +706,7 @@ impl IpcClientTransport {
                 peer: None,
                 role_of_peer: "structure",
                 spin_state: Cell::default(),
+                interrupted_at: Cell::new(None),
             },
             ports: Some(ClientPorts {
                 step,
@@ -654,11 +720,13 @@ impl IpcClientTransport {
                 node,
             }),
             hung: Cell::new(None),
+            cut: Cell::new(false),
         };
         {
             let p = me.ports.as_ref().expect("just set");
             Base::wait_for(
                 cfg.connect_timeout,
+                cfg.interrupt,
                 &format!(
                     "no structure server appeared on '{}' in domain '{}'",
                     names.step, cfg.prefix
@@ -713,6 +781,7 @@ impl ClientTransport for IpcClientTransport {
             &p.node,
             &p.listener,
             Some(deadline),
+            None,
             during,
             &servers,
             &mut || match pending.receive() {
@@ -727,6 +796,12 @@ impl ClientTransport for IpcClientTransport {
                 what: format!("{} did not answer the hello", self.base.peer_name()),
                 timeout: self.base.cfg.connect_timeout,
             }),
+            Waited::Interrupted => {
+                self.cut.set(true);
+                Err(ProtocolError::Interrupted {
+                    during: format!("{during} of {}", self.base.peer_name()),
+                })
+            }
         }
     }
 
@@ -744,6 +819,24 @@ impl ClientTransport for IpcClientTransport {
                 timeout: self.base.cfg.step_timeout,
             });
         }
+        let shutdown = StepFlags(header.flags).contains(StepFlags::SHUTDOWN);
+        let during = format!(
+            " while waiting for the reply to step {} iteration {}",
+            header.step, header.iteration
+        );
+        let interrupted = || ProtocolError::Interrupted {
+            during: format!("{during} of {}", self.base.peer_name()),
+        };
+        // Interrupted: no new request after the grace, no shutdown to a structure that has
+        // stopped answering.
+        let not_before = shutdown.then(Instant::now);
+        let cut_passed = self
+            .base
+            .interrupt_cut(not_before)
+            .is_some_and(|c| Instant::now() >= c);
+        if (shutdown && self.cut.get()) || (!shutdown && cut_passed) {
+            return Err(interrupted());
+        }
         let p = self.ports()?;
         let req = p.step.loan_slice_uninit(loads.len()).map_err(|e| {
             ProtocolError::ipc(format!("loan a request of {} values", loads.len()), e)
@@ -756,16 +849,13 @@ impl ClientTransport for IpcClientTransport {
         p.notifier
             .notify()
             .map_err(|e| ProtocolError::ipc("notify the structure", e))?;
-        let during = format!(
-            " while waiting for the reply to step {} iteration {}",
-            header.step, header.iteration
-        );
         let deadline = Instant::now() + self.base.cfg.step_timeout;
         let servers = || p.step_service.dynamic_config().number_of_servers();
         let got = self.base.wait(
             &p.node,
             &p.listener,
             Some(deadline),
+            not_before,
             &during,
             &servers,
             &mut || {
@@ -785,6 +875,10 @@ impl ClientTransport for IpcClientTransport {
                     timeout: self.base.cfg.step_timeout,
                 })
             }
+            Waited::Interrupted => {
+                self.cut.set(true);
+                Err(interrupted())
+            }
         }
     }
 
@@ -798,7 +892,7 @@ impl Drop for IpcClientTransport {
         if self.ports.take().is_some() {
             // A hung structure will not leave by itself: no grace (its driver kills it and
             // cleans the domain up, see `clean_domain`).
-            let grace = if self.hung.get().is_some() {
+            let grace = if self.hung.get().is_some() || self.cut.get() {
                 Duration::ZERO
             } else {
                 Duration::from_millis(500)
@@ -874,6 +968,7 @@ impl IpcServerTransport {
                 peer: None,
                 role_of_peer: "fluid",
                 spin_state: Cell::default(),
+                interrupted_at: Cell::new(None),
             },
             ports: Some(ServerPorts {
                 step,
@@ -951,6 +1046,7 @@ impl ServerTransport for IpcServerTransport {
                 &p.node,
                 &p.listener,
                 Some(deadline),
+                None,
                 " while waiting for the hello",
                 &no_peer_yet,
                 &mut || {
@@ -970,12 +1066,18 @@ impl ServerTransport for IpcServerTransport {
                         timeout,
                     })
                 }
+                Waited::Interrupted => {
+                    return Err(ProtocolError::Interrupted {
+                        during: " while waiting for the hello".into(),
+                    })
+                }
             }
         };
         // Identify the fluid by its client on the step service (created before the hello).
         let p = self.ports.as_ref().ok_or(ProtocolError::ShutDown)?;
         Base::wait_for(
             timeout,
+            None,
             &format!("the fluid opened no client on '{}'", names.step),
             &mut || p.step_service.dynamic_config().number_of_clients() >= 1,
         )?;
@@ -991,6 +1093,7 @@ impl ServerTransport for IpcServerTransport {
         // The first wake-up must find the fluid's listener.
         Base::wait_for(
             timeout,
+            None,
             &format!("the fluid opened no listener on '{}'", names.wake_fluid),
             &mut || p.wake_fluid.dynamic_config().number_of_listeners() >= 1,
         )?;
@@ -1016,6 +1119,7 @@ impl ServerTransport for IpcServerTransport {
             &p.node,
             &p.listener,
             deadline,
+            None,
             " while waiting for the next request",
             &clients,
             &mut || {
@@ -1030,6 +1134,11 @@ impl ServerTransport for IpcServerTransport {
                 return Err(ProtocolError::IdleTimeout {
                     peer: self.base.peer_name(),
                     timeout: self.base.cfg.idle_timeout.unwrap_or_default(),
+                })
+            }
+            Waited::Interrupted => {
+                return Err(ProtocolError::Interrupted {
+                    during: " while waiting for the next request".into(),
                 })
             }
         };
@@ -1047,6 +1156,7 @@ impl ServerTransport for IpcServerTransport {
             &p.node,
             &p.listener,
             Some(Instant::now() + max),
+            None,
             " while lingering after a refusal",
             &clients,
             &mut || {

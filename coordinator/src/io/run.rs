@@ -99,11 +99,17 @@ pub fn run_resolved(
     } else {
         run_processes(resolved, dir, quiet, mode, fluid)?
     };
-    if outcome.process_lost {
-        // a process died or hung: report it now (the outputs so far are complete files);
-        // drawing takes a fraction of a second of CPU, more on a loaded machine
+    if outcome.process_lost || outcome.interrupted {
+        // a process died or hung, or the user asked the run to stop: report it now (the
+        // outputs so far are complete files); drawing takes a fraction of a second of CPU,
+        // more on a loaded machine
         tracing::info!(
-            "figures not drawn for a run whose process was lost: `bubblefsi plot {}` draws them",
+            "figures not drawn for a run {}: `bubblefsi plot {}` draws them",
+            if outcome.interrupted {
+                "that was interrupted"
+            } else {
+                "whose process was lost"
+            },
             dir.display()
         );
     } else {
@@ -129,20 +135,26 @@ pub fn run_resolved(
         Ok(s)
     } else {
         let error = s.error.as_deref().unwrap_or("unknown error");
-        // A signal that lands while the fluid waits on its structure fails that wait before
-        // the run sees the flag: the cause is still the interrupt.
-        let interrupted = outcome.interrupted && !error.contains("interrupted");
-        Err(CommandError::Failed(if interrupted {
-            format!(
-                "run {name} stopped: {INTERRUPTED_REASON} ({error}; outputs so far are in {})",
-                dir.display()
-            )
-        } else {
-            format!(
-                "run {name} failed: {error} (outputs so far are in {})",
-                dir.display()
-            )
-        }))
+        // A signal that lands while the fluid waits on its structure ends that wait (the
+        // error says so) or fails it before the run sees the flag: the cause is the interrupt.
+        Err(CommandError::Failed(
+            if outcome.interrupted && error.contains("interrupted") {
+                format!(
+                    "run {name} stopped: {error} (outputs so far are in {})",
+                    dir.display()
+                )
+            } else if outcome.interrupted {
+                format!(
+                    "run {name} stopped: {INTERRUPTED_REASON} ({error}; outputs so far are in {})",
+                    dir.display()
+                )
+            } else {
+                format!(
+                    "run {name} failed: {error} (outputs so far are in {})",
+                    dir.display()
+                )
+            },
+        ))
     }
 }
 

@@ -439,7 +439,12 @@ pub fn open_links(
         let ep = process.endpoint.clone();
         let result = {
             let mut abort = || process.exited_before_serving();
-            fluid_bem::link::connect_ipc(&ep, scales, &mut abort)
+            fluid_bem::link::connect_ipc(
+                &ep,
+                scales,
+                &mut abort,
+                Some(&crate::io::run::INTERRUPTED),
+            )
         };
         match result {
             Ok(link) => links.push(Box::new(SupervisedLink {

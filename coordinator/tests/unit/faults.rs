@@ -280,3 +280,150 @@ fn a_non_finite_reply_stops_the_run_at_its_step_naming_the_field_and_node() {
     assert!(left.is_empty(), "left behind: {left:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The pid of the structure process of the `bubblefsi` run `pid` (the only process whose
+/// arguments carry the run's iceoryx2 prefix `bfsi<pid>x...`).
+fn structure_pid(pid: u32) -> Option<u32> {
+    let out = Command::new("pgrep")
+        .args(["-f", &format!("prefix bfsi{pid}x")])
+        .output()
+        .unwrap();
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter_map(|l| l.trim().parse().ok())
+        .next()
+}
+
+fn send(pid: u32, signal: &str) {
+    let ok = Command::new("kill")
+        .args([&format!("-{signal}"), &pid.to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill -{signal} {pid}");
+}
+
+/// What a run interrupted by a signal while its structure was stopped did.
+struct InterruptedRun {
+    /// From the signal to the coordinator's exit.
+    stop: Duration,
+    status: ExitStatus,
+    stderr: String,
+    pid: u32,
+    run: PathBuf,
+    dir: PathBuf,
+}
+
+const STOPPED_TIMEOUT_S: f64 = 40.0;
+const STOP_AT: u64 = 10;
+
+/// `bubblefsi run` on the moving sphere with `[coupling] step_timeout_s = 40` and a structure
+/// held in place; once the structure has committed step `STOP_AT` it is stopped (SIGSTOP:
+/// alive, silent, deaf to SIGTERM), and then the coordinator is sent `signal`.
+fn interrupt_with_stopped_structure(name: &str, signal: &str) -> InterruptedRun {
+    let peer = test_structure();
+    let dir = temp(name);
+    let case = dir.join("case.toml");
+    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml")).unwrap();
+    std::fs::write(
+        &case,
+        format!("{text}\n[coupling]\nstep_timeout_s = {STOPPED_TIMEOUT_S}\n"),
+    )
+    .unwrap();
+    let cmd = format!(
+        "{} --fixed --accelerations --slice-ms 20 {{structure_file}}",
+        peer.display()
+    );
+    let run = dir.join("run");
+    let started = Instant::now();
+    let mut child = start_run(&case, &cmd, &run, &dir);
+    let pid = child.id();
+    let err = child.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        let mut all = String::new();
+        let committed = format!("committed step {STOP_AT}");
+        for l in BufReader::new(err).lines().map_while(Result::ok) {
+            if l.contains(&committed) {
+                let _ = tx.send(());
+            }
+            all += &l;
+            all.push('\n');
+        }
+        all
+    });
+    if rx.recv_timeout(Duration::from_secs(60)).is_err() {
+        let _ = child.kill();
+        panic!(
+            "the run never reached step {STOP_AT}: {}",
+            reader.join().unwrap()
+        );
+    }
+    let structure = structure_pid(pid).expect("the structure process");
+    send(structure, "STOP");
+    // the fluid is now waiting for a reply that will not come
+    std::thread::sleep(Duration::from_millis(300));
+    let signalled = Instant::now();
+    send(pid, signal);
+    let status = wait_within(&mut child, started, Duration::from_secs(90));
+    let stop = signalled.elapsed();
+    let stderr = reader.join().unwrap();
+    println!(
+        "stopped {stop:?} after SIG{signal}: {}",
+        stderr.lines().last().unwrap_or("")
+    );
+    InterruptedRun {
+        stop,
+        status,
+        stderr,
+        pid,
+        run,
+        dir,
+    }
+}
+
+/// The stop a signal asks for does not wait out a hung structure: within 1 s of the signal
+/// (1.5 s allowed on a loaded machine; it took the step timeout, 40 s here, or the
+/// coordinator's 10 s before it killed the fluid, before the waits looked at the signal), with
+/// exit status 1, the error saying it was interrupted, summary.json failed, the stopped
+/// structure killed and nothing of the run left in /dev/shm.
+fn assert_stopped_within_a_second(r: &InterruptedRun) {
+    assert!(
+        r.stop < Duration::from_millis(1500),
+        "{:?}: {}",
+        r.stop,
+        r.stderr
+    );
+    assert_eq!(r.status.code(), Some(1), "{}", r.stderr);
+    assert!(
+        r.stderr.contains(" stopped: ") && r.stderr.contains("interrupted (SIGINT or SIGTERM)"),
+        "{}",
+        r.stderr
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(r.run.join("summary.json")).unwrap())
+            .unwrap();
+    assert_eq!(summary["status"], "failed", "{summary}");
+    assert!(
+        summary["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("interrupted")),
+        "{summary}"
+    );
+    assert_eq!(structure_pid(r.pid), None, "the structure is still running");
+    let left = leftovers_of_run(r.pid);
+    assert!(left.is_empty(), "left behind: {left:?}");
+    let _ = std::fs::remove_dir_all(&r.dir);
+}
+
+#[test]
+fn sigint_stops_a_run_whose_structure_is_stopped_within_a_second() {
+    let r = interrupt_with_stopped_structure("sigint-stopped", "INT");
+    assert_stopped_within_a_second(&r);
+}
+
+#[test]
+fn sigterm_stops_a_run_whose_structure_is_stopped_within_a_second() {
+    let r = interrupt_with_stopped_structure("sigterm-stopped", "TERM");
+    assert_stopped_within_a_second(&r);
+}

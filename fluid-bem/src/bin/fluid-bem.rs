@@ -68,7 +68,8 @@ fn run(input: &FluidInput, dir: &Path, quiet: bool) -> anyhow::Result<bool> {
                 .load(Ordering::Relaxed)
                 .then(|| INTERRUPTED_REASON.to_string())
         };
-        match fluid_bem::link::connect_ipc(structure, input.scales, &mut abort) {
+        match fluid_bem::link::connect_ipc(structure, input.scales, &mut abort, Some(&INTERRUPTED))
+        {
             Ok(link) => links.push(link),
             Err(e) => {
                 let summary = failed_summary(input, e.to_string());
