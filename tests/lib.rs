@@ -111,7 +111,7 @@ pub fn run_in_process(resolved: Resolved, tag: &str, observer: &mut dyn Observer
         resolved.scales,
         &StructureMode::InProcess,
         &dir,
-        resolved.case.coupling.step_timeout_s,
+        resolved.supervision(),
     )
     .unwrap_or_else(|e| panic!("{tag}: {e}"));
     let report = run_coupled_to_dir(resolved, &dir, observer, links)

@@ -18,7 +18,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run a case file; results go to results/<name>/ unless --out is given.
+    /// Run a case file; results go to results/<name>/ unless --out is given. The run owns that
+    /// directory while it runs (a second run into it is refused); summary.json and the last
+    /// line of run.log say how it ended. Exit status 0 completed, 1 failed during the run, 2
+    /// bad input or command line.
     Run {
         case: PathBuf,
         #[arg(long)]
@@ -36,12 +39,14 @@ enum Command {
         fluid: String,
         /// Your own fluid program (with its arguments) instead of fluid-bem; `run FILE --out
         /// DIR` (and `--quiet`) are appended, FILE the fluid input the coordinator writes
-        /// (`fluid.toml`, `fluid_bem::input`).
+        /// (`fluid.toml`, `fluid_bem::input`). Split into words as --structure-cmd is.
         #[arg(long)]
         fluid_cmd: Option<String>,
         /// Your own structure program (with its arguments) instead of struct-fe; `--prefix P
         /// --service S` are appended and `{structure_file}` is replaced by the structure file
-        /// (docs/PROTOCOL.md, docs/STRUCTURE.md).
+        /// (docs/PROTOCOL.md, docs/STRUCTURE.md). Split into words as a shell does, without
+        /// running one: quote a path with spaces ('my dir/solver' or "my dir/solver") or
+        /// escape them (my\ dir/solver).
         #[arg(long)]
         structure_cmd: Option<String>,
     },
@@ -155,9 +160,20 @@ fn main() -> ExitCode {
                 coordinator::io::run::prepare(&case, out.as_deref()).map(|r| (r, mode))
             })
             .and_then(|((resolved, dir), (mode, fluid_mode))| {
+                // the run owns its directory before it writes anything there (run.log too)
+                let lock = coordinator::io::run::RunDirLock::acquire(&dir)?;
                 init_logging(Some(dir.join("run.log")));
-                coordinator::io::run::run_resolved(resolved, &dir, quiet, &mode, &fluid_mode)
-                    .map(|_| println!("{}", dir.join("summary.json").display()))
+                if let Some(pid) = &lock.taken_over_from {
+                    tracing::info!(
+                        "took over the lock of {} from pid {pid}, which no longer holds it",
+                        dir.display()
+                    );
+                }
+                let result =
+                    coordinator::io::run::run_resolved(resolved, &dir, quiet, &mode, &fluid_mode)
+                        .map(|_| println!("{}", dir.join("summary.json").display()));
+                drop(lock);
+                result
             })
         }
         Command::Check { case } => {

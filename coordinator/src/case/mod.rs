@@ -399,6 +399,9 @@ pub struct CouplingInput {
     /// How long one exchange with a structure process may take before the structure counts as
     /// hung and the run stops, s.
     pub step_timeout_s: f64,
+    /// How long a structure process that has not stopped by itself at the end of a run (a
+    /// hung one, one the fluid could not shut down) is given after SIGTERM before SIGKILL, s.
+    pub stop_grace_s: f64,
     /// Hand the structures the liquid's added-mass operator on their wetted surfaces, to take
     /// into their own implicit solve (for structures that declare the capability).
     pub added_mass: bool,
@@ -422,6 +425,7 @@ impl Default for CouplingInput {
             max_iterations: o.max_iterations,
             non_convergence_retries: o.non_convergence_retries,
             step_timeout_s: 600.0,
+            stop_grace_s: crate::io::processes::DEFAULT_STOP_GRACE_S,
             added_mass: o.added_mass,
             structure_tolerance_m: None,
         }

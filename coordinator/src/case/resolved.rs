@@ -27,6 +27,19 @@ pub struct Resolved {
     /// `[coupling] step_timeout_s`: how long one step of a structure process may take before
     /// an alive structure counts as hung, s.
     pub step_timeout_s: f64,
+    /// `[coupling] stop_grace_s`: how long a structure process that has not stopped by itself
+    /// is given after SIGTERM before SIGKILL, s.
+    pub stop_grace_s: f64,
+}
+
+impl Resolved {
+    /// How the coordinator supervises this case's structure processes.
+    pub fn supervision(&self) -> crate::io::processes::Supervision {
+        crate::io::processes::Supervision {
+            step_timeout_s: self.step_timeout_s,
+            stop_grace_s: self.stop_grace_s,
+        }
+    }
 }
 
 /// A structure-driven body, SI.

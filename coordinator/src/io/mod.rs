@@ -21,3 +21,18 @@ pub fn load_case(path: &Path) -> Result<Resolved, CommandError> {
     crate::case::resolve_str(&text)
         .map_err(|e| CommandError::Input(format!("{}: {e}", path.display())))
 }
+
+/// Writes `path` so that a reader never sees it half-written: into a temporary file beside it,
+/// then renamed over it.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), std::io::Error> {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+    std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .inspect_err(|_| {
+            let _ = std::fs::remove_file(&tmp);
+        })
+}

@@ -321,7 +321,7 @@ fn one_run(case: CaseFile, variant: &str, scheme: &str, dir: &Path, mode: &Struc
         resolved.scales,
         mode,
         dir,
-        resolved.step_timeout_s,
+        resolved.supervision(),
     ) {
         Ok(l) => l,
         Err(e) => {

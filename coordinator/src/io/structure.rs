@@ -4,7 +4,7 @@
 //! (`fluid_bem::link`), so that the three run the same messages. Writes each structure's
 //! file (`docs/STRUCTURE.md`) from the case's structure spec.
 
-use super::processes::{spawn_structures, ProcessError, StructureProcess};
+use super::processes::{spawn_structures, ProcessError, StructureProcess, Supervision};
 use crate::case::{
     FePlate, FeScheme, FeSphere, Scales, ShellMass, StructureKind, StructureSpec, WettedFaces,
 };
@@ -399,7 +399,7 @@ impl StructureLink for SupervisedLink {
             } else {
                 Duration::ZERO
             };
-            p.stop(grace);
+            let _ = p.stop(grace);
         }
         result
     }
@@ -418,7 +418,7 @@ pub fn open_links(
     scales: Scales,
     mode: &StructureMode,
     run_dir: &Path,
-    step_timeout_s: f64,
+    supervision: Supervision,
 ) -> Result<Vec<Box<dyn StructureLink>>, OpenLinksError> {
     let mut links: Vec<Box<dyn StructureLink>> = Vec::new();
     if *mode == StructureMode::InProcess {
@@ -432,7 +432,7 @@ pub fn open_links(
         }
         return Ok(links);
     }
-    let processes = spawn_structures(specs, mode, run_dir, step_timeout_s, &unique_prefix())?;
+    let processes = spawn_structures(specs, mode, run_dir, supervision, &unique_prefix())?;
     // connect in order; a process that exits before serving is reported at once
     let mut pending = processes.into_iter();
     while let Some(mut process) = pending.next() {
@@ -454,9 +454,9 @@ pub fn open_links(
             Err(e) => {
                 // the links opened so far shut their structures down on drop; this one and
                 // the rest are killed
-                process.stop(Duration::ZERO);
+                let _ = process.stop(Duration::ZERO);
                 for p in pending {
-                    p.stop(Duration::ZERO);
+                    let _ = p.stop(Duration::ZERO);
                 }
                 return Err(OpenLinksError::Connect(e));
             }

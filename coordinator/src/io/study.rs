@@ -400,7 +400,7 @@ fn coupled_study(
             resolved.scales,
             &StructureMode::InProcess,
             &level_dir,
-            resolved.step_timeout_s,
+            resolved.supervision(),
         )
         .map_err(|e| CommandError::Failed(format!("level {i}: structure: {e}")))?;
         let report = run_coupled_to_dir(

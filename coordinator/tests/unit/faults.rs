@@ -396,7 +396,8 @@ fn assert_stopped_within_a_second(r: &InterruptedRun) {
     );
     assert_eq!(r.status.code(), Some(1), "{}", r.stderr);
     assert!(
-        r.stderr.contains(" stopped: ") && r.stderr.contains("interrupted (SIGINT or SIGTERM)"),
+        r.stderr.contains(" stopped at stage run: ")
+            && r.stderr.contains("interrupted (SIGINT or SIGTERM)"),
         "{}",
         r.stderr
     );
@@ -426,4 +427,316 @@ fn sigint_stops_a_run_whose_structure_is_stopped_within_a_second() {
 fn sigterm_stops_a_run_whose_structure_is_stopped_within_a_second() {
     let r = interrupt_with_stopped_structure("sigterm-stopped", "TERM");
     assert_stopped_within_a_second(&r);
+}
+
+/// summary.json of a run directory, parsed.
+fn summary_of(run: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(run.join("summary.json"))
+        .unwrap_or_else(|e| panic!("{}: {e}", run.join("summary.json").display()));
+    serde_json::from_str(&text).unwrap()
+}
+
+/// The last line of a run directory's run.log.
+fn last_log_line(run: &Path) -> String {
+    let log = std::fs::read_to_string(run.join("run.log")).unwrap();
+    log.lines().last().unwrap_or("").to_string()
+}
+
+/// `bubblefsi run CASE --quiet --structure-cmd CMD --out RUN` to its end: exit status, stderr.
+fn run_to_end(case: &Path, structure_cmd: &str, run: &Path, dir: &Path) -> (ExitStatus, String) {
+    let mut child = start_run(case, structure_cmd, run, dir);
+    let err = child.stderr.take().unwrap();
+    let reader = std::thread::spawn(move || std::io::read_to_string(err).unwrap_or_default());
+    let status = wait_within(&mut child, Instant::now(), Duration::from_secs(120));
+    (status, reader.join().unwrap())
+}
+
+/// A second `bubblefsi run` into a directory a run is writing is refused at once (exit
+/// status 2) naming the first run's pid, and writes nothing there: the first run's
+/// summary.json, case.resolved.toml, run.log and history.csv stay its own and consistent (the
+/// second run used another case, whose name appears nowhere).
+#[test]
+fn a_second_run_into_a_directory_in_use_is_refused_naming_the_first() {
+    let peer = test_structure();
+    let dir = temp("second-run");
+    let run = dir.join("run");
+    let cmd = format!(
+        "{} --fixed --accelerations --slice-ms 20 {{structure_file}}",
+        peer.display()
+    );
+    let mut first = start_run(
+        &root().join("cases/sphere-1.5-moving.toml"),
+        &cmd,
+        &run,
+        &dir,
+    );
+    let pid = first.id();
+    let err = first.stderr.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let reader = std::thread::spawn(move || {
+        let mut all = String::new();
+        for l in BufReader::new(err).lines().map_while(Result::ok) {
+            if l.contains("committed step 5") {
+                let _ = tx.send(());
+            }
+            all += &l;
+            all.push('\n');
+        }
+        all
+    });
+    rx.recv_timeout(Duration::from_secs(60))
+        .expect("the first run reached step 5");
+    let second = common::bubblefsi_command()
+        .arg("run")
+        .arg(root().join("cases/rayleigh-free-field.toml"))
+        .args(["--quiet", "--out"])
+        .arg(&run)
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&second.stderr);
+    println!("{}", stderr.trim());
+    assert_eq!(second.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("in use by another bubblefsi run")
+            && stderr.contains(&format!("pid {pid}")),
+        "{stderr}"
+    );
+    // the first run goes on, and ends its own way
+    send(pid, "INT");
+    let status = wait_within(&mut first, Instant::now(), Duration::from_secs(30));
+    let first_stderr = reader.join().unwrap();
+    assert_eq!(status.code(), Some(1), "{first_stderr}");
+    let summary = summary_of(&run);
+    assert_eq!(summary["case"], "sphere-1.5-moving", "{summary}");
+    let resolved = std::fs::read_to_string(run.join("case.resolved.toml")).unwrap();
+    assert!(
+        resolved.contains("name = \"sphere-1.5-moving\""),
+        "{resolved}"
+    );
+    let log = std::fs::read_to_string(run.join("run.log")).unwrap();
+    assert!(!log.contains("rayleigh"), "{log}");
+    assert!(log.contains("running sphere-1.5-moving"), "{log}");
+    let history = std::fs::read_to_string(run.join("history.csv")).unwrap();
+    let widths: Vec<usize> = history.lines().map(|l| l.split(',').count()).collect();
+    assert!(
+        widths.len() > 5 && widths.iter().all(|&w| w == widths[0]),
+        "{widths:?}"
+    );
+    assert!(
+        !run.join(".bubblefsi.lock").exists(),
+        "the lock outlived its run"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A lock file left by a run that no longer exists (killed: its pid is dead and the kernel
+/// released its lock) does not block the next run: it is taken over, and run.log says from
+/// whom.
+#[test]
+fn a_stale_lock_of_a_dead_run_is_taken_over() {
+    let dir = temp("stale-lock");
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    let mut gone = Command::new("true").spawn().unwrap();
+    let dead = gone.id();
+    gone.wait().unwrap();
+    std::fs::write(run.join(".bubblefsi.lock"), format!("{dead}\n")).unwrap();
+    // a run that ends quickly, after taking the directory: an empty --structure-cmd
+    let (status, stderr) = run_to_end(&root().join("cases/sphere-1.5-moving.toml"), "", &run, &dir);
+    assert_eq!(status.code(), Some(2), "{stderr}");
+    let log = std::fs::read_to_string(run.join("run.log")).unwrap();
+    assert!(
+        log.contains(&format!(
+            "took over the lock of {} from pid {dead}",
+            run.display()
+        )),
+        "{log}"
+    );
+    assert_eq!(summary_of(&run)["stage"], "start");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every way a run can fail to get going writes summary.json (status failed, the stage, the
+/// error, each process's end) and ends run.log with a line that says the same, with exit
+/// status 2 for what the user can fix on the command line and 1 otherwise: an empty
+/// `--structure-cmd`, a structure program that does not exist, one that exits at once
+/// (`/bin/true`), and one whose mesh the fluid refuses at the handshake (7 wetted nodes for
+/// the sphere's 65).
+#[test]
+fn every_start_up_failure_writes_summary_json_and_a_final_run_log_line() {
+    let peer = test_structure();
+    let dir = temp("start-up");
+    let case = root().join("cases/sphere-1.5-moving.toml");
+    let refused = format!("{} --fixed --nodes 7", peer.display());
+    // (command, exit status, stage, in the error, processes that ran)
+    let cases: [(&str, i32, &str, &str, usize); 4] = [
+        ("", 2, "start", "--structure-cmd is empty", 0),
+        (
+            "/nonexistent/structure-program",
+            2,
+            "start",
+            "cannot start the structure process /nonexistent/structure-program",
+            0,
+        ),
+        ("/bin/true", 1, "connect", "structure process /bin/true", 2),
+        (
+            &refused,
+            1,
+            "connect",
+            "sent a wetted surface of 7 nodes, the fluid expects 65",
+            2,
+        ),
+    ];
+    for (k, (cmd, code, stage, error, processes)) in cases.iter().enumerate() {
+        let run = dir.join(format!("run-{k}"));
+        let (status, stderr) = run_to_end(&case, cmd, &run, &dir);
+        println!("{cmd:?}: {}", stderr.lines().last().unwrap_or(""));
+        assert_eq!(status.code(), Some(*code), "{cmd:?}: {stderr}");
+        let s = summary_of(&run);
+        assert_eq!(s["status"], "failed", "{cmd:?}: {s}");
+        assert_eq!(s["stage"], *stage, "{cmd:?}: {s}");
+        assert!(
+            s["error"].as_str().is_some_and(|e| e.contains(error)),
+            "{cmd:?}: {s}"
+        );
+        let ran = s["processes"].as_array().unwrap();
+        assert_eq!(ran.len(), *processes, "{cmd:?}: {s}");
+        assert!(
+            ran.iter()
+                .all(|p| p["status"].is_string() && p["pid"].is_u64()),
+            "{cmd:?}: {s}"
+        );
+        let last = last_log_line(&run);
+        assert!(
+            last.contains(&format!("failed at stage {stage}: ")) && last.contains(error),
+            "{cmd:?}: {last}"
+        );
+        if *processes > 0 {
+            assert!(last.contains("structure 'sphere' (pid "), "{cmd:?}: {last}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--structure-cmd` is split as a shell splits words: a quoted program path with spaces
+/// runs (here the test peer through a link in "a dir with spaces", refused at the handshake
+/// for its 7 nodes: it started and connected).
+#[test]
+fn a_quoted_structure_program_path_with_spaces_runs() {
+    let peer = test_structure();
+    let dir = temp("quoted-cmd");
+    let spaced = dir.join("a dir with spaces");
+    std::fs::create_dir_all(&spaced).unwrap();
+    let link = spaced.join("my peer");
+    std::os::unix::fs::symlink(&peer, &link).unwrap();
+    let run = dir.join("run");
+    let cmd = format!("'{}' --fixed --nodes 7", link.display());
+    let (status, stderr) = run_to_end(
+        &root().join("cases/sphere-1.5-moving.toml"),
+        &cmd,
+        &run,
+        &dir,
+    );
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let s = summary_of(&run);
+    assert!(
+        s["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("sent a wetted surface of 7 nodes")),
+        "{s}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A structure that hangs in step 5 (step timeout 1 s) and handles SIGTERM as `how` says, with
+/// `[coupling] stop_grace_s = GRACE_S`: the run's summary.json, run.log and the time from the
+/// hang to the coordinator's exit.
+fn run_with_hung_structure_on_sigterm(
+    name: &str,
+    how: &str,
+) -> (serde_json::Value, String, Duration) {
+    let peer = test_structure();
+    let dir = temp(name);
+    let case = dir.join("case.toml");
+    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml")).unwrap();
+    std::fs::write(
+        &case,
+        format!("{text}\n[coupling]\nstep_timeout_s = 1.0\nstop_grace_s = {GRACE_S}\n"),
+    )
+    .unwrap();
+    let cmd = format!(
+        "{} --fixed --accelerations --mode hang:5 --slice-ms 20 --sigterm {how} {{structure_file}}",
+        peer.display()
+    );
+    let run = dir.join("run");
+    let started = Instant::now();
+    let (status, stderr) = run_to_end(&case, &cmd, &run, &dir);
+    let took = started.elapsed();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    let summary = summary_of(&run);
+    let log = std::fs::read_to_string(run.join("run.log")).unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    (summary, log, took)
+}
+
+const GRACE_S: f64 = 2.0;
+
+/// The structure's entry of summary.json's `processes`.
+fn structure_entry(summary: &serde_json::Value) -> serde_json::Value {
+    summary["processes"]
+        .as_array()
+        .and_then(|p| p.iter().find(|p| p["role"] == "structure"))
+        .cloned()
+        .unwrap_or_else(|| panic!("no structure in {summary}"))
+}
+
+/// A hung structure that ignores SIGTERM is killed (SIGKILL) once the grace period after the
+/// SIGTERM has passed; run.log says so, and summary.json and the last line of run.log give its
+/// end (killed by signal 9).
+#[test]
+fn a_structure_ignoring_sigterm_is_killed_after_the_grace_period() {
+    let (summary, log, took) = run_with_hung_structure_on_sigterm("ignore-sigterm", "ignore");
+    let s = structure_entry(&summary);
+    assert_eq!(s["signal"], 9, "{summary}");
+    assert_eq!(s["ended_by"], "SIGKILL after the grace period", "{summary}");
+    assert!(
+        log.contains(&format!("did not stop within {GRACE_S:.1} s of SIGTERM")),
+        "{log}"
+    );
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.contains("structure 'sphere' (pid ")
+            && last
+                .contains("killed by signal 9 (SIGKILL) (ended by SIGKILL after the grace period)"),
+        "{last}"
+    );
+    // the grace was given, and not much more
+    assert!(took > Duration::from_secs_f64(GRACE_S), "{took:?}");
+}
+
+/// A hung structure that handles SIGTERM (saves its state and exits 0) is given the chance:
+/// its own message is in run.log (its stderr goes there), and summary.json and the last line
+/// of run.log report exit status 0, ended by SIGTERM.
+#[test]
+fn a_structure_handling_sigterm_exits_cleanly_and_is_reported() {
+    let (summary, log, _) = run_with_hung_structure_on_sigterm("handle-sigterm", "handle");
+    let s = structure_entry(&summary);
+    assert_eq!(s["exit_code"], 0, "{summary}");
+    assert_eq!(s["ended_by"], "SIGTERM", "{summary}");
+    assert!(
+        log.contains(
+            "structure 'sphere': protocol-test-structure: SIGTERM: saving state and exiting"
+        ),
+        "{log}"
+    );
+    assert!(
+        log.contains("structure 'sphere': protocol-test-structure: hanging in step 5"),
+        "{log}"
+    );
+    let last = log.lines().last().unwrap();
+    assert!(
+        last.contains("failed at stage run: ") && last.contains("exit status 0 (ended by SIGTERM)"),
+        "{last}"
+    );
 }

@@ -4,8 +4,12 @@
 //! ```text
 //! protocol-test-structure --prefix P --service BASE [--nodes N | --sphere LEVELS]
 //!     [--mode echo|hang:STEP|fail:STEP|nan:STEP] [--fixed] [--accelerations] [--slice-ms MS]
-//!     [--spin-us US] [--idle-timeout-s S] [--initial-values N] [--root PATH] [STRUCTURE_FILE]
+//!     [--spin-us US] [--idle-timeout-s S] [--initial-values N] [--root PATH]
+//!     [--sigterm default|ignore|handle] [STRUCTURE_FILE]
 //! ```
+//! `--sigterm ignore` ignores SIGTERM (a structure its driver must SIGKILL); `--sigterm
+//! handle` answers it by saying so on stderr ("SIGTERM: saving state and exiting") and
+//! exiting with status 0 (a structure that saves its state when told to stop).
 //! `--fixed` answers every step with zero displacements, velocities and accelerations (a
 //! body held in place, which a coupled fluid run can use) instead of the echo of the loads;
 //! `--mode` applies to it as well (`nan:STEP` replies a NaN velocity at that step); the
@@ -125,6 +129,24 @@ fn surface_of_structure_file(path: &str) -> Result<WettedSurface, String> {
     Ok(surface)
 }
 
+/// Sets SIGTERM's disposition.
+fn on_sigterm(action: libc::sighandler_t) {
+    // SAFETY: signal(2) with SIG_IGN or a handler that calls only async-signal-safe functions
+    unsafe {
+        libc::signal(libc::SIGTERM, action);
+    }
+}
+
+/// SIGTERM handler of `--sigterm handle`: a line on stderr, then exit status 0.
+extern "C" fn exit_on_sigterm(_: libc::c_int) {
+    let msg = b"protocol-test-structure: SIGTERM: saving state and exiting\n";
+    // SAFETY: write(2) and _exit(2) are async-signal-safe
+    unsafe {
+        libc::write(2, msg.as_ptr().cast(), msg.len());
+        libc::_exit(0);
+    }
+}
+
 enum Peer {
     Echo(EchoSolver),
     Fixed(FixedSolver),
@@ -187,6 +209,12 @@ fn parse() -> Result<(IpcConfig, Peer), String> {
                 )
             }
             "--root" => root = Some(val()?.into()),
+            "--sigterm" => match val()?.as_str() {
+                "default" => {}
+                "ignore" => on_sigterm(libc::SIG_IGN),
+                "handle" => on_sigterm(exit_on_sigterm as *const () as libc::sighandler_t),
+                v => return Err(format!("--sigterm: unknown action '{v}'")),
+            },
             _ if !a.starts_with('-') => file = Some(a.clone()),
             _ => return Err(format!("unknown argument '{a}'")),
         }

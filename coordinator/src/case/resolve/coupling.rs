@@ -49,3 +49,8 @@ pub(super) fn coupling_options(
 pub(super) fn step_timeout_s(c: &CouplingInput) -> Result<f64, CaseError> {
     positive("coupling.step_timeout_s", c.step_timeout_s)
 }
+
+/// `[coupling] stop_grace_s`, s (zero: SIGKILL right after SIGTERM).
+pub(super) fn stop_grace_s(c: &CouplingInput) -> Result<f64, CaseError> {
+    non_negative("coupling.stop_grace_s", c.stop_grace_s)
+}

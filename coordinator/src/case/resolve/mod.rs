@@ -53,6 +53,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
     };
     let coupling = coupling::coupling_options(&case.coupling, scales.length_m)?;
     let step_timeout_s = coupling::step_timeout_s(&case.coupling)?;
+    let stop_grace_s = coupling::stop_grace_s(&case.coupling)?;
     Ok(Resolved {
         case,
         scene,
@@ -62,6 +63,7 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         structures: bodies.structures,
         coupling,
         step_timeout_s,
+        stop_grace_s,
     })
 }
 
