@@ -58,7 +58,7 @@ pub fn write_resolved_case(dir: &Path, resolved: &Resolved) -> Result<(), InProc
     }
     toml_text += &toml::to_string(&resolved.case)?;
     let p = dir.join("case.resolved.toml");
-    fs::write(&p, toml_text).map_err(write_error(&p))
+    crate::io::write_atomically(&p, toml_text).map_err(write_error(&p))
 }
 
 /// Runs `resolved`, writing every output into `dir`; `extra` sees every step too (progress).

@@ -24,7 +24,11 @@ pub fn load_case(path: &Path) -> Result<Resolved, CommandError> {
 
 /// Writes `path` so that a reader never sees it half-written: into a temporary file beside it,
 /// then renamed over it.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), std::io::Error> {
+pub fn write_atomically(
+    path: impl AsRef<Path>,
+    bytes: impl AsRef<[u8]>,
+) -> Result<(), std::io::Error> {
+    let path = path.as_ref();
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())

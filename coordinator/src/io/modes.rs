@@ -555,7 +555,7 @@ pub fn modes(
     let md = markdown(&report);
     for (name, text) in [("modes.csv", csv(&report)), ("modes.md", md.clone())] {
         let path = dir.join(name);
-        std::fs::write(&path, text)
+        crate::io::write_atomically(&path, text)
             .map_err(|e| CommandError::Failed(format!("{}: {e}", path.display())))?;
     }
     write_mode_figures(&report, &dir)?;

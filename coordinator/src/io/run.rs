@@ -114,7 +114,7 @@ fn write_run_summary(dir: &Path, outcome: &Outcome) -> Result<(), std::io::Error
         processes: &outcome.processes,
     })
     .map_err(std::io::Error::other)?;
-    super::write_atomically(&dir.join("summary.json"), (text + "\n").as_bytes())
+    super::write_atomically(dir.join("summary.json"), text + "\n")
 }
 
 /// Runs a validated case into `dir`, then draws its figures. Ok only for a completed run.
@@ -404,7 +404,7 @@ fn run_processes(
         .to_toml()
         .map_err(|e| format!("the fluid's input: {e}"))
         .and_then(|t| {
-            super::write_atomically(&input_file, t.as_bytes())
+            super::write_atomically(&input_file, t)
                 .map_err(|e| format!("{}: {e}", input_file.display()))
         });
     if let Err(e) = written {

@@ -512,11 +512,11 @@ pub fn stability(
         }
     }
     let csv_path = dir.join("stability.csv");
-    std::fs::write(&csv_path, csv(&rows))
+    crate::io::write_atomically(&csv_path, csv(&rows))
         .map_err(|e| CommandError::Failed(format!("{}: {e}", csv_path.display())))?;
     let md = markdown(&base.case.name, opts.end_fraction, &rows, &notes);
     let md_path = dir.join("stability.md");
-    std::fs::write(&md_path, &md)
+    crate::io::write_atomically(&md_path, &md)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", md_path.display())))?;
     Ok((dir, md))
 }

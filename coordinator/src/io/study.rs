@@ -239,7 +239,7 @@ pub fn study(case: &Path, out: Option<&Path>, levels: usize) -> Result<PathBuf, 
         }
     }
     let csv_path = dir.join("study.csv");
-    std::fs::write(&csv_path, csv)
+    crate::io::write_atomically(&csv_path, csv)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", csv_path.display())))?;
     let mut plotted: Vec<Series> = series.into_iter().filter(|s| s.points.len() >= 2).collect();
     if radius_series.points.len() >= 2 {
@@ -516,7 +516,7 @@ fn coupled_study(
         );
     }
     let csv_path = dir.join("study.csv");
-    std::fs::write(&csv_path, csv)
+    crate::io::write_atomically(&csv_path, csv)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", csv_path.display())))?;
     let plotted: Vec<Series> = series
         .into_iter()
@@ -537,7 +537,7 @@ fn coupled_study(
         recommended,
     );
     let md_path = dir.join("study.md");
-    std::fs::write(&md_path, &md)
+    crate::io::write_atomically(&md_path, &md)
         .map_err(|e| CommandError::Failed(format!("{}: {e}", md_path.display())))?;
     println!("{md}");
     Ok(dir.to_path_buf())

@@ -615,6 +615,9 @@ fn every_start_up_failure_writes_summary_json_and_a_final_run_log_line() {
         if *processes > 0 {
             assert!(last.contains("structure 'sphere' (pid "), "{cmd:?}: {last}");
         }
+        // no Rust debug values in the log
+        let log = std::fs::read_to_string(run.join("run.log")).unwrap();
+        assert!(!log.contains("Some(") && !log.contains("None"), "{log}");
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -734,6 +737,7 @@ fn a_structure_handling_sigterm_exits_cleanly_and_is_reported() {
         log.contains("structure 'sphere': protocol-test-structure: hanging in step 5"),
         "{log}"
     );
+    assert!(!log.contains("Some(") && !log.contains("None"), "{log}");
     let last = log.lines().last().unwrap();
     assert!(
         last.contains("failed at stage run: ") && last.contains("exit status 0 (ended by SIGTERM)"),

@@ -18,7 +18,10 @@ use std::path::{Path, PathBuf};
 pub struct RunWriter {
     dir: PathBuf,
     scales: Scales,
-    history: BufWriter<File>,
+    /// `history.csv`, written only in whole lines (a reader never sees half a row).
+    history: File,
+    /// Rows not yet written (flushed every 20 steps and at the end).
+    history_rows: String,
     pvd: Option<PvdWriter>,
     vtk_interval: usize,
     revolve: usize,
@@ -86,7 +89,7 @@ impl RunWriter {
         let s = input.scales;
         let body_names = input.body_names();
         let hp = dir.join("history.csv");
-        let mut history = BufWriter::new(File::create(&hp).map_err(|e| io_err(&hp, e))?);
+        let mut history = File::create(&hp).map_err(|e| io_err(&hp, e))?;
         let mut header = String::from(
             "step,t_s,dt_s,volume_m3,equivalent_radius_m,z_top_m,z_bottom_m,uz_top_m_s,uz_bottom_m_s,phi_top_m2_s,phi_bottom_m2_s,kelvin_impulse_z_n_s,gas_pressure_pa,kinetic_energy_j,energy_j,energy_drift",
         );
@@ -110,7 +113,9 @@ impl RunWriter {
                 }
             }
         }
-        writeln!(history, "{header}").map_err(|e| io_err(&hp, e))?;
+        history
+            .write_all(format!("{header}\n").as_bytes())
+            .map_err(|e| io_err(&hp, e))?;
         let vtk_interval = input.output.vtk_interval;
         let (pvd, contours) = if vtk_interval > 0 {
             let cp = dir.join("contours.csv");
@@ -127,6 +132,7 @@ impl RunWriter {
             dir: dir.to_path_buf(),
             scales: s,
             history,
+            history_rows: String::new(),
             pvd,
             vtk_interval,
             revolve: input.output.revolve_segments,
@@ -213,7 +219,17 @@ impl RunWriter {
                 self.write_surfaces(sim, step)?;
             }
         }
-        self.history.flush().map_err(|e| io_err(&self.dir, e))
+        self.flush_history()
+    }
+
+    /// Appends the rows held back to `history.csv` in one write.
+    fn flush_history(&mut self) -> Result<(), OutputError> {
+        if self.history_rows.is_empty() {
+            return Ok(());
+        }
+        let written = self.history.write_all(self.history_rows.as_bytes());
+        self.history_rows.clear();
+        written.map_err(|e| io_err(&self.dir.join("history.csv"), e))
     }
 
     /// The run directory.
@@ -231,28 +247,28 @@ impl Observer for RunWriter {
         let e0 = sim.initial_energy();
         let mut line = format!(
             "{step},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            d.t * s.time_s,
-            d.dt * s.time_s,
-            d.volume * s.volume_m3(),
-            d.equivalent_radius * s.length_m,
-            d.z_top * s.length_m,
-            d.z_bottom * s.length_m,
-            d.uz_top * s.velocity_m_s(),
-            d.uz_bottom * s.velocity_m_s(),
-            d.phi_top * s.length_m * s.velocity_m_s(),
-            d.phi_bottom * s.length_m * s.velocity_m_s(),
-            d.kelvin_impulse_z * s.impulse_n_s(),
-            d.gas_pressure * s.pressure_pa,
-            d.kinetic_energy * s.energy_j(),
-            d.total_energy * s.energy_j(),
-            (d.total_energy - e0) / e_scale,
+            Num(d.t * s.time_s),
+            Num(d.dt * s.time_s),
+            Num(d.volume * s.volume_m3()),
+            Num(d.equivalent_radius * s.length_m),
+            Num(d.z_top * s.length_m),
+            Num(d.z_bottom * s.length_m),
+            Num(d.uz_top * s.velocity_m_s()),
+            Num(d.uz_bottom * s.velocity_m_s()),
+            Num(d.phi_top * s.length_m * s.velocity_m_s()),
+            Num(d.phi_bottom * s.length_m * s.velocity_m_s()),
+            Num(d.kelvin_impulse_z * s.impulse_n_s()),
+            Num(d.gas_pressure * s.pressure_pa),
+            Num(d.kinetic_energy * s.energy_j()),
+            Num(d.total_energy * s.energy_j()),
+            Num((d.total_energy - e0) / e_scale),
         );
         for p in &d.probe_pressures {
-            line += &format!(",{}", p * s.pressure_pa);
+            line += &format!(",{}", Num(p * s.pressure_pa));
         }
         if let Some(p) = sim.pressures() {
             for f in &p.forces_z {
-                line += &format!(",{}", f * s.force_n());
+                line += &format!(",{}", Num(f * s.force_n()));
             }
         }
         if !self.displaced.is_empty() {
@@ -272,16 +288,17 @@ impl Observer for RunWriter {
                         .map(|(r, r0)| r - r0)
                         .fold(None, |m: Option<f64>, u| Some(m.map_or(u, |m| m.max(u))))
                         .unwrap_or(0.0);
-                line += &format!(",{},{}", uz * s.length_m, ur * s.length_m);
+                line += &format!(",{},{}", Num(uz * s.length_m), Num(ur * s.length_m));
             }
             for &(b, j) in &self.displaced_probes {
                 let uz = bodies[b].z[j] - reference[b].1[j];
-                line += &format!(",{}", uz * s.length_m);
+                line += &format!(",{}", Num(uz * s.length_m));
             }
         }
-        writeln!(self.history, "{line}").map_err(|e| io_err(&self.dir, e))?;
+        self.history_rows += &line;
+        self.history_rows.push('\n');
         if self.steps_seen.is_multiple_of(20) {
-            self.history.flush().map_err(|e| io_err(&self.dir, e))?;
+            self.flush_history()?;
         }
         if self.vtk_interval > 0 && step.is_multiple_of(self.vtk_interval) {
             self.write_surfaces(sim, step)?;
@@ -302,12 +319,34 @@ fn append_contours(
     let mut text = String::new();
     for s in surfaces {
         for (j, (r, z)) in s.r.iter().zip(s.z).enumerate() {
-            text += &format!("{step},{t_s},{},{j},{r},{z}\n", s.name);
+            text += &format!(
+                "{step},{},{},{j},{},{}\n",
+                Num(t_s),
+                s.name,
+                Num(*r),
+                Num(*z)
+            );
         }
     }
     out.write_all(text.as_bytes())
         .and_then(|_| out.flush())
         .map_err(|e| io_err(path, e))
+}
+
+/// A number as `history.csv` and `contours.csv` write it: the shortest decimal that reads back
+/// to the same value, in exponent form (`1.5e200`, `2e-12`) where the plain one would run to
+/// long strings of zeros (|x| >= 1e15 or 0 < |x| < 1e-9).
+pub struct Num(pub f64);
+
+impl std::fmt::Display for Num {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let a = self.0.abs();
+        if a.is_finite() && a != 0.0 && !(1e-9..1e15).contains(&a) {
+            write!(f, "{:e}", self.0)
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
 }
 
 /// Writes `summary.json` atomically (temporary file, then rename).
@@ -325,4 +364,30 @@ pub fn read_case(path: &Path) -> Result<String, OutputError> {
         path: path.to_path_buf(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Num;
+
+    /// Huge and tiny values are written compactly (they were 200-digit decimals), ordinary ones
+    /// as before, and every one reads back to the same f64 (as the figures' readers parse it).
+    #[test]
+    fn history_numbers_are_compact_and_read_back_exactly() {
+        let cases = [
+            (1.5e200, "1.5e200"),
+            (-2.5e15, "-2.5e15"),
+            (1e-300, "1e-300"),
+            (0.0, "0"),
+            (0.99, "0.99"),
+            (-123456.75, "-123456.75"),
+            (3.2e-7, "0.00000032"),
+        ];
+        for (x, text) in cases {
+            let written = Num(x).to_string();
+            assert_eq!(written, text);
+            assert_eq!(written.parse::<f64>().unwrap(), x);
+        }
+        assert!(Num(1e200).to_string().len() < 10);
+    }
 }

@@ -172,9 +172,9 @@ fn read_history(dir: &Path) -> Result<History, FigureError> {
     Ok(h)
 }
 
-/// Writes `text` to `path`.
+/// Writes `text` to `path` (atomically: a reader never sees half a table).
 fn write_table(path: &Path, text: String) -> Result<(), FigureError> {
-    std::fs::write(path, text).map_err(|source| FigureError::Write {
+    crate::io::write_atomically(path, text).map_err(|source| FigureError::Write {
         path: path.to_path_buf(),
         source,
     })
@@ -492,6 +492,17 @@ pub(super) mod test_support {
 mod tests {
     use super::test_support::*;
     use super::*;
+
+    /// history.csv writes huge and tiny values in exponent form (`fluid_bem::io::output::Num`):
+    /// the reader takes them as the numbers they are.
+    #[test]
+    fn the_history_reader_parses_numbers_in_exponent_form() {
+        let h = History::parse("step,t_s,p_pa\n0,2e-12,1.5e200\n1,4e-12,-2.5e15\n").unwrap();
+        assert_eq!(
+            h.rows,
+            vec![vec![0.0, 2e-12, 1.5e200], vec![1.0, 4e-12, -2.5e15]]
+        );
+    }
 
     #[test]
     fn three_figures_without_probes() {
