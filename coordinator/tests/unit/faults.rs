@@ -615,9 +615,15 @@ fn every_start_up_failure_writes_summary_json_and_a_final_run_log_line() {
         if *processes > 0 {
             assert!(last.contains("structure 'sphere' (pid "), "{cmd:?}: {last}");
         }
-        // no Rust debug values in the log
+        // no Rust debug values in our log lines (iceoryx2's own warnings, "... origin=<its
+        // debug dump>", are its own: a refused mesh can make one)
         let log = std::fs::read_to_string(run.join("run.log")).unwrap();
-        assert!(!log.contains("Some(") && !log.contains("None"), "{log}");
+        let ours = log.lines().filter(|l| !l.contains(" origin="));
+        assert!(
+            ours.clone()
+                .all(|l| !l.contains("Some(") && !l.contains("None")),
+            "{log}"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
