@@ -66,6 +66,22 @@ fn wait_for_child(child: &std::process::Child, run_dir: &Path, name: &str) -> St
     }
 }
 
+/// Waits until the run in `run_dir` has written `rows` rows of its history (the run is under
+/// way: a fault injected before the first rows would test the start-up, whose timing depends
+/// on the machine's load).
+fn wait_for_history_rows(run_dir: &Path, rows: usize) {
+    let started = Instant::now();
+    while std::fs::read_to_string(run_dir.join("history.csv")).map_or(0, |t| t.lines().count())
+        < rows + 1
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "the run wrote no {rows} history rows within 60 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// What a stopped run under `dir/run` must leave: its structure process (pid
 /// `structure_pid`) gone, a `summary.json` saying "failed" (returned), the history written so
 /// far readable, and nothing of its iceoryx2 domain (`run_prefix`) in /dev/shm.
@@ -178,9 +194,9 @@ fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
     .stderr(Stdio::piped())
     .spawn()
     .unwrap();
-    // wait for the structure process to start serving, then kill it
+    // wait for the structure process to serve and the run to be under way, then kill it
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
-    std::thread::sleep(Duration::from_millis(300));
+    wait_for_history_rows(&dir.join("run"), 1);
     let (status, elapsed, stderr) = signal_and_wait(&mut child, "-9", &structure_pid);
     assert!(!status.success());
     assert!(elapsed < Duration::from_secs(2), "{elapsed:?}");
@@ -281,7 +297,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     // the same time have their own)
     let run_prefix = format!("bfsi{}x", child.id());
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
-    std::thread::sleep(Duration::from_millis(300));
+    wait_for_history_rows(&dir.join("run"), 1);
     let coordinator_pid = child.id().to_string();
     let (status, _, stderr) = signal_and_wait(&mut child, "-INT", &coordinator_pid);
     assert!(!status.success());
@@ -475,15 +491,7 @@ fn a_killed_fluid_process_stops_the_run_and_its_structure() {
     let structure_pid = wait_for_structure(&child, &dir.join("run"));
     let fluid_pid = wait_for_child(&child, &dir.join("run"), "fluid-bem");
     // a few steps into the run
-    let started = Instant::now();
-    while std::fs::read_to_string(dir.join("run/history.csv")).map_or(0, |t| t.lines().count()) < 4
-    {
-        assert!(
-            started.elapsed() < Duration::from_secs(60),
-            "the run made no steps"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    wait_for_history_rows(&dir.join("run"), 3);
     let (status, elapsed, stderr) = signal_and_wait(&mut child, "-9", &fluid_pid);
     assert!(!status.success());
     assert!(elapsed < Duration::from_millis(500), "{elapsed:?}");

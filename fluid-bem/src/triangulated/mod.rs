@@ -518,9 +518,10 @@ impl Discretisation for Triangulated {
             .fold(0.0, f64::max)
     }
 
-    /// Contact with the wall (a node at or below z = 0).
+    /// Contact with the wall (a node below z = 0). (Jet impact needs the mesh kept good
+    /// through the jet's growth first: docs/BEM3D.md.)
     fn detect_event(&self, _: &Scene, snap: &Snapshot<Self>, _: &[f64]) -> Option<Event> {
-        if self.wall && snap.solution.positions.iter().any(|p| p[2] <= 0.0) {
+        if self.wall && snap.solution.positions.iter().any(|p| p[2] < -1e-9) {
             return Some(Event::Contact {
                 time: snap.t,
                 what: "the wall".to_string(),
