@@ -97,22 +97,25 @@ struct HungRun {
 const TIMEOUT_S: f64 = 1.0;
 const HANG_AT: u64 = 5;
 
-/// `bubblefsi run` on the moving sphere with `[coupling] step_timeout_s = TIMEOUT_S` and a
-/// structure (held in place) that hangs in step `HANG_AT`; output under a directory `name`.
-fn run_with_hung_structure(name: &str) -> HungRun {
-    let peer = test_structure();
-    let dir = temp(name);
+/// `cases/sphere-1.5-moving.toml` with a `[coupling]` table of `coupling` (TOML lines),
+/// written into `dir`; its path.
+fn moving_sphere_with_coupling(dir: &Path, coupling: &str) -> PathBuf {
     let case = dir.join("case.toml");
     let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml")).unwrap();
     assert!(
         !text.contains("[coupling]"),
         "the case has its own [coupling] table"
     );
-    std::fs::write(
-        &case,
-        format!("{text}\n[coupling]\nstep_timeout_s = {TIMEOUT_S}\n"),
-    )
-    .unwrap();
+    std::fs::write(&case, format!("{text}\n[coupling]\n{coupling}\n")).unwrap();
+    case
+}
+
+/// `bubblefsi run` on the moving sphere with `[coupling] step_timeout_s = TIMEOUT_S` and a
+/// structure (held in place) that hangs in step `HANG_AT`; output under a directory `name`.
+fn run_with_hung_structure(name: &str) -> HungRun {
+    let peer = test_structure();
+    let dir = temp(name);
+    let case = moving_sphere_with_coupling(&dir, &format!("step_timeout_s = {TIMEOUT_S}"));
     let cmd = format!(
         "{} --fixed --accelerations --mode hang:{HANG_AT} --slice-ms 20 {{structure_file}}",
         peer.display()
@@ -323,13 +326,8 @@ const STOP_AT: u64 = 10;
 fn interrupt_with_stopped_structure(name: &str, signal: &str) -> InterruptedRun {
     let peer = test_structure();
     let dir = temp(name);
-    let case = dir.join("case.toml");
-    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml")).unwrap();
-    std::fs::write(
-        &case,
-        format!("{text}\n[coupling]\nstep_timeout_s = {STOPPED_TIMEOUT_S}\n"),
-    )
-    .unwrap();
+    let case =
+        moving_sphere_with_coupling(&dir, &format!("step_timeout_s = {STOPPED_TIMEOUT_S}"));
     let cmd = format!(
         "{} --fixed --accelerations --slice-ms 20 {{structure_file}}",
         peer.display()
@@ -667,13 +665,10 @@ fn run_with_hung_structure_on_sigterm(
 ) -> (serde_json::Value, String, Duration) {
     let peer = test_structure();
     let dir = temp(name);
-    let case = dir.join("case.toml");
-    let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml")).unwrap();
-    std::fs::write(
-        &case,
-        format!("{text}\n[coupling]\nstep_timeout_s = 1.0\nstop_grace_s = {GRACE_S}\n"),
-    )
-    .unwrap();
+    let case = moving_sphere_with_coupling(
+        &dir,
+        &format!("step_timeout_s = 1.0\nstop_grace_s = {GRACE_S}"),
+    );
     let cmd = format!(
         "{} --fixed --accelerations --mode hang:5 --slice-ms 20 --sigterm {how} {{structure_file}}",
         peer.display()
