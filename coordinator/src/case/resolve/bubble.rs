@@ -65,6 +65,29 @@ pub(super) fn initial_bubble(
             )
         }
     };
+    // with a charge, its mass and depth set R0 and P_g0: name the charge's keys
+    let (radius_key, pressure_key) = match charge {
+        Some(_) => ("bubble.charge.mass_kg", "bubble.charge.depth_m"),
+        None => ("bubble.initial_radius_m", "bubble.initial_gas_pressure_pa"),
+    };
+    within(
+        radius_key,
+        "the initial radius R0",
+        radius_m,
+        RADIUS_RANGE_M,
+        "m",
+        "from a 1 um micro-bubble, where the continuum and surface tension models still hold, to 1 km, beyond the largest explosion bubbles",
+    )?;
+    let strength = gas_pressure_pa / liquid.ambient_pressure_pa;
+    if strength > STRENGTH_MAX {
+        return Err(invalid(
+            pressure_key,
+            format!(
+                "the strength P_g0 / P_o = {gas_pressure_pa:e} Pa / {:e} Pa = {strength:.3e} is outside the accepted range [0, {STRENGTH_MAX:e}] (up to it R_max / R0 stays below ~260 and the energy balance that sets R_max is solved to double precision; the literature's and the charges' strengths are 10 to 1000)",
+                liquid.ambient_pressure_pa
+            ),
+        ));
+    }
     Ok(InitialBubble {
         centre_z_m,
         radius_m,
@@ -72,6 +95,41 @@ pub(super) fn initial_bubble(
         polytropic_index: k,
         charge,
     })
+}
+
+/// Accepted initial radius R0, m: from a micro-bubble (1 um, where the continuum and the
+/// surface tension model still hold) to 1 km (beyond the largest explosion bubbles, ~100 m).
+/// Within it R0^(3k) (k <= 5/3) and the scales stay far inside double precision's range.
+pub const RADIUS_RANGE_M: (f64, f64) = (1e-6, 1e3);
+
+/// Largest strength eps = P_g0 / P_o accepted: R_max / R0 is then at most ~260 (k = 1), the
+/// energy balance's bisection and the gas law (R0/R)^3k accurate to double precision; the
+/// literature's strengths (and those the charges calibrate to) are 10 to 1000, and far above
+/// them the incompressible model fails anyway (wall speeds ~ sqrt(P_g0 / rho) pass the sound
+/// speed).
+pub const STRENGTH_MAX: f64 = 1e6;
+
+/// `v` within `range` (inclusive), or an error naming the key, the value, the range and where
+/// the range comes from (`why`).
+pub(super) fn within(
+    key: &str,
+    what: &str,
+    v: f64,
+    range: (f64, f64),
+    unit: &str,
+    why: &str,
+) -> Result<f64, CaseError> {
+    if v >= range.0 && v <= range.1 {
+        Ok(v)
+    } else {
+        Err(invalid(
+            key,
+            format!(
+                "{what} = {v:e} {unit} is outside the accepted range [{:e}, {:e}] {unit} ({why})",
+                range.0, range.1
+            ),
+        ))
+    }
 }
 
 /// `[bubble.charge]`: the initial radius and gas pressure whose free-field maximum radius and
@@ -121,23 +179,52 @@ fn charge(
 }
 
 /// The scales: R_max of the bubble in an infinite liquid from the energy balance (a cavity
-/// that cannot grow starts at its maximum), P_o, and T = R_max sqrt(rho / P_o).
-pub(super) fn scales(bubble: &InitialBubble, liquid: &LiquidProperties) -> Scales {
+/// that cannot grow starts at its maximum), P_o, and T = R_max sqrt(rho / P_o). A bubble that
+/// grows but whose energy balance finds no maximum (the solve gives up past 1e12 R0), or
+/// scales that are not finite positive numbers, are errors: the scene would be in wrong units.
+pub(super) fn scales(
+    bubble: &InitialBubble,
+    liquid: &LiquidProperties,
+) -> Result<Scales, CaseError> {
     let p0 = liquid.ambient_pressure_pa;
-    let length = max_radius_from_energy(
+    let dp = p0 - liquid.vapour_pressure_pa;
+    let (r0, pg, sigma) = (
         bubble.radius_m,
         bubble.gas_pressure_pa,
-        p0 - liquid.vapour_pressure_pa,
         liquid.surface_tension_n_m,
-        bubble.polytropic_index,
-    )
-    .unwrap_or(bubble.radius_m);
-    Scales {
+    );
+    let grows = pg - dp - 2.0 * sigma / r0 > 0.0;
+    let length = match max_radius_from_energy(r0, pg, dp, sigma, bubble.polytropic_index) {
+        Some(r) => r,
+        None if !grows => r0,
+        None => {
+            return Err(invalid(
+                "bubble.initial_gas_pressure_pa",
+                format!("the energy balance that sets R_max finds no maximum radius for R0 = {r0:e} m, P_g0 = {pg:e} Pa, P_o - P_v = {dp:e} Pa"),
+            ))
+        }
+    };
+    let scales = Scales {
         length_m: length,
         pressure_pa: p0,
         time_s: length * (liquid.density_kg_m3 / p0).sqrt(),
         density_kg_m3: liquid.density_kg_m3,
+    };
+    let finite = |v: f64| v.is_finite() && v > 0.0;
+    if !(finite(scales.length_m)
+        && finite(scales.time_s)
+        && finite(scales.velocity_m_s())
+        && finite(scales.energy_j()))
+    {
+        return Err(invalid(
+            "liquid",
+            format!(
+                "the scales R_max = {:e} m, T = {:e} s are not finite positive numbers in double precision",
+                scales.length_m, scales.time_s
+            ),
+        ));
     }
+    Ok(scales)
 }
 
 /// `numerics.bubble_segments`: the segments of the bubble's meridian.

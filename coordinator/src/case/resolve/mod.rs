@@ -9,6 +9,7 @@ mod coupling;
 mod liquid;
 mod numerics;
 mod probes;
+mod resolution;
 mod structures;
 mod wall;
 
@@ -29,11 +30,13 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
     case_name(&case.name)?;
     let liquid = liquid::liquid(&case.liquid)?;
     let bubble = bubble::initial_bubble(&case.bubble, &liquid)?;
-    let scales = bubble::scales(&bubble, &liquid);
+    let scales = bubble::scales(&bubble, &liquid)?;
     let end_time = positive("time.end_s", case.time.end_s)? / scales.time_s;
     let wall = wall::wall(case.wall.as_ref(), &bubble, scales.length_m)?;
     let bubble_segments = bubble::segments(&case.numerics)?;
-    let numerics = numerics::numerics(&case.numerics)?;
+    let (nodes, largest) = resolution::fluid_nodes(bubble_segments, &case.bodies);
+    resolution::check_fluid_nodes(nodes, &largest)?;
+    let numerics = numerics::numerics(&case.numerics, end_time)?;
     let frame = Frame {
         liquid: &liquid,
         bubble: &bubble,
@@ -41,6 +44,16 @@ pub fn resolve(case: CaseFile) -> Result<Resolved, CaseError> {
         wall,
     };
     let bodies = bodies::bodies(&case.bodies, &frame)?;
+    if let Some(memory) = resolution::physical_memory() {
+        let nodes = bubble_segments
+            + 1
+            + bodies
+                .bodies
+                .iter()
+                .map(|b| b.geometry.len())
+                .sum::<usize>();
+        resolution::check_memory(nodes, &bodies.structures, memory)?;
+    }
     let probes = probes::probes(&case.probes, &bodies, &frame)?;
     let scene = Scene {
         bubble: bubble.spec(&liquid, scales.length_m, bubble_segments),
