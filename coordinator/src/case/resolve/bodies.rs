@@ -76,6 +76,7 @@ pub(super) fn bodies(inputs: &[BodyInput], frame: &Frame) -> Result<ResolvedBodi
                 "only allowed with motion = \"structure\"",
             ));
         }
+        disjoint(i, bi, &geometry, &resolved)?;
         resolved.names.push(bi.name.clone());
         resolved.bodies.push(Body {
             name: bi.name.clone(),
@@ -261,10 +262,113 @@ fn placement(
             )
         })
         .fold(f64::MAX, f64::min);
-    if dmin <= rb || point_in_meridian((0.0, zb), geometry) {
+    if point_in_outline((0.0, zb), geometry) {
+        return Err(invalid(&key("name"), format!("the bubble lies inside body \"{}\" (its centre z = {} m is enclosed by the body's outline)", bi.name, frame.bubble.centre_z_m)));
+    }
+    if dmin <= rb {
         return Err(invalid(&key("name"), format!("the bubble overlaps body \"{}\" (clearance {:.4} m from the bubble centre, radius {r0_m} m)", bi.name, dmin * length)));
     }
     Ok(())
+}
+
+/// Body `i` (`geometry`) neither crosses, touches nor contains nor lies inside any body
+/// before it: their closed r-z outlines (each meridian closed along the axis) are disjoint.
+fn disjoint(
+    i: usize,
+    bi: &BodyInput,
+    geometry: &BodyGeometry,
+    before: &ResolvedBodies,
+) -> Result<(), CaseError> {
+    for (other, name) in before.bodies.iter().zip(&before.names) {
+        let g = &other.geometry;
+        let how = if outlines_cross(geometry, g) {
+            "crosses or touches"
+        } else if point_in_outline((geometry.r[0], geometry.z[0]), g) {
+            "lies inside"
+        } else if point_in_outline((g.r[0], g.z[0]), geometry) {
+            "contains"
+        } else {
+            continue;
+        };
+        return Err(invalid(
+            &format!("body[{i}].name"),
+            format!(
+                "body \"{}\" {how} body \"{name}\": bodies must be disjoint (their meridians, closed along the axis, may neither intersect nor nest)",
+                bi.name
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The closed outline's edges: the meridian's segments and the axis from the last point back
+/// to the first.
+fn outline_edges(g: &BodyGeometry) -> impl Iterator<Item = ((f64, f64), (f64, f64))> + '_ {
+    let n = g.len();
+    (0..n).map(move |k| {
+        let l = (k + 1) % n;
+        ((g.r[k], g.z[k]), (g.r[l], g.z[l]))
+    })
+}
+
+/// Whether `a`'s meridian meets `b`'s (touching included); the axis, where both outlines
+/// close, is no boundary: outlines that share only an axis stretch are nested, not crossed.
+fn outlines_cross(a: &BodyGeometry, b: &BodyGeometry) -> bool {
+    let bbox = |g: &BodyGeometry| {
+        let fold = |v: &[f64]| {
+            v.iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    (lo.min(x), hi.max(x))
+                })
+        };
+        (fold(&g.r), fold(&g.z))
+    };
+    let ((ar, az), (br, bz)) = (bbox(a), bbox(b));
+    if ar.1 < br.0 || br.1 < ar.0 || az.1 < bz.0 || bz.1 < az.0 {
+        return false;
+    }
+    meridian_edges(a)
+        .any(|(p1, p2)| meridian_edges(b).any(|(q1, q2)| segments_meet(p1, p2, q1, q2)))
+}
+
+/// Whether the segments p1-p2 and q1-q2 share a point (crossing, touching or overlapping).
+fn segments_meet(p1: (f64, f64), p2: (f64, f64), q1: (f64, f64), q2: (f64, f64)) -> bool {
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let on = |a: (f64, f64), b: (f64, f64), p: (f64, f64)| {
+        p.0 >= a.0.min(b.0) && p.0 <= a.0.max(b.0) && p.1 >= a.1.min(b.1) && p.1 <= a.1.max(b.1)
+    };
+    let (d1, d2) = (cross(q1, q2, p1), cross(q1, q2, p2));
+    let (d3, d4) = (cross(p1, p2, q1), cross(p1, p2, q2));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on(q1, q2, p1))
+        || (d2 == 0.0 && on(q1, q2, p2))
+        || (d3 == 0.0 && on(p1, p2, q1))
+        || (d4 == 0.0 && on(p1, p2, q2))
+}
+
+/// The meridian's segments (the outline without its closing axis stretch).
+fn meridian_edges(g: &BodyGeometry) -> impl Iterator<Item = ((f64, f64), (f64, f64))> + '_ {
+    outline_edges(g).take(g.len() - 1)
+}
+
+/// Whether `p` lies inside the body's closed outline (even-odd rule, a ray towards +r).
+fn point_in_outline(p: (f64, f64), g: &BodyGeometry) -> bool {
+    let mut inside = false;
+    for (a, b) in outline_edges(g) {
+        if (a.1 > p.1) != (b.1 > p.1) {
+            let r = a.0 + (p.1 - a.1) * (b.0 - a.0) / (b.1 - a.1);
+            if p.0 < r {
+                inside = !inside;
+            }
+        }
+    }
+    inside
 }
 
 /// `[body.prescribed]`: a translation along the axis at velocities given at times, piecewise
@@ -319,10 +423,4 @@ fn centre_and_radius(
         .radius_m
         .ok_or_else(|| invalid(&key("radius_m"), "missing"))?;
     Ok((zc, positive(&key("radius_m"), radius)?))
-}
-
-/// Whether an axis point lies inside the body (between its top and bottom axis points).
-fn point_in_meridian(p: (f64, f64), g: &BodyGeometry) -> bool {
-    let (top, bottom) = (g.z[0], g.z[g.len() - 1]);
-    p.1 < top && p.1 > bottom
 }
