@@ -42,6 +42,8 @@ pub struct RunWriter {
     /// Node positions (r, z, nondimensional) of every body at step 0: the reference of the
     /// displacements.
     body_reference: Option<Vec<(Vec<f64>, Vec<f64>)>>,
+    /// `history.csv`'s column names (a non-finite value is named by its column).
+    columns: Vec<String>,
 }
 
 /// Why a run's outputs could not be written (or its case file read).
@@ -113,6 +115,7 @@ impl RunWriter {
                 }
             }
         }
+        let columns = header.split(',').map(String::from).collect();
         history
             .write_all(format!("{header}\n").as_bytes())
             .map_err(|e| io_err(&hp, e))?;
@@ -138,6 +141,7 @@ impl RunWriter {
             revolve: input.output.revolve_segments,
             steps_seen: 0,
             last_vtk_step: None,
+            columns,
             body_names,
             contours,
             displaced,
@@ -295,6 +299,15 @@ impl Observer for RunWriter {
                 line += &format!(",{}", Num(uz * s.length_m));
             }
         }
+        if let Some((column, v)) = first_non_finite(&line, &self.columns) {
+            // no NaN or infinity reaches an output file: the run stops at this step
+            let message = format!(
+                "non-finite value {v} of {column} at step {step} (t = {} T): the run stops before writing it",
+                d.t
+            );
+            self.flush_history()?;
+            return Err(ObserverError::from(message));
+        }
         self.history_rows += &line;
         self.history_rows.push('\n');
         if self.steps_seen.is_multiple_of(20) {
@@ -305,6 +318,15 @@ impl Observer for RunWriter {
         }
         Ok(())
     }
+}
+
+/// The first field of a `history.csv` row that is not a finite number, with its column's name
+/// (from `columns`, the header's).
+fn first_non_finite<'a>(row: &'a str, columns: &'a [String]) -> Option<(&'a str, &'a str)> {
+    row.split(',')
+        .enumerate()
+        .find(|(_, v)| !v.parse::<f64>().is_ok_and(f64::is_finite))
+        .map(|(c, v)| (columns.get(c).map_or("?", String::as_str), v))
 }
 
 /// Appends the meridians of one `.vtp` step to `contours.csv` (flushed, so that a run that
@@ -368,7 +390,26 @@ pub fn read_case(path: &Path) -> Result<String, OutputError> {
 
 #[cfg(test)]
 mod tests {
-    use super::Num;
+    use super::{first_non_finite, Num};
+
+    /// A history row with a NaN or an infinity is named by its column and value (the run stops
+    /// there instead of writing it); finite rows pass.
+    #[test]
+    fn a_non_finite_history_value_is_named_by_its_column() {
+        let columns: Vec<String> = ["step", "t_s", "volume_m3", "kinetic_energy_j"]
+            .map(String::from)
+            .to_vec();
+        let row = |v: f64| format!("3,{},{},{}", Num(0.1), Num(v), Num(2.0));
+        assert_eq!(first_non_finite(&row(1.0), &columns), None);
+        assert_eq!(first_non_finite(&row(1e300), &columns), None);
+        let inf = row(f64::INFINITY);
+        assert_eq!(first_non_finite(&inf, &columns), Some(("volume_m3", "inf")));
+        let nan = format!("3,0.1,1.0,{}", Num(f64::NAN));
+        assert_eq!(
+            first_non_finite(&nan, &columns),
+            Some(("kinetic_energy_j", "NaN"))
+        );
+    }
 
     /// Huge and tiny values are written compactly (they were 200-digit decimals), ordinary ones
     /// as before, and every one reads back to the same f64 (as the figures' readers parse it).
