@@ -14,7 +14,7 @@ const SAMPLE: &str = concat!(
     "/../cases/rayleigh-free-field.toml"
 );
 
-fn sample_text() -> String {
+pub(crate) fn sample_text() -> String {
     std::fs::read_to_string(SAMPLE).expect("the sample case is readable")
 }
 
@@ -60,7 +60,7 @@ fn absent_or_empty(dir: &Path) -> bool {
 /// Runs `check`, `run` and `run --out` on a case that must be rejected, checks each failure and
 /// that `run` left no `results/` in the working directory; returns the `check` and `run`
 /// messages. (Whether `--out` stays empty is checked in `bad_input_run_creates_no_output`.)
-fn reject(tmp: &TempDir, case: &Path) -> Vec<String> {
+pub(crate) fn reject(tmp: &TempDir, case: &Path) -> Vec<String> {
     let out_dir = tmp.path().join("out");
     let mut messages = Vec::new();
     let c = case.as_os_str();
@@ -394,7 +394,7 @@ fn run_writes_the_run_directory() {
 }
 
 /// A case file of the repository's `cases/`.
-fn repo_case(name: &str) -> String {
+pub(crate) fn repo_case(name: &str) -> String {
     format!("{}/../cases/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 

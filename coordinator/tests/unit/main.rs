@@ -10,4 +10,5 @@ mod common;
 mod cli;
 mod coupled;
 mod faults;
+mod limits;
 mod plot;
