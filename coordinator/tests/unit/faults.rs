@@ -326,8 +326,7 @@ const STOP_AT: u64 = 10;
 fn interrupt_with_stopped_structure(name: &str, signal: &str) -> InterruptedRun {
     let peer = test_structure();
     let dir = temp(name);
-    let case =
-        moving_sphere_with_coupling(&dir, &format!("step_timeout_s = {STOPPED_TIMEOUT_S}"));
+    let case = moving_sphere_with_coupling(&dir, &format!("step_timeout_s = {STOPPED_TIMEOUT_S}"));
     let cmd = format!(
         "{} --fixed --accelerations --slice-ms 20 {{structure_file}}",
         peer.display()
