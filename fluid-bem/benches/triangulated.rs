@@ -14,30 +14,20 @@ use fluid_bem::triangulated::mesh::TriangleMesh;
 use fluid_bem::triangulated::operators::{assemble, curved_patches, TriangleQuadrature};
 use fluid_bem::triangulated::symmetry::{Axis, Image};
 use fluid_bem::triangulated::{Triangulated, TriangulatedOptions};
-use fluid_bem::{BubbleSpec, Numerics, Scene, Simulation, Wall};
+use fluid_bem::{BubbleSpec, Scene, Simulation};
 
 fn free_field_scene() -> Scene {
-    Scene {
-        bubble: BubbleSpec {
-            initial_radius: 0.148509,
-            center_z: 0.0,
-            strength: 100.0,
-            polytropic_index: 1.25,
-            vapour_pressure: 0.0,
-            surface_tension: 0.0,
-            segments: 0,
-            initial_potential: 0.0,
-        },
-        gravity: 0.0,
-        wall: Wall::None,
-        bodies: Vec::new(),
-        probes: Vec::new(),
-        numerics: Numerics {
-            tolerance: 1e-6,
-            ..Numerics::default()
-        },
-        end_time: 2.1,
-    }
+    let bubble = BubbleSpec {
+        initial_radius: 0.148509,
+        center_z: 0.0,
+        strength: 100.0,
+        polytropic_index: 1.25,
+        vapour_pressure: 0.0,
+        surface_tension: 0.0,
+        segments: 0,
+        initial_potential: 0.0,
+    };
+    Scene::free_field(bubble, 1e-6, 2.1)
 }
 
 fn benches(c: &mut Criterion) {

@@ -430,6 +430,23 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// `bubble` alone in an unbounded liquid without gravity (no wall, bodies or probes),
+    /// integrated at the local `tolerance` to `end_time`, the other numerics the defaults.
+    pub fn free_field(bubble: BubbleSpec, tolerance: f64, end_time: f64) -> Self {
+        Scene {
+            bubble,
+            gravity: 0.0,
+            wall: crate::bem::Wall::None,
+            bodies: Vec::new(),
+            probes: Vec::new(),
+            numerics: Numerics {
+                tolerance,
+                ..Numerics::default()
+            },
+            end_time,
+        }
+    }
+
     /// The undisturbed liquid's (hydrostatic) pressure at height `z`, units of P_o:
     /// `1 - gravity (z - z_bubble)` (P_o at the initial bubble centre); the liquid's pressure
     /// is this less `phi_t + |grad phi|^2 / 2`.

@@ -158,26 +158,14 @@ impl Discretisation for SphericalBubble {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bem::Wall;
     use crate::driver::{drive, Observer, ObserverError, Stop};
     use crate::dynamics::{Diagnostics, Simulation};
     use crate::rayleigh_plesset::{RayleighPlesset, RpSolution};
-    use crate::scene::{BubbleSpec, Numerics};
+    use crate::scene::BubbleSpec;
     use proptest::prelude::*;
 
     fn scene(bubble: BubbleSpec, tolerance: f64, end_time: f64) -> Scene {
-        Scene {
-            bubble,
-            gravity: 0.0,
-            wall: Wall::None,
-            bodies: Vec::new(),
-            probes: Vec::new(),
-            numerics: Numerics {
-                tolerance,
-                ..Numerics::default()
-            },
-            end_time,
-        }
+        Scene::free_field(bubble, tolerance, end_time)
     }
 
     fn bubble(strength: f64, k: f64, r0: f64, vapour: f64, sigma: f64) -> BubbleSpec {

@@ -7,30 +7,20 @@
 use fluid_bem::driver::{drive, Observer, ObserverError, Stop, Tracker};
 use fluid_bem::triangulated::symmetry::Axis;
 use fluid_bem::triangulated::{Triangulated, TriangulatedOptions};
-use fluid_bem::{BubbleSpec, Diagnostics, Numerics, RayleighPlesset, Scene, Simulation, Wall};
+use fluid_bem::{BubbleSpec, Diagnostics, RayleighPlesset, Scene, Simulation};
 
 fn scene(end_time: f64, tolerance: f64) -> Scene {
-    Scene {
-        bubble: BubbleSpec {
-            initial_radius: 0.148509,
-            center_z: 0.0,
-            strength: 100.0,
-            polytropic_index: 1.25,
-            vapour_pressure: 0.0,
-            surface_tension: 0.0,
-            segments: 0,
-            initial_potential: 0.0,
-        },
-        gravity: 0.0,
-        wall: Wall::None,
-        bodies: Vec::new(),
-        probes: Vec::new(),
-        numerics: Numerics {
-            tolerance,
-            ..Numerics::default()
-        },
-        end_time,
-    }
+    let bubble = BubbleSpec {
+        initial_radius: 0.148509,
+        center_z: 0.0,
+        strength: 100.0,
+        polytropic_index: 1.25,
+        vapour_pressure: 0.0,
+        surface_tension: 0.0,
+        segments: 0,
+        initial_potential: 0.0,
+    };
+    Scene::free_field(bubble, tolerance, end_time)
 }
 
 fn options(level: usize, symmetry: &[Axis]) -> TriangulatedOptions {
