@@ -10,5 +10,6 @@ mod common;
 mod added_mass;
 mod dynamics;
 mod plate;
+mod shell_dynamics;
 mod shells;
 mod sphere;
