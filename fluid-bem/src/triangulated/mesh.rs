@@ -209,30 +209,11 @@ impl TriangleMesh {
             .collect();
         TriangleMesh { nodes, triangles }
     }
-
-    /// The volume the closed surface (with its images in `cutting`, the mirrors the surface
-    /// is a part of) encloses: `1/3 int (x - o) . n dS` with `o` on every cutting plane, over
-    /// the part, times the number of parts.
-    pub fn enclosed_volume(
-        positions: &[Vec3],
-        triangles: &[[usize; 3]],
-        cutting: &[Mirror],
-    ) -> f64 {
-        let mut o = [0.0; 3];
-        for m in cutting {
-            o[m.axis.index()] = m.offset;
-        }
-        let mut v = 0.0;
-        for tri in triangles {
-            let [a, b, c] = tri.map(|i| sub(positions[i], o));
-            v += dot(a, cross(b, c));
-        }
-        v / 6.0 * (1usize << cutting.len()) as f64
-    }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::operators::{flat_patches, volume_and_area};
     use super::super::symmetry::Axis;
     use super::*;
     use approx::assert_relative_eq;
@@ -261,7 +242,7 @@ mod tests {
                 let out = sub(f.centroid(), [0.0, 0.0, 0.5]);
                 assert!(dot(out, f.normal) > 0.0, "normals point out of the sphere");
             }
-            let v = TriangleMesh::enclosed_volume(&m.nodes, &m.triangles, &[]);
+            let (v, _) = volume_and_area(&flat_patches(&m, &m.nodes), &[]);
             errors.push((4.0 / 3.0 * PI - v) / (4.0 / 3.0 * PI));
         }
         // an inscribed polyhedron: the volume error falls by 4 per halving of the edge
@@ -275,7 +256,7 @@ mod tests {
     fn the_parts_of_the_sphere_are_the_full_spheres_own_triangles_and_give_its_volume() {
         let center = [0.0, 0.0, 0.3];
         let full = TriangleMesh::octahedral_sphere(6, 0.7, center, &[]);
-        let v_full = TriangleMesh::enclosed_volume(&full.nodes, &full.triangles, &[]);
+        let (v_full, _) = volume_and_area(&flat_patches(&full, &full.nodes), &[]);
         let x = Mirror {
             axis: Axis::X,
             offset: 0.0,
@@ -297,7 +278,7 @@ mod tests {
                     "a node of the part is a node of the sphere"
                 );
             }
-            let v = TriangleMesh::enclosed_volume(&part.nodes, &part.triangles, &mirrors);
+            let (v, _) = volume_and_area(&flat_patches(&part, &part.nodes), &mirrors);
             assert_relative_eq!(v, v_full, max_relative = 1e-13);
         }
     }

@@ -19,10 +19,10 @@ use crate::dynamics::{
     Discretisation, Event, Pole, Pressures, SimError, Snapshot, SurfaceIntegrals, SurfaceMotion,
 };
 use crate::scene::{Scene, SurfaceKinematics};
-use faer::linalg::solvers::{PartialPivLu, Solve};
+use faer::linalg::solvers::Solve;
 use faer::Mat;
 use fit::{fit_node, LocalFit};
-use mesh::{dot, norm, sub, Facet, TriangleMesh, Vec3};
+use mesh::{norm, sub, Facet, TriangleMesh, Vec3};
 use operators::Patch;
 pub use operators::TriangleQuadrature;
 use std::f64::consts::PI;
@@ -74,8 +74,8 @@ pub enum NotTriangulable {
     TooCoarse(usize),
 }
 
-/// The flat facets, the local fits and the patches of a surface at one state.
-type SurfaceGeometry = (Vec<Facet>, Vec<LocalFit>, Vec<Patch>);
+/// The local fits and the patches of a surface at one state.
+type SurfaceGeometry = (Vec<LocalFit>, Vec<Patch>);
 
 /// The bubble surface triangulated, with its symmetry planes and the wall.
 #[derive(Clone, Debug)]
@@ -99,8 +99,6 @@ pub struct Triangulated {
 pub struct TriangulatedSolution {
     /// Node positions.
     pub positions: Vec<Vec3>,
-    /// The triangles' facets (flat, through the corners).
-    pub facets: Vec<Facet>,
     /// The triangles as the integrals see them (curved or flat).
     pub patches: Vec<Patch>,
     /// The local fit at each node.
@@ -113,8 +111,6 @@ pub struct TriangulatedSolution {
     pub volume: f64,
     /// The whole bubble's area.
     pub area: f64,
-    /// The factorised single-layer operator.
-    lu: PartialPivLu<f64>,
 }
 
 impl std::fmt::Debug for TriangulatedSolution {
@@ -124,15 +120,6 @@ impl std::fmt::Debug for TriangulatedSolution {
             .field("volume", &self.volume)
             .field("area", &self.area)
             .finish()
-    }
-}
-
-impl TriangulatedSolution {
-    /// Solves `G psi = rhs` with the factorised single-layer operator.
-    pub fn solve_single_layer(&self, rhs: &[f64]) -> Vec<f64> {
-        let mut b = Mat::<f64>::from_fn(rhs.len(), 1, |i, _| rhs[i]);
-        self.lu.solve_in_place(&mut b);
-        (0..rhs.len()).map(|i| b[(i, 0)]).collect()
     }
 }
 
@@ -199,10 +186,10 @@ impl Triangulated {
         };
         // the discrete surface encloses the sphere's volume: the gas law starts where it should
         let zero = vec![0.0; surface.mesh.len()];
-        let (_, _, patches) = surface
+        let (_, patches) = surface
             .geometry(&surface.mesh.nodes, &zero)
             .map_err(|_| NotTriangulable::TooCoarse(surface.options.level))?;
-        let v_discrete = surface.enclosed_volume(&patches);
+        let (v_discrete, _) = operators::volume_and_area(&patches, &surface.cutting);
         let v_sphere = 4.0 / 3.0 * PI * scene.bubble.initial_radius.powi(3);
         let s = (v_sphere / v_discrete).cbrt();
         for p in &mut surface.mesh.nodes {
@@ -213,7 +200,7 @@ impl Triangulated {
         Ok(surface)
     }
 
-    /// The facets, the fits and the patches of the surface at `positions` with potential
+    /// The fits and the patches of the surface at `positions` with potential
     /// `phi`, or the first node that cannot be fitted.
     fn geometry(
         &self,
@@ -236,24 +223,7 @@ impl Triangulated {
         } else {
             operators::flat_patches(&self.mesh, positions)
         };
-        Ok((facets, fits, patches))
-    }
-
-    /// The whole bubble's volume: `1/3 int (x - o) . n dS` over the part's patches, `o` on
-    /// every cutting plane, times the number of parts (exact for the quadratic patches: the
-    /// integrand is of degree 4, the rule of degree 5).
-    fn enclosed_volume(&self, patches: &[Patch]) -> f64 {
-        let mut o = [0.0; 3];
-        for m in &self.cutting {
-            o[m.axis.index()] = m.offset;
-        }
-        let mut v = 0.0;
-        for patch in patches {
-            for (p, _, w) in patch.rule() {
-                v += w * dot(sub(p.y, o), p.area_vector);
-            }
-        }
-        v / 3.0 * self.parts() as f64
+        Ok((fits, patches))
     }
 
     /// The triangulated part of the bubble at t = 0.
@@ -282,13 +252,16 @@ impl Triangulated {
         let radius = self.options.fit_radius * longest;
         let mut out = Vec::new();
         for (j, &p) in positions.iter().enumerate() {
-            let mut seen: Vec<Vec3> = Vec::with_capacity(self.part_images.len());
+            // at most 8 images (three planes), no allocation per node pair
+            let mut seen = [[0.0; 3]; 8];
+            let mut distinct = 0;
             for image in &self.part_images {
                 let q = image.point(p);
-                if seen.contains(&q) {
+                if seen[..distinct].contains(&q) {
                     continue;
                 }
-                seen.push(q);
+                seen[distinct] = q;
+                distinct += 1;
                 if (j == i && q == x) || norm(sub(q, x)) > radius {
                     continue;
                 }
@@ -357,7 +330,7 @@ impl Discretisation for Triangulated {
         let n = self.mesh.len();
         let positions = self.positions(y);
         let phi = y[3 * n..4 * n].to_vec();
-        let (facets, fits, patches) = self
+        let (fits, patches) = self
             .geometry(&positions, &phi)
             .map_err(|(node, source)| SimError::SurfaceFit { t, node, source })?;
         let ops = operators::assemble(
@@ -378,23 +351,15 @@ impl Discretisation for Triangulated {
         if let Some(node) = psi.iter().position(|v| !v.is_finite()) {
             return Err(SimError::NotFinite { t, node });
         }
-        let volume = self.enclosed_volume(&patches);
-        let area = self.parts() as f64
-            * patches
-                .iter()
-                .flat_map(|p| p.rule())
-                .map(|(p, _, w)| w * norm(p.area_vector))
-                .sum::<f64>();
+        let (volume, area) = operators::volume_and_area(&patches, &self.cutting);
         Ok(TriangulatedSolution {
             positions,
-            facets,
             patches,
             fits,
             phi,
             psi,
             volume,
             area,
-            lu,
         })
     }
 

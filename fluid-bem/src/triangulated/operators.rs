@@ -14,7 +14,7 @@
 //! centroid than `near_ratio` times its longest edge.
 
 use super::mesh::{add, cross, dot, norm, scale, sub, Facet, TriangleMesh, Vec3};
-use super::symmetry::Image;
+use super::symmetry::{Image, Mirror};
 use crate::quadrature::cached_legendre;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -397,6 +397,27 @@ pub fn flat_patches(mesh: &TriangleMesh, positions: &[Vec3]) -> Vec<Patch> {
         .collect()
 }
 
+/// The whole surface's enclosed volume and area from a part's `patches` and the symmetry
+/// planes (`cutting`) that cut the whole into parts: `1/3 int (x - o) . n dS` with `o` on every
+/// cutting plane (the planes' own faces add nothing), and the area, over the part, times the
+/// number of parts. The volume is exact for the quadratic patches (the integrand is of degree
+/// 4, the rule of degree 5).
+pub fn volume_and_area(patches: &[Patch], cutting: &[Mirror]) -> (f64, f64) {
+    let mut o = [0.0; 3];
+    for m in cutting {
+        o[m.axis.index()] = m.offset;
+    }
+    let (mut volume, mut area) = (0.0, 0.0);
+    for patch in patches {
+        for (p, _, w) in patch.rule() {
+            volume += w * dot(sub(p.y, o), p.area_vector);
+            area += w * norm(p.area_vector);
+        }
+    }
+    let parts = (1usize << cutting.len()) as f64;
+    (volume / 3.0 * parts, area * parts)
+}
+
 /// The curved patches of `mesh` at `positions` with the nodes' unit `normals`.
 pub fn curved_patches(mesh: &TriangleMesh, positions: &[Vec3], normals: &[Vec3]) -> Vec<Patch> {
     mesh.triangles
@@ -453,27 +474,21 @@ pub fn assemble(
     Operators { n, h, g }
 }
 
-/// Whether facet `f`'s normal agrees with the outward direction from `inside` (a check on the
-/// orientation of a star-shaped surface).
-pub fn faces_away_from(f: &Facet, inside: Vec3) -> bool {
-    dot(sub(f.centroid(), inside), f.normal) > 0.0
-}
-
-/// The solid angle subtended at `x` by the triangle `f` (Van Oosterom and Strackee, 1983),
-/// signed positive when `x` is on the side the normal points away from. Used to check the
-/// double-layer moments: `sum_k h_k = -omega`.
-pub fn solid_angle(f: &Facet, x: Vec3) -> f64 {
-    let [a, b, c] = f.vertices.map(|v| sub(v, x));
-    let (la, lb, lc) = (norm(a), norm(b), norm(c));
-    let numerator = dot(a, cross(b, c));
-    let denominator = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
-    2.0 * numerator.atan2(denominator)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    /// The solid angle subtended at `x` by the triangle `f` (Van Oosterom and Strackee, 1983),
+    /// signed positive when `x` is on the side the normal points away from. Used to check the
+    /// double-layer moments: `sum_k h_k = -omega`.
+    fn solid_angle(f: &Facet, x: Vec3) -> f64 {
+        let [a, b, c] = f.vertices.map(|v| sub(v, x));
+        let (la, lb, lc) = (norm(a), norm(b), norm(c));
+        let numerator = dot(a, cross(b, c));
+        let denominator = la * lb * lc + dot(a, b) * lc + dot(b, c) * la + dot(c, a) * lb;
+        2.0 * numerator.atan2(denominator)
+    }
 
     fn facet() -> Facet {
         Facet::new([[0.0, 0.0, 0.0], [1.0, 0.2, 0.1], [0.3, 0.9, -0.2]])

@@ -121,8 +121,7 @@ fn average_acceleration_conserves_a_clamped_shell_plates_energy_to_round_off() {
     for (split, name) in [(SplitKind::Quads, "MITC4"), (SplitKind::Triangles, "MITC3")] {
         let drift = energy_drift(split);
         println!("{name}: largest energy drift over 300 variable steps {drift:.2e}");
-        // round-off: measured 7.1e-14 (MITC4) and 1.7e-14 (MITC3); a dissipative or
-        // inconsistent step would lose energy at the scheme's order, 1e-4 and more here
+        // round-off: measured 7.1e-14 (MITC4) and 1.7e-14 (MITC3)
         assert!(drift < 1e-11, "{name}: {drift:.2e}");
     }
 }
