@@ -181,12 +181,12 @@ impl Observer for NodeTracks {
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let bodies = &sim.snapshot().bodies;
         if self.reference.is_empty() {
-            self.reference = self.nodes.iter().map(|&(b, j)| bodies[b].z[j]).collect();
+            self.reference = self.nodes.iter().map(|&(b, j)| bodies[b].point(j)[1]).collect();
         }
         self.t.push(d.t);
         self.volume.push(d.volume);
         for (k, &(b, j)) in self.nodes.iter().enumerate() {
-            self.uz[k].push(bodies[b].z[j] - self.reference[k]);
+            self.uz[k].push(bodies[b].point(j)[1] - self.reference[k]);
         }
         Ok(())
     }

@@ -14,7 +14,7 @@ use crate::dynamics::{
     SurfaceIntegrals, SurfaceMotion,
 };
 use crate::mesh::{point_segment_distance, BoundaryKind, Geometry, Piece, Topology};
-use crate::scene::{Numerics, ProbeLocation, Scene, SurfaceKinematics};
+use crate::scene::{BodyShape, Numerics, ProbeLocation, Scene, SurfaceKinematics};
 use crate::spline;
 use std::f64::consts::PI;
 
@@ -51,12 +51,18 @@ impl Axisymmetric {
         topology.push_surface("bubble", BoundaryKind::Dirichlet, nb, &[]);
         let mut body_offsets = Vec::new();
         for body in &scene.bodies {
+            let BodyShape::Meridian(meridian) = &body.geometry else {
+                return Err(SimError::Unsupported(format!(
+                    "body '{}' is a triangulated surface: the axisymmetric method takes meridians",
+                    body.name
+                )));
+            };
             body_offsets.push(topology.n_nodes);
             topology.push_surface(
                 &body.name,
                 BoundaryKind::Neumann,
-                body.geometry.len(),
-                &body.geometry.corners,
+                meridian.len(),
+                &meridian.corners,
             );
         }
         let mut surface = Axisymmetric {
@@ -115,8 +121,10 @@ impl Axisymmetric {
         z[..nb].copy_from_slice(&y[nb..2 * nb]);
         for (bi, k) in kin.iter().enumerate() {
             let off = self.body_offsets[bi];
-            r[off..off + k.r.len()].copy_from_slice(&k.r);
-            z[off..off + k.z.len()].copy_from_slice(&k.z);
+            for j in 0..k.len() {
+                r[off + j] = k.position[2 * j];
+                z[off + j] = k.position[2 * j + 1];
+            }
         }
         (r, z)
     }
@@ -189,7 +197,9 @@ impl Discretisation for Axisymmetric {
             for j in 0..piece.len() {
                 let f = piece.node_frame(j);
                 let g = piece.node(j) - off;
-                psi[p][j] = kin[bi].vr[g] * f.nr + kin[bi].vz[g] * f.nz;
+                // (r, z) per node
+                let v = &kin[bi].velocity;
+                psi[p][j] = v[2 * g] * f.nr + v[2 * g + 1] * f.nz;
             }
         }
         system
@@ -283,10 +293,10 @@ impl Discretisation for Axisymmetric {
             let mphi = piece.even.second_derivatives(&phil);
             let mpsi = piece.even.second_derivatives(&sol.psi[p]);
             let vrl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vr[piece.node(j) - off])
+                .map(|j| kin.velocity[2 * (piece.node(j) - off)])
                 .collect();
             let vzl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vz[piece.node(j) - off])
+                .map(|j| kin.velocity[2 * (piece.node(j) - off) + 1])
                 .collect();
             let mvr = piece.odd.second_derivatives(&vrl);
             let mvz = piece.even.second_derivatives(&vzl);
@@ -305,10 +315,10 @@ impl Discretisation for Axisymmetric {
                     htt
                 };
                 let hnn = -htt - hqq;
-                let (vr, vz) = (kin.vr[g], kin.vz[g]);
+                let (vr, vz) = (kin.velocity[2 * g], kin.velocity[2 * g + 1]);
                 let vt = vr * f.tr + vz * f.tz;
                 let vn = vr * f.nr + vz * f.nz;
-                let an = kin.ar[g] * f.nr + kin.az[g] * f.nz;
+                let an = kin.acceleration[2 * g] * f.nr + kin.acceleration[2 * g + 1] * f.nz;
                 let (dvr, _) = piece.arc_derivatives(&vrl, &mvr, j);
                 let (dvz, _) = piece.arc_derivatives(&vzl, &mvz, j);
                 let n_dot_vs = dvr * f.nr + dvz * f.nz;
@@ -346,10 +356,10 @@ impl Discretisation for Axisymmetric {
             let mp = piece.even.second_derivatives(&pl);
             let kin = &s.bodies[bi];
             let vzl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vz[piece.node(j) - off])
+                .map(|j| kin.velocity[2 * (piece.node(j) - off) + 1])
                 .collect();
             let vrl: Vec<f64> = (0..piece.len())
-                .map(|j| kin.vr[piece.node(j) - off])
+                .map(|j| kin.velocity[2 * (piece.node(j) - off)])
                 .collect();
             let mvz = piece.even.second_derivatives(&vzl);
             let mvr = piece.odd.second_derivatives(&vrl);
@@ -577,12 +587,9 @@ impl Discretisation for Axisymmetric {
             let k = &s.bodies[bi];
             let tol = 1e-3;
             for j in 0..nb {
-                for m in 0..k.r.len() - 1 {
-                    let d = point_segment_distance(
-                        (r[j], z[j]),
-                        (k.r[m], k.z[m]),
-                        (k.r[m + 1], k.z[m + 1]),
-                    );
+                for m in 0..k.len() - 1 {
+                    let (a, b) = (k.point(m), k.point(m + 1));
+                    let d = point_segment_distance((r[j], z[j]), (a[0], a[1]), (b[0], b[1]));
                     if d < tol {
                         return Some(Event::Contact {
                             time: t,

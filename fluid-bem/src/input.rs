@@ -9,7 +9,7 @@ use crate::bem::Wall;
 use crate::coupling::{CouplingOptions, InterfaceState, WindowMotion};
 use crate::scales::{ChargeResolution, Scales};
 use crate::scene::{
-    Body, BodyGeometry, BodyMotion, BubbleSpec, Fixed, Numerics, PrescribedTranslation, Probe,
+    Body, BodyGeometry, BodyMotion, BodyShape, BubbleSpec, Fixed, Numerics, PrescribedTranslation, Probe,
     Scene,
 };
 use serde::{Deserialize, Serialize};
@@ -100,8 +100,9 @@ pub enum MotionInput {
 }
 
 impl MotionInput {
-    /// The motion this describes (a structure-driven body starts at rest).
-    pub fn build(&self, node_count: usize) -> Box<dyn BodyMotion> {
+    /// The motion this describes for a body of reference `shape` (a structure-driven body
+    /// starts at rest).
+    pub fn build(&self, shape: &BodyShape) -> Box<dyn BodyMotion> {
         match self {
             MotionInput::Fixed => Box::new(Fixed),
             MotionInput::Prescribed { times, velocities } => Box::new(PrescribedTranslation {
@@ -109,9 +110,10 @@ impl MotionInput {
                 velocities: velocities.clone(),
             }),
             MotionInput::Structure => {
+                let values = shape.dimension() * shape.len();
                 let rest = InterfaceState {
-                    displacement: vec![0.0; 2 * node_count],
-                    velocity: vec![0.0; 2 * node_count],
+                    displacement: vec![0.0; values],
+                    velocity: vec![0.0; values],
                     acceleration: None,
                 };
                 Box::new(WindowMotion {
@@ -238,10 +240,13 @@ impl SceneInput {
             bodies: self
                 .bodies
                 .iter()
-                .map(|b| Body {
-                    name: b.name.clone(),
-                    geometry: b.geometry.clone(),
-                    motion: b.motion.build(b.geometry.len()),
+                .map(|b| {
+                    let geometry = BodyShape::Meridian(b.geometry.clone());
+                    Body {
+                        name: b.name.clone(),
+                        motion: b.motion.build(&geometry),
+                        geometry,
+                    }
                 })
                 .collect(),
             probes: self.probes.clone(),
@@ -251,7 +256,8 @@ impl SceneInput {
     }
 
     /// A scene as data; `None` when a body's motion has no description (a motion written in
-    /// code, not one of [`MotionInput`]'s).
+    /// code, not one of [`MotionInput`]'s) or a body is a triangulated surface (not yet in the
+    /// file).
     pub fn describe(scene: &Scene) -> Option<SceneInput> {
         let bodies = scene
             .bodies
@@ -260,7 +266,10 @@ impl SceneInput {
                 Some(BodyInput {
                     name: b.name.clone(),
                     motion: b.motion.describe()?,
-                    geometry: b.geometry.clone(),
+                    geometry: match &b.geometry {
+                        BodyShape::Meridian(g) => g.clone(),
+                        BodyShape::Surface(_) => return None,
+                    },
                 })
             })
             .collect::<Option<Vec<_>>>()?;

@@ -3,6 +3,7 @@
 //! R_max sqrt(rho / P_o). The coordinator resolves the user's case file into a `Scene`.
 
 use crate::bem::{QuadratureOptions, Wall};
+use crate::triangulated::mesh::TriangleMesh;
 
 /// The bubble's physics (all nondimensional).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -208,29 +209,141 @@ pub fn face_radii(a: f64, n: usize, axis_spacing: Option<f64>) -> Vec<f64> {
     }
 }
 
-/// Positions, velocities and accelerations of a body's wetted-surface nodes.
+/// A body's surface at rest: a meridian for the axisymmetric method, a closed triangulated
+/// surface (triangles counter-clockwise seen from the liquid) for the three-dimensional one.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BodyShape {
+    /// The meridian of an axisymmetric body.
+    Meridian(BodyGeometry),
+    /// A triangulated surface, R_max.
+    Surface(TriangleMesh),
+}
+
+impl From<BodyGeometry> for BodyShape {
+    fn from(g: BodyGeometry) -> Self {
+        BodyShape::Meridian(g)
+    }
+}
+
+impl BodyShape {
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        match self {
+            BodyShape::Meridian(g) => g.len(),
+            BodyShape::Surface(m) => m.len(),
+        }
+    }
+
+    /// True without nodes.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Coordinates per node: 2 on a meridian (r, z), 3 on a surface (x, y, z).
+    pub fn dimension(&self) -> usize {
+        match self {
+            BodyShape::Meridian(_) => 2,
+            BodyShape::Surface(_) => 3,
+        }
+    }
+
+    /// The nodes' coordinates, `dimension()` per node, node after node.
+    pub fn coordinates(&self) -> Vec<f64> {
+        match self {
+            BodyShape::Meridian(g) => g.r.iter().zip(&g.z).flat_map(|(r, z)| [*r, *z]).collect(),
+            BodyShape::Surface(m) => m.nodes.iter().flatten().copied().collect(),
+        }
+    }
+
+    /// Height (z) of node `j`.
+    pub fn height(&self, j: usize) -> f64 {
+        match self {
+            BodyShape::Meridian(g) => g.z[j],
+            BodyShape::Surface(m) => m.nodes[j][2],
+        }
+    }
+
+    /// The meridian of an axisymmetric body.
+    ///
+    /// # Panics
+    /// On a triangulated surface: the axisymmetric method and the case resolution, which ask
+    /// for it, refuse or never build such bodies.
+    pub fn meridian(&self) -> &BodyGeometry {
+        match self {
+            BodyShape::Meridian(g) => g,
+            BodyShape::Surface(_) => panic!("an axisymmetric meridian was expected, not a surface"),
+        }
+    }
+
+    /// The triangulated surface of a three-dimensional body, if it is one.
+    pub fn surface(&self) -> Option<&TriangleMesh> {
+        match self {
+            BodyShape::Surface(m) => Some(m),
+            BodyShape::Meridian(_) => None,
+        }
+    }
+}
+
+/// Positions, velocities and accelerations of a body's wetted-surface nodes, `dimension`
+/// components per node, node after node: (r, z) on a meridian, (x, y, z) on a surface.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct SurfaceKinematics {
-    /// Radial coordinates of the nodes, R_max.
-    pub r: Vec<f64>,
-    /// Axial coordinates of the nodes, R_max.
-    pub z: Vec<f64>,
-    /// Radial velocities, sqrt(P_o / rho).
-    pub vr: Vec<f64>,
-    /// Axial velocities, sqrt(P_o / rho).
-    pub vz: Vec<f64>,
-    /// Radial accelerations, P_o / (rho R_max).
-    pub ar: Vec<f64>,
-    /// Axial accelerations, P_o / (rho R_max).
-    pub az: Vec<f64>,
+    /// Components per node (2 or 3).
+    pub dimension: usize,
+    /// Node positions, R_max.
+    pub position: Vec<f64>,
+    /// Node velocities, sqrt(P_o / rho).
+    pub velocity: Vec<f64>,
+    /// Node accelerations, P_o / (rho R_max).
+    pub acceleration: Vec<f64>,
+}
+
+impl SurfaceKinematics {
+    /// The surface at rest in its reference position.
+    pub fn at_rest(shape: &BodyShape) -> Self {
+        let position = shape.coordinates();
+        let zero = vec![0.0; position.len()];
+        SurfaceKinematics {
+            dimension: shape.dimension(),
+            position,
+            velocity: zero.clone(),
+            acceleration: zero,
+        }
+    }
+
+    /// Number of nodes.
+    pub fn len(&self) -> usize {
+        self.position.len() / self.dimension.max(1)
+    }
+
+    /// True without nodes.
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Node `j`'s position.
+    pub fn point(&self, j: usize) -> &[f64] {
+        &self.position[j * self.dimension..(j + 1) * self.dimension]
+    }
+
+    /// Component `c` of every node's position (on a meridian 0 is r, 1 is z).
+    pub fn component(&self, c: usize) -> Vec<f64> {
+        self.position
+            .iter()
+            .skip(c)
+            .step_by(self.dimension)
+            .copied()
+            .collect()
+    }
 }
 
 /// What moves a body's wetted surface. The fluid process asks for the surface state at any
-/// time inside a step; a fixed body, a prescribed motion and (later) the structure process
-/// behind the coupling protocol all answer through this trait.
+/// time inside a step; a fixed body, a prescribed motion and the structure process behind
+/// the coupling protocol all answer through this trait, on meridians and surfaces alike.
 pub trait BodyMotion: Send + Sync + std::fmt::Debug {
-    /// The surface's nodes at time `t` (R_max sqrt(rho / P_o)), from the body's reference meridian.
-    fn kinematics(&self, t: f64, reference: &BodyGeometry) -> SurfaceKinematics;
+    /// The surface's nodes at time `t` (R_max sqrt(rho / P_o)), from the body's reference
+    /// shape.
+    fn kinematics(&self, t: f64, reference: &BodyShape) -> SurfaceKinematics;
     /// True if the surface never moves (its operators can be cached).
     fn is_fixed(&self) -> bool {
         false
@@ -246,16 +359,8 @@ pub trait BodyMotion: Send + Sync + std::fmt::Debug {
 pub struct Fixed;
 
 impl BodyMotion for Fixed {
-    fn kinematics(&self, _t: f64, g: &BodyGeometry) -> SurfaceKinematics {
-        let n = g.len();
-        SurfaceKinematics {
-            r: g.r.clone(),
-            z: g.z.clone(),
-            vr: vec![0.0; n],
-            vz: vec![0.0; n],
-            ar: vec![0.0; n],
-            az: vec![0.0; n],
-        }
+    fn kinematics(&self, _t: f64, g: &BodyShape) -> SurfaceKinematics {
+        SurfaceKinematics::at_rest(g)
     }
     fn is_fixed(&self) -> bool {
         true
@@ -265,7 +370,7 @@ impl BodyMotion for Fixed {
     }
 }
 
-/// Rigid translation along the axis with a piecewise-linear velocity history
+/// Rigid translation along the axis (z) with a piecewise-linear velocity history
 /// `(times[i], velocities[i])` (zero before the first time, held after the last).
 #[derive(Clone, Debug)]
 pub struct PrescribedTranslation {
@@ -300,17 +405,17 @@ impl PrescribedTranslation {
 }
 
 impl BodyMotion for PrescribedTranslation {
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
-        let n = g.len();
+    fn kinematics(&self, t: f64, g: &BodyShape) -> SurfaceKinematics {
         let (d, v, a) = self.state(t);
-        SurfaceKinematics {
-            r: g.r.clone(),
-            z: g.z.iter().map(|z| z + d).collect(),
-            vr: vec![0.0; n],
-            vz: vec![v; n],
-            ar: vec![0.0; n],
-            az: vec![a; n],
+        let mut k = SurfaceKinematics::at_rest(g);
+        let dim = k.dimension;
+        for j in 0..k.len() {
+            let z = j * dim + dim - 1;
+            k.position[z] += d;
+            k.velocity[z] = v;
+            k.acceleration[z] = a;
         }
+        k
     }
     fn describe(&self) -> Option<crate::input::MotionInput> {
         Some(crate::input::MotionInput::Prescribed {
@@ -325,8 +430,8 @@ impl BodyMotion for PrescribedTranslation {
 pub struct Body {
     /// Name for outputs and messages.
     pub name: String,
-    /// Reference meridian (the body at t = 0).
-    pub geometry: BodyGeometry,
+    /// The body at t = 0.
+    pub geometry: BodyShape,
     /// What moves it.
     pub motion: Box<dyn BodyMotion>,
 }
@@ -459,7 +564,7 @@ impl Scene {
     /// overpressure is its pressure less this.
     pub fn probe_hydrostatic_pressure(&self, i: usize) -> f64 {
         let z = match self.probes[i].location {
-            ProbeLocation::BodyNode { body, node } => self.bodies[body].geometry.z[node],
+            ProbeLocation::BodyNode { body, node } => self.bodies[body].geometry.height(node),
             ProbeLocation::Liquid { z, .. } => z,
         };
         self.hydrostatic_pressure(z)

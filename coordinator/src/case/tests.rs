@@ -228,7 +228,7 @@ fn a_neutrally_buoyant_structure_weighs_what_it_displaces() {
     assert!(s.neutrally_buoyant);
     // the facets' displaced mass: 64 segments give the sphere's 23 397 kg less 0.06 %
     let displaced_kg =
-        1000.0 * r.scene.bodies[0].geometry.polygon_volume() * r.scales.length_m.powi(3);
+        1000.0 * r.scene.bodies[0].geometry.meridian().polygon_volume() * r.scales.length_m.powi(3);
     let sphere_kg = 1000.0 * 4.0 / 3.0 * std::f64::consts::PI * 1.774289f64.powi(3);
     assert_relative_eq!(displaced_kg, sphere_kg, max_relative = 1e-3);
     assert_relative_eq!(
@@ -297,7 +297,7 @@ fn fe_plate_resolves_its_flexible_centre_onto_the_disk_nodes() {
     // 40 segments per face and one on the rim: 82 nodes; both faces out to R_f wetted
     assert_eq!(s.body_node_count, 82);
     assert_eq!(s.body_nodes.len(), 42);
-    let g = &r.scene.bodies[0].geometry;
+    let g = r.scene.bodies[0].geometry.meridian();
     let l = r.scales.length_m;
     for (k, &j) in s.body_nodes.iter().enumerate() {
         assert_relative_eq!(s.nodes_m[k][0], g.r[j] * l, epsilon = 1e-15);

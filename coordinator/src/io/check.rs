@@ -54,7 +54,7 @@ pub fn describe(r: &Resolved, source: &str) -> String {
         }
     );
     for (i, body) in sc.bodies.iter().enumerate() {
-        let g = &body.geometry;
+        let g = body.geometry.meridian();
         let motion = match r.structures.iter().find(|st| st.body == i) {
             Some(st) => format!(
                 "moved by a structure ({}; {} of its {} nodes wetted{})",

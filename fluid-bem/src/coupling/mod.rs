@@ -12,7 +12,7 @@ mod window;
 pub use window::coupled_step;
 
 use crate::dynamics::SimError;
-use crate::scene::{BodyGeometry, BodyMotion, SurfaceKinematics};
+use crate::scene::{BodyMotion, BodyShape, SurfaceKinematics};
 
 /// End-of-window state of a structure's wetted nodes: (r, z) pairs per node.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -544,49 +544,33 @@ impl BodyMotion for WindowMotion {
     fn describe(&self) -> Option<crate::input::MotionInput> {
         Some(crate::input::MotionInput::Structure)
     }
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
+    fn kinematics(&self, t: f64, g: &BodyShape) -> SurfaceKinematics {
         let h = (self.t1 - self.t0).max(1e-300);
         let s = ((t - self.t0) / h).clamp(0.0, 1.0);
         let quintic = self.start.acceleration.is_some() && self.end.acceleration.is_some();
         let basis = hermite(s, quintic);
-        let n = g.len();
-        let mut k = SurfaceKinematics {
-            r: vec![0.0; n],
-            z: vec![0.0; n],
-            vr: vec![0.0; n],
-            vz: vec![0.0; n],
-            ar: vec![0.0; n],
-            az: vec![0.0; n],
-        };
-        for j in 0..n {
-            for c in 0..2 {
-                let i = 2 * j + c;
-                let a0 = self.start.acceleration.as_ref().map_or(0.0, |a| a[i]);
-                let a1 = self.end.acceleration.as_ref().map_or(0.0, |a| a[i]);
-                let data = [
-                    self.start.displacement[i],
-                    h * self.start.velocity[i],
-                    h * h * a0,
-                    h * h * a1,
-                    h * self.end.velocity[i],
-                    self.end.displacement[i],
-                ];
-                let comb = |row: &[f64; 6]| row.iter().zip(&data).map(|(b, d)| b * d).sum::<f64>();
-                let (x, v, a) = (
-                    comb(&basis[0]),
-                    comb(&basis[1]) / h,
-                    comb(&basis[2]) / (h * h),
-                );
-                if c == 0 {
-                    k.r[j] = g.r[j] + x;
-                    k.vr[j] = v;
-                    k.ar[j] = a;
-                } else {
-                    k.z[j] = g.z[j] + x;
-                    k.vz[j] = v;
-                    k.az[j] = a;
-                }
-            }
+        let mut k = SurfaceKinematics::at_rest(g);
+        // the interface state is laid out as the kinematics: `dimension` components per node
+        for i in 0..k.position.len() {
+            let a0 = self.start.acceleration.as_ref().map_or(0.0, |a| a[i]);
+            let a1 = self.end.acceleration.as_ref().map_or(0.0, |a| a[i]);
+            let data = [
+                self.start.displacement[i],
+                h * self.start.velocity[i],
+                h * h * a0,
+                h * h * a1,
+                h * self.end.velocity[i],
+                self.end.displacement[i],
+            ];
+            let comb = |row: &[f64; 6]| row.iter().zip(&data).map(|(b, d)| b * d).sum::<f64>();
+            let (x, v, a) = (
+                comb(&basis[0]),
+                comb(&basis[1]) / h,
+                comb(&basis[2]) / (h * h),
+            );
+            k.position[i] += x;
+            k.velocity[i] = v;
+            k.acceleration[i] = a;
         }
         k
     }
@@ -886,6 +870,7 @@ impl CoupledBody {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scene::BodyGeometry;
     use approx::assert_relative_eq;
 
     /// A structure of `m` wetted nodes that records what it is given and answers with
@@ -996,11 +981,11 @@ mod tests {
 
     #[test]
     fn window_motion_interpolates_end_states_and_is_consistent() {
-        let g = BodyGeometry {
+        let g = BodyShape::Meridian(BodyGeometry {
             r: vec![0.0, 1.0, 0.0],
             z: vec![1.0, 0.0, -1.0],
             corners: vec![],
-        };
+        });
         let m = WindowMotion {
             t0: 1.0,
             t1: 1.5,
@@ -1017,14 +1002,14 @@ mod tests {
         };
         let k0 = m.kinematics(1.0, &g);
         let k1 = m.kinematics(1.5, &g);
-        assert_relative_eq!(k0.z[0], 1.1, epsilon = 1e-14);
-        assert_relative_eq!(k1.z[2], 0.2, epsilon = 1e-14);
-        assert_relative_eq!(k0.vz[1], 2.0, epsilon = 1e-12);
-        assert_relative_eq!(k1.vz[1], 2.4, epsilon = 1e-12);
+        assert_relative_eq!(k0.position[1], 1.1, epsilon = 1e-14);
+        assert_relative_eq!(k1.position[5], 0.2, epsilon = 1e-14);
+        assert_relative_eq!(k0.velocity[3], 2.0, epsilon = 1e-12);
+        assert_relative_eq!(k1.velocity[3], 2.4, epsilon = 1e-12);
         // velocity is the derivative of position
         let (a, b) = (m.kinematics(1.2, &g), m.kinematics(1.2 + 1e-6, &g));
-        assert_relative_eq!((b.z[0] - a.z[0]) / 1e-6, a.vz[0], max_relative = 1e-5);
-        assert_relative_eq!((b.vz[0] - a.vz[0]) / 1e-6, a.az[0], max_relative = 1e-4);
+        assert_relative_eq!((b.position[1] - a.position[1]) / 1e-6, a.velocity[1], max_relative = 1e-5);
+        assert_relative_eq!((b.velocity[1] - a.velocity[1]) / 1e-6, a.acceleration[1], max_relative = 1e-4);
         // quintic: reproduces the end accelerations and constant acceleration exactly
         let (x0, v0, acc) = (0.3, -1.0, 2.5);
         let at = |t: f64| InterfaceState {
@@ -1032,11 +1017,11 @@ mod tests {
             velocity: vec![0.0, v0 + acc * t],
             acceleration: Some(vec![0.0, acc]),
         };
-        let g1 = BodyGeometry {
+        let g1 = BodyShape::Meridian(BodyGeometry {
             r: vec![0.0],
             z: vec![0.0],
             corners: vec![],
-        };
+        });
         let q = WindowMotion {
             t0: 0.0,
             t1: 0.4,
@@ -1045,9 +1030,9 @@ mod tests {
         };
         for t in [0.0, 0.13, 0.4] {
             let k = q.kinematics(t, &g1);
-            assert_relative_eq!(k.z[0], x0 + v0 * t + 0.5 * acc * t * t, epsilon = 1e-13);
-            assert_relative_eq!(k.vz[0], v0 + acc * t, epsilon = 1e-12);
-            assert_relative_eq!(k.az[0], acc, epsilon = 1e-11);
+            assert_relative_eq!(k.position[1], x0 + v0 * t + 0.5 * acc * t * t, epsilon = 1e-13);
+            assert_relative_eq!(k.velocity[1], v0 + acc * t, epsilon = 1e-12);
+            assert_relative_eq!(k.acceleration[1], acc, epsilon = 1e-11);
         }
     }
 }

@@ -48,6 +48,10 @@ pub enum SimError {
         /// Why the solve failed.
         source: crate::bem::SolveError,
     },
+    /// The scene has what this discretisation does not model (a triangulated body in the
+    /// axisymmetric method).
+    #[error("{0}")]
+    Unsupported(String),
     /// A NaN or infinity in the solution.
     #[error("non-finite value (NaN or infinity) in the solution at t = {t:.6} T, node {node}")]
     NotFinite {
@@ -97,6 +101,7 @@ impl SimError {
             | SimError::StepUnderflow { t, .. }
             | SimError::MaxSteps { t, .. }
             | SimError::Volume { t } => *t,
+            SimError::Unsupported(_) => 0.0,
         }
     }
 }

@@ -171,16 +171,16 @@ impl RunWriter {
         type BodyFields = (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>);
         let mut body_data: Vec<BodyFields> = Vec::new();
         for (bi, kin) in snap.bodies.iter().enumerate() {
-            let pot_b: Vec<f64> = (0..kin.r.len())
+            let pot_b: Vec<f64> = (0..kin.len())
                 .map(|j| snap.solution.phi[sim.body_node(bi, j)] * s.length_m * s.velocity_m_s())
                 .collect();
             let pres: Vec<f64> = match sim.pressures() {
                 Some(p) => p.bodies[bi].iter().map(|v| v * s.pressure_pa).collect(),
-                None => vec![0.0; kin.r.len()],
+                None => vec![0.0; kin.len()],
             };
             body_data.push((
-                kin.r.iter().map(|v| v * s.length_m).collect(),
-                kin.z.iter().map(|v| v * s.length_m).collect(),
+                kin.component(0).iter().map(|v| v * s.length_m).collect(),
+                kin.component(1).iter().map(|v| v * s.length_m).collect(),
                 pot_b,
                 pres,
             ));
@@ -279,14 +279,19 @@ impl Observer for RunWriter {
             let bodies = &sim.snapshot().bodies;
             let reference = self
                 .body_reference
-                .get_or_insert_with(|| bodies.iter().map(|k| (k.r.clone(), k.z.clone())).collect());
+                .get_or_insert_with(|| {
+                    bodies
+                        .iter()
+                        .map(|k| (k.component(0), k.component(1)))
+                        .collect()
+                });
             for &b in &self.displaced {
                 let (r0, z0) = &reference[b];
-                let k = &bodies[b];
-                let uz = k.z.first().zip(z0.first()).map_or(0.0, |(z, z0)| z - z0);
+                let (r, z) = (bodies[b].component(0), bodies[b].component(1));
+                let uz = z.first().zip(z0.first()).map_or(0.0, |(z, z0)| z - z0);
                 // the largest radial displacement (outward positive) of the off-axis nodes
                 let ur =
-                    k.r.iter()
+                    r.iter()
                         .zip(r0)
                         .filter(|(_, r0)| **r0 > 0.0)
                         .map(|(r, r0)| r - r0)
@@ -295,7 +300,7 @@ impl Observer for RunWriter {
                 line += &format!(",{},{}", Num(uz * s.length_m), Num(ur * s.length_m));
             }
             for &(b, j) in &self.displaced_probes {
-                let uz = bodies[b].z[j] - reference[b].1[j];
+                let uz = bodies[b].point(j)[1] - reference[b].1[j];
                 line += &format!(",{}", Num(uz * s.length_m));
             }
         }

@@ -46,7 +46,7 @@ fn accelerating_sphere_feels_half_its_displaced_mass() {
     };
     let body = Body {
         name: "sphere".into(),
-        geometry: BodyGeometry::sphere(0.0, 1.0, 32),
+        geometry: BodyGeometry::sphere(0.0, 1.0, 32).into(),
         motion: Box::new(motion),
     };
     let mut sim = Simulation::new(scene(body, 0.3)).unwrap();
@@ -88,15 +88,15 @@ impl Pulsating {
 }
 
 impl BodyMotion for Pulsating {
-    fn kinematics(&self, t: f64, g: &BodyGeometry) -> SurfaceKinematics {
+    fn kinematics(&self, t: f64, g: &BodyShape) -> SurfaceKinematics {
         let (r, rd, rdd) = self.radius(t);
+        // the reference sphere is centred at the origin: every node moves along its position
+        let x = g.coordinates();
         SurfaceKinematics {
-            r: g.r.iter().map(|x| x * r).collect(),
-            z: g.z.iter().map(|x| x * r).collect(),
-            vr: g.r.iter().map(|x| x * rd).collect(),
-            vz: g.z.iter().map(|x| x * rd).collect(),
-            ar: g.r.iter().map(|x| x * rdd).collect(),
-            az: g.z.iter().map(|x| x * rdd).collect(),
+            dimension: g.dimension(),
+            position: x.iter().map(|x| x * r).collect(),
+            velocity: x.iter().map(|x| x * rd).collect(),
+            acceleration: x.iter().map(|x| x * rdd).collect(),
         }
     }
 }
@@ -109,7 +109,7 @@ fn pulsating_sphere_feels_the_rayleigh_pressure() {
     };
     let body = Body {
         name: "sphere".into(),
-        geometry: BodyGeometry::sphere(0.0, 1.0, 32),
+        geometry: BodyGeometry::sphere(0.0, 1.0, 32).into(),
         motion: Box::new(Pulsating {
             amplitude: 0.1,
             omega: 3.0,

@@ -31,8 +31,8 @@ impl Observer for Breathing {
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let k = &sim.snapshot().bodies[self.body];
         let v = BodyGeometry {
-            r: k.r.clone(),
-            z: k.z.clone(),
+            r: k.component(0),
+            z: k.component(1),
             corners: Vec::new(),
         }
         .polygon_volume();
@@ -99,14 +99,15 @@ fn submerged_hollow_sphere_breathes_at_the_thin_shell_frequency() {
     let sim = Simulation::new(resolve_str(&case_text(CASE)).unwrap().scene).unwrap();
     let op = sim.added_mass_operator(body).unwrap();
     let k = &sim.snapshot().bodies[body];
-    let n = k.r.len();
+    let n = k.len();
     let a_nd = b / scales.length_m;
     let dp: Vec<f64> = (0..n)
         .map(|i| {
             -(0..n)
                 .map(|j| {
-                    let len = k.r[j].hypot(k.z[j]);
-                    op[i * 2 * n + 2 * j] * k.r[j] / len + op[i * 2 * n + 2 * j + 1] * k.z[j] / len
+                    let [r, z] = [k.point(j)[0], k.point(j)[1]];
+                    let len = r.hypot(z);
+                    op[i * 2 * n + 2 * j] * r / len + op[i * 2 * n + 2 * j + 1] * z / len
                 })
                 .sum::<f64>()
         })

@@ -114,7 +114,7 @@ fn setup_linked(
         wall: Wall::None,
         bodies: vec![Body {
             name: "sphere".into(),
-            geometry: geometry.clone(),
+            geometry: geometry.clone().into(),
             motion: Box::new(WindowMotion {
                 t0: 0.0,
                 t1: 1.0,

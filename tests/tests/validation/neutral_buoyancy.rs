@@ -52,7 +52,7 @@ end_s = {end_s}
 fn displacement_at_end(structure: &str, end_s: f64) -> f64 {
     let resolved = resolve_str(&case(structure, end_s)).unwrap();
     let length_m = resolved.scales.length_m;
-    let bottom_pole = resolved.scene.bodies[0].geometry.z.len() - 1;
+    let bottom_pole = resolved.scene.bodies[0].geometry.len() - 1;
     let mut poles = NodeTracks::new(vec![(0, 0), (0, bottom_pole)]);
     let report = run_in_process(resolved, "neutral-buoyancy", &mut poles);
     // the run ends at its end time (the small bubble rises in gravity and would, much later,

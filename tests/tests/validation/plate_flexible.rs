@@ -221,7 +221,7 @@ fn steel_plate_of_the_papers_mass_follows_the_pressure_in_three_phases() {
     let mut rec = probe_tracks(&resolved, STEEL);
     let (time_s, length_m) = (resolved.scales.time_s, resolved.scales.length_m);
     let pressure_pa = resolved.scales.pressure_pa;
-    let plate = &resolved.scene.bodies[0].geometry;
+    let plate = resolved.scene.bodies[0].geometry.meridian();
     let a_m = fe.flexible_radius_m.expect("flexible radius");
     // top-face nodes from the axis out to the flexible radius, and their bottom-face twins
     let n = plate.r.len();

@@ -29,7 +29,7 @@ fn seneca_shot_one_charge_plate_and_touchdown() {
     assert!((period_s / c.similitude_period_s - 1.0).abs() < 0.01);
     // R_max = 0.62 ft (seed paper), so the 0.465 ft standoff is 0.75 R_max
     assert!((r.scales.length_m / 0.3048 - 0.62).abs() < 0.005);
-    let plate = &r.scene.bodies[0].geometry;
+    let plate = r.scene.bodies[0].geometry.meridian();
     let radius_m = plate.r.iter().cloned().fold(0.0, f64::max) * r.scales.length_m;
     let zmin = plate.z.iter().cloned().fold(f64::MAX, f64::min) * r.scales.length_m;
     let zmax = plate.z.iter().cloned().fold(f64::MIN, f64::max) * r.scales.length_m;

@@ -108,8 +108,8 @@ impl Observer for Swept {
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let k = &sim.snapshot().bodies[self.body];
         let g = BodyGeometry {
-            r: k.r.clone(),
-            z: k.z.clone(),
+            r: k.component(0),
+            z: k.component(1),
             corners: Vec::new(),
         };
         self.t.push(d.t * self.time_s);

@@ -80,7 +80,7 @@ pub(super) fn bodies(inputs: &[BodyInput], frame: &Frame) -> Result<ResolvedBodi
         resolved.names.push(bi.name.clone());
         resolved.bodies.push(Body {
             name: bi.name.clone(),
-            geometry,
+            geometry: geometry.into(),
             motion,
         });
     }
@@ -280,7 +280,7 @@ fn disjoint(
     before: &ResolvedBodies,
 ) -> Result<(), CaseError> {
     for (other, name) in before.bodies.iter().zip(&before.names) {
-        let g = &other.geometry;
+        let g = other.geometry.meridian();
         let how = if outlines_cross(geometry, g) {
             "crosses or touches"
         } else if point_in_outline((geometry.r[0], geometry.z[0]), g) {

@@ -23,7 +23,7 @@ pub(super) fn probes(
                 let bi = bodies.names.iter().position(|n| n == name).ok_or_else(|| {
                     invalid(&format!("{key}.body"), format!("no body named \"{name}\""))
                 })?;
-                let g = &bodies.bodies[bi].geometry;
+                let g = bodies.bodies[bi].geometry.meridian();
                 let node = (0..g.len())
                     .min_by(|&a, &b| {
                         let da = (g.r[a] - r).hypot(g.z[a] - z);
