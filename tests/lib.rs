@@ -181,7 +181,11 @@ impl Observer for NodeTracks {
     fn on_step(&mut self, sim: &Simulation, d: &Diagnostics) -> Result<(), ObserverError> {
         let bodies = &sim.snapshot().bodies;
         if self.reference.is_empty() {
-            self.reference = self.nodes.iter().map(|&(b, j)| bodies[b].point(j)[1]).collect();
+            self.reference = self
+                .nodes
+                .iter()
+                .map(|&(b, j)| bodies[b].point(j)[1])
+                .collect();
         }
         self.t.push(d.t);
         self.volume.push(d.volume);

@@ -9,8 +9,8 @@ use crate::bem::Wall;
 use crate::coupling::{CouplingOptions, InterfaceState, WindowMotion};
 use crate::scales::{ChargeResolution, Scales};
 use crate::scene::{
-    Body, BodyGeometry, BodyMotion, BodyShape, BubbleSpec, Fixed, Numerics, PrescribedTranslation, Probe,
-    Scene,
+    Body, BodyGeometry, BodyMotion, BodyShape, BubbleSpec, Fixed, Numerics, PrescribedTranslation,
+    Probe, Scene,
 };
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;

@@ -326,6 +326,16 @@ impl SurfaceKinematics {
         &self.position[j * self.dimension..(j + 1) * self.dimension]
     }
 
+    /// Node `j`'s velocity.
+    pub fn velocity_of(&self, j: usize) -> &[f64] {
+        &self.velocity[j * self.dimension..(j + 1) * self.dimension]
+    }
+
+    /// Node `j`'s acceleration.
+    pub fn acceleration_of(&self, j: usize) -> &[f64] {
+        &self.acceleration[j * self.dimension..(j + 1) * self.dimension]
+    }
+
     /// Component `c` of every node's position (on a meridian 0 is r, 1 is z).
     pub fn component(&self, c: usize) -> Vec<f64> {
         self.position

@@ -1008,8 +1008,16 @@ mod tests {
         assert_relative_eq!(k1.velocity[3], 2.4, epsilon = 1e-12);
         // velocity is the derivative of position
         let (a, b) = (m.kinematics(1.2, &g), m.kinematics(1.2 + 1e-6, &g));
-        assert_relative_eq!((b.position[1] - a.position[1]) / 1e-6, a.velocity[1], max_relative = 1e-5);
-        assert_relative_eq!((b.velocity[1] - a.velocity[1]) / 1e-6, a.acceleration[1], max_relative = 1e-4);
+        assert_relative_eq!(
+            (b.position[1] - a.position[1]) / 1e-6,
+            a.velocity[1],
+            max_relative = 1e-5
+        );
+        assert_relative_eq!(
+            (b.velocity[1] - a.velocity[1]) / 1e-6,
+            a.acceleration[1],
+            max_relative = 1e-4
+        );
         // quintic: reproduces the end accelerations and constant acceleration exactly
         let (x0, v0, acc) = (0.3, -1.0, 2.5);
         let at = |t: f64| InterfaceState {
@@ -1030,7 +1038,11 @@ mod tests {
         };
         for t in [0.0, 0.13, 0.4] {
             let k = q.kinematics(t, &g1);
-            assert_relative_eq!(k.position[1], x0 + v0 * t + 0.5 * acc * t * t, epsilon = 1e-13);
+            assert_relative_eq!(
+                k.position[1],
+                x0 + v0 * t + 0.5 * acc * t * t,
+                epsilon = 1e-13
+            );
             assert_relative_eq!(k.velocity[1], v0 + acc * t, epsilon = 1e-12);
             assert_relative_eq!(k.acceleration[1], acc, epsilon = 1e-11);
         }

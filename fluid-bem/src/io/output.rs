@@ -277,26 +277,24 @@ impl Observer for RunWriter {
         }
         if !self.displaced.is_empty() {
             let bodies = &sim.snapshot().bodies;
-            let reference = self
-                .body_reference
-                .get_or_insert_with(|| {
-                    bodies
-                        .iter()
-                        .map(|k| (k.component(0), k.component(1)))
-                        .collect()
-                });
+            let reference = self.body_reference.get_or_insert_with(|| {
+                bodies
+                    .iter()
+                    .map(|k| (k.component(0), k.component(1)))
+                    .collect()
+            });
             for &b in &self.displaced {
                 let (r0, z0) = &reference[b];
                 let (r, z) = (bodies[b].component(0), bodies[b].component(1));
                 let uz = z.first().zip(z0.first()).map_or(0.0, |(z, z0)| z - z0);
                 // the largest radial displacement (outward positive) of the off-axis nodes
-                let ur =
-                    r.iter()
-                        .zip(r0)
-                        .filter(|(_, r0)| **r0 > 0.0)
-                        .map(|(r, r0)| r - r0)
-                        .fold(None, |m: Option<f64>, u| Some(m.map_or(u, |m| m.max(u))))
-                        .unwrap_or(0.0);
+                let ur = r
+                    .iter()
+                    .zip(r0)
+                    .filter(|(_, r0)| **r0 > 0.0)
+                    .map(|(r, r0)| r - r0)
+                    .fold(None, |m: Option<f64>, u| Some(m.map_or(u, |m| m.max(u))))
+                    .unwrap_or(0.0);
                 line += &format!(",{},{}", Num(uz * s.length_m), Num(ur * s.length_m));
             }
             for &(b, j) in &self.displaced_probes {

@@ -5,7 +5,10 @@
 //! which flat triangles alone give only to first order.
 
 use super::mesh::{cross, dot, norm, scale, sub, Vec3};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::{DMatrix, SMatrix, SVector};
+
+/// Terms of the quartic fit (without the constant).
+const QUARTIC_TERMS: usize = 14;
 
 /// What a local fit gives at a node.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -108,6 +111,114 @@ pub fn fit_node(
         normal: to_global(local_normal),
         curvature,
         gradient: to_global(local_gradient),
+    })
+}
+
+/// Second-order description of a surface and of fields on it about a node, in the tangent
+/// frame `(t1, t2, normal)` of the node's fitted normal: the surface is the height
+/// `zeta(xi, eta)` over the tangent plane, a field is `f(xi, eta)` over the same coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SurfaceJet {
+    /// First tangent.
+    pub t1: Vec3,
+    /// Second tangent.
+    pub t2: Vec3,
+    /// Unit normal (on the side of the approximate normal given).
+    pub normal: Vec3,
+    /// The height's second derivatives `[zeta_xx, zeta_xy, zeta_yy]` (its first vanish in
+    /// this frame, to the fit's accuracy): minus the curvature tensor in the normal's sense.
+    pub height: [f64; 3],
+    /// Per field: `[f_x, f_y, f_xx, f_xy, f_yy]`.
+    pub fields: Vec<[f64; 5]>,
+}
+
+/// Fits the surface through `center` and the `points` about it, and the fields given at the
+/// points as differences from their values at the centre (`values[k][p]`: field `k` at point
+/// `p`), by quadratic least squares in the frame of the normal a first fit (in the frame of
+/// `approx_normal`) gives.
+pub fn fit_jet(
+    center: Vec3,
+    approx_normal: Vec3,
+    points: &[Vec3],
+    values: &[Vec<f64>],
+) -> Result<SurfaceJet, FitError> {
+    let with_phi: Vec<(Vec3, f64)> = points.iter().map(|p| (*p, 0.0)).collect();
+    let first = fit_node(center, 0.0, approx_normal, &with_phi)?;
+    let n0 = first.normal;
+    let (t1, t2) = frame(n0);
+    let local: Vec<(f64, f64, f64)> = points
+        .iter()
+        .map(|p| {
+            let d = sub(*p, center);
+            (dot(d, t1), dot(d, t2), dot(d, n0))
+        })
+        .collect();
+    let h = local
+        .iter()
+        .map(|l| (l.0 * l.0 + l.1 * l.1).sqrt())
+        .fold(0.0, f64::max);
+    if h == 0.0 {
+        return Err(FitError::Degenerate);
+    }
+    // a quartic where the stencil has the points for it (the even quartic terms of a curved
+    // surface otherwise bias the second derivatives by O(h^2) with a large constant: 3 % on a
+    // sphere at 26 edges round), else the quadratic
+    let terms = if local.len() >= QUARTIC_TERMS + 4 {
+        QUARTIC_TERMS
+    } else {
+        5
+    };
+    let basis = |u: f64, v: f64| -> [f64; QUARTIC_TERMS] {
+        [
+            u,
+            v,
+            u * u,
+            u * v,
+            v * v,
+            u * u * u,
+            u * u * v,
+            u * v * v,
+            v * v * v,
+            u * u * u * u,
+            u * u * u * v,
+            u * u * v * v,
+            u * v * v * v,
+            v * v * v * v,
+        ]
+    };
+    let mut normal_matrix = DMatrix::<f64>::zeros(terms, terms);
+    let mut rhs = DMatrix::<f64>::zeros(terms, values.len() + 1);
+    for (p, &(xi, eta, zeta)) in local.iter().enumerate() {
+        let row = basis(xi / h, eta / h);
+        for a in 0..terms {
+            for b in 0..terms {
+                normal_matrix[(a, b)] += row[a] * row[b];
+            }
+            rhs[(a, 0)] += row[a] * zeta;
+            for (k, field) in values.iter().enumerate() {
+                rhs[(a, k + 1)] += row[a] * field[p];
+            }
+        }
+    }
+    let chol = normal_matrix.cholesky().ok_or(FitError::Degenerate)?;
+    let c = chol.solve(&rhs);
+    let derivatives = |k: usize| -> [f64; 5] {
+        [
+            c[(0, k)] / h,
+            c[(1, k)] / h,
+            2.0 * c[(2, k)] / (h * h),
+            c[(3, k)] / (h * h),
+            2.0 * c[(4, k)] / (h * h),
+        ]
+    };
+    let height = derivatives(0);
+    let fields = (0..values.len()).map(|k| derivatives(k + 1)).collect();
+    Ok(SurfaceJet {
+        t1,
+        t2,
+        normal: n0,
+        height: [height[2], height[3], height[4]],
+        fields,
     })
 }
 

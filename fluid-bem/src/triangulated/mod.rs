@@ -6,9 +6,12 @@
 //!
 //! State vector: the nodes' x, y and z (three blocks of `n`), then the potential (`n`).
 //!
-//! This first step models the bubble alone (free field, or with the wall and gravity); bodies
-//! and probes are refused until the 3D bodies land.
+//! Bodies are closed triangulated surfaces ([`BodyShape::Surface`]) with the normal velocity
+//! given (fixed, prescribed or structure-driven); their pressures, forces and added mass come
+//! from the phi_t solve with the factorised operator ([`bodies`]). Liquid probes are not yet
+//! modelled in 3D.
 
+pub mod bodies;
 pub mod fit;
 pub mod mesh;
 pub mod operators;
@@ -18,14 +21,15 @@ use crate::bem::Wall;
 use crate::dynamics::{
     Discretisation, Event, Pole, Pressures, SimError, Snapshot, SurfaceIntegrals, SurfaceMotion,
 };
-use crate::scene::{Scene, SurfaceKinematics};
-use faer::linalg::solvers::Solve;
+use crate::scene::{BodyShape, Scene, SurfaceKinematics};
+use faer::linalg::solvers::{PartialPivLu, Solve};
 use faer::Mat;
 use fit::{fit_node, LocalFit};
-use mesh::{norm, sub, Facet, TriangleMesh, Vec3};
+use mesh::{dot, norm, sub, Facet, TriangleMesh, Vec3};
 use operators::Patch;
 pub use operators::TriangleQuadrature;
 use std::f64::consts::PI;
+use std::ops::Range;
 use symmetry::{images, Axis, Image, Mirror};
 
 /// How the bubble is triangulated.
@@ -60,9 +64,18 @@ fn default_fit_radius() -> f64 {
 /// Why a scene cannot be run on the triangulated surface.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum NotTriangulable {
-    /// Bodies or probes (not yet in 3D).
-    #[error("the 3D boundary-element method does not model bodies or liquid probes yet")]
-    BodiesOrProbes,
+    /// Liquid probes (not yet in 3D).
+    #[error("the 3D boundary-element method does not model liquid probes yet")]
+    Probes,
+    /// A body given as a meridian.
+    #[error("body '{0}' is an axisymmetric meridian: the 3D method takes triangulated surfaces")]
+    MeridianBody(String),
+    /// A body whose open edges do not lie on the symmetry planes.
+    #[error("body '{0}': {1}")]
+    BodyMesh(String, String),
+    /// The horizontal symmetry plane with bodies.
+    #[error("the horizontal symmetry plane z = z_c is not modelled with bodies")]
+    HorizontalSymmetryWithBodies,
     /// A symmetry plane the scene does not have.
     #[error("the horizontal symmetry plane z = z_c needs a scene without gravity and wall")]
     NoHorizontalSymmetry,
@@ -77,10 +90,21 @@ pub enum NotTriangulable {
 /// The local fits and the patches of a surface at one state.
 type SurfaceGeometry = (Vec<LocalFit>, Vec<Patch>);
 
-/// The bubble surface triangulated, with its symmetry planes and the wall.
+/// The liquid's boundary triangulated: the bubble (nodes `0..n`, the integrator's) and the
+/// bodies (their nodes after the bubble's, in scene order), with the symmetry planes and the
+/// wall.
 #[derive(Clone, Debug)]
 pub struct Triangulated {
+    /// The bubble's part at t = 0.
     mesh: TriangleMesh,
+    /// Every surface's nodes (the bubble's at t = 0, the bodies' at rest) and triangles.
+    all: TriangleMesh,
+    /// The node range of each surface: the bubble's, then each body's.
+    surfaces: Vec<Range<usize>>,
+    /// The triangle range of each surface.
+    surface_triangles: Vec<Range<usize>>,
+    /// The surface of each node.
+    node_surface: Vec<usize>,
     /// The symmetry planes the bubble is cut by (the model is a `1 / 2^k` part).
     cutting: Vec<Mirror>,
     /// Every image of a source point: the cutting planes' and the wall's compositions.
@@ -95,9 +119,9 @@ pub struct Triangulated {
     wall: bool,
 }
 
-/// The boundary-value problem solved on the triangulated bubble.
+/// The boundary-value problem solved on the triangulated boundary (bubble and bodies).
 pub struct TriangulatedSolution {
-    /// Node positions.
+    /// Node positions (every surface's).
     pub positions: Vec<Vec3>,
     /// The triangles as the integrals see them (curved or flat).
     pub patches: Vec<Patch>,
@@ -111,6 +135,10 @@ pub struct TriangulatedSolution {
     pub volume: f64,
     /// The whole bubble's area.
     pub area: f64,
+    /// The operators `h` (with the free term) and `g` over every node.
+    pub operators: operators::Operators,
+    /// The mixed system's LU: unknowns psi on the bubble, phi on the bodies.
+    lu: PartialPivLu<f64>,
 }
 
 impl std::fmt::Debug for TriangulatedSolution {
@@ -124,10 +152,12 @@ impl std::fmt::Debug for TriangulatedSolution {
 }
 
 impl Triangulated {
-    /// The triangulated bubble of `scene`.
+    /// The triangulated boundary of `scene`: the bubble generated at `options.level`, and the
+    /// scene's bodies, each a closed surface or, with symmetry planes, the part of one on the
+    /// kept side of every plane (its open edges on the planes).
     pub fn new(scene: &Scene, options: TriangulatedOptions) -> Result<Self, NotTriangulable> {
-        if !scene.bodies.is_empty() || !scene.probes.is_empty() {
-            return Err(NotTriangulable::BodiesOrProbes);
+        if !scene.probes.is_empty() {
+            return Err(NotTriangulable::Probes);
         }
         if options.level < 2 {
             return Err(NotTriangulable::TooCoarse(options.level));
@@ -142,24 +172,54 @@ impl Triangulated {
             if axis == Axis::Z && (wall || scene.gravity != 0.0) {
                 return Err(NotTriangulable::NoHorizontalSymmetry);
             }
+            if axis == Axis::Z && !scene.bodies.is_empty() {
+                return Err(NotTriangulable::HorizontalSymmetryWithBodies);
+            }
             let offset = if axis == Axis::Z { zc } else { 0.0 };
             cutting.push(Mirror { axis, offset });
         }
         let center = [0.0, 0.0, zc];
-        let mesh = TriangleMesh::octahedral_sphere(
+        let mut mesh = TriangleMesh::octahedral_sphere(
             options.level,
             scene.bubble.initial_radius,
             center,
             &cutting,
         );
-        let mut all = cutting.clone();
+        let mut body_meshes = Vec::new();
+        for body in &scene.bodies {
+            let BodyShape::Surface(m) = &body.geometry else {
+                return Err(NotTriangulable::MeridianBody(body.name.clone()));
+            };
+            bodies::check_part(m, &cutting)
+                .map_err(|why| NotTriangulable::BodyMesh(body.name.clone(), why))?;
+            body_meshes.push(m);
+        }
+        let mut all_mirrors = cutting.clone();
         if wall {
-            all.push(Mirror {
+            all_mirrors.push(Mirror {
                 axis: Axis::Z,
                 offset: 0.0,
             });
         }
-        let on_plane = mesh
+        let build = |mesh: &TriangleMesh| {
+            let mut all = mesh.clone();
+            // the bubble's ranges first
+            let mut surfaces: Vec<Range<usize>> = Vec::new();
+            surfaces.push(0..mesh.len());
+            let mut surface_triangles: Vec<Range<usize>> = Vec::new();
+            surface_triangles.push(0..mesh.triangles.len());
+            for m in &body_meshes {
+                let (n0, t0) = (all.len(), all.triangles.len());
+                all.nodes.extend_from_slice(&m.nodes);
+                all.triangles
+                    .extend(m.triangles.iter().map(|t| t.map(|v| v + n0)));
+                surfaces.push(n0..all.len());
+                surface_triangles.push(t0..all.triangles.len());
+            }
+            (all, surfaces, surface_triangles)
+        };
+        let (all, surfaces, surface_triangles) = build(&mesh);
+        let on_plane = all
             .nodes
             .iter()
             .map(|p| {
@@ -173,11 +233,20 @@ impl Triangulated {
                 fixed
             })
             .collect();
+        let node_surface = surfaces
+            .iter()
+            .enumerate()
+            .flat_map(|(k, r)| r.clone().map(move |_| k))
+            .collect();
         let mut surface = Triangulated {
-            node_triangles: mesh.node_triangles(),
-            node_neighbours: mesh.node_neighbours(),
-            mesh,
-            images: images(&all),
+            node_triangles: all.node_triangles(),
+            node_neighbours: all.node_neighbours(),
+            mesh: mesh.clone(),
+            all,
+            surfaces,
+            surface_triangles,
+            node_surface,
+            images: images(&all_mirrors),
             part_images: images(&cutting),
             cutting,
             on_plane,
@@ -185,19 +254,34 @@ impl Triangulated {
             wall,
         };
         // the discrete surface encloses the sphere's volume: the gas law starts where it should
-        let zero = vec![0.0; surface.mesh.len()];
+        let zero = vec![0.0; surface.all.len()];
         let (_, patches) = surface
-            .geometry(&surface.mesh.nodes, &zero)
+            .geometry(&surface.all.nodes, &zero)
             .map_err(|_| NotTriangulable::TooCoarse(surface.options.level))?;
-        let (v_discrete, _) = operators::volume_and_area(&patches, &surface.cutting);
+        let (v_discrete, _) = operators::volume_and_area(
+            &patches[surface.surface_triangles[0].clone()],
+            &surface.cutting,
+        );
         let v_sphere = 4.0 / 3.0 * PI * scene.bubble.initial_radius.powi(3);
         let s = (v_sphere / v_discrete).cbrt();
-        for p in &mut surface.mesh.nodes {
+        for p in &mut mesh.nodes {
             for k in 0..3 {
                 p[k] = center[k] + s * (p[k] - center[k]);
             }
         }
+        surface.all.nodes[..mesh.len()].copy_from_slice(&mesh.nodes);
+        surface.mesh = mesh;
         Ok(surface)
+    }
+
+    /// Number of nodes of every surface.
+    pub fn total_nodes(&self) -> usize {
+        self.all.len()
+    }
+
+    /// Global id of node `j` of body `b`.
+    pub fn body_node(&self, b: usize, j: usize) -> usize {
+        self.surfaces[b + 1].start + j
     }
 
     /// The fits and the patches of the surface at `positions` with potential
@@ -207,21 +291,25 @@ impl Triangulated {
         positions: &[Vec3],
         phi: &[f64],
     ) -> Result<SurfaceGeometry, (usize, fit::FitError)> {
-        let facets: Vec<Facet> = (0..self.mesh.triangles.len())
-            .map(|k| self.mesh.facet(positions, k))
+        let facets: Vec<Facet> = (0..self.all.triangles.len())
+            .map(|k| self.all.facet(positions, k))
             .collect();
-        let fits = (0..self.mesh.len())
+        let fits = (0..self.all.len())
             .map(|i| {
-                let pts = self.stencil(positions, phi, i);
+                let pts: Vec<(Vec3, f64)> = self
+                    .stencil(positions, i, self.options.fit_radius)
+                    .into_iter()
+                    .map(|(q, j, _)| (q, phi[j]))
+                    .collect();
                 let approx = self.approximate_normal(&facets, i);
                 fit_node(positions[i], phi[i], approx, &pts).map_err(|e| (i, e))
             })
             .collect::<Result<Vec<LocalFit>, _>>()?;
         let patches = if self.options.curved {
             let normals: Vec<Vec3> = fits.iter().map(|f| f.normal).collect();
-            operators::curved_patches(&self.mesh, positions, &normals)
+            operators::curved_patches(&self.all, positions, &normals)
         } else {
-            operators::flat_patches(&self.mesh, positions)
+            operators::flat_patches(&self.all, positions)
         };
         Ok((fits, patches))
     }
@@ -241,17 +329,33 @@ impl Triangulated {
         (0..n).map(|i| [y[i], y[n + i], y[2 * n + i]]).collect()
     }
 
-    /// The nodes about node `i` (images included, the node itself excluded) within the fit
-    /// radius: (position, potential).
-    fn stencil(&self, positions: &[Vec3], phi: &[f64], i: usize) -> Vec<(Vec3, f64)> {
+    /// Every surface's node positions: the bubble's from the state `y`, the bodies' from
+    /// their kinematics.
+    fn all_positions(&self, y: &[f64], bodies: &[SurfaceKinematics]) -> Vec<Vec3> {
+        let mut out = self.positions(y);
+        out.reserve(self.all.len() - out.len());
+        for k in bodies {
+            out.extend((0..k.len()).map(|j| {
+                let p = k.point(j);
+                [p[0], p[1], p[2]]
+            }));
+        }
+        out
+    }
+
+    /// The nodes about node `i` of its own surface (images included, the node itself
+    /// excluded) within `ball` times its longest edge: (position, node, the image it is of
+    /// the node).
+    fn stencil(&self, positions: &[Vec3], i: usize, ball: f64) -> Vec<(Vec3, usize, Image)> {
         let x = positions[i];
         let longest = self.node_neighbours[i]
             .iter()
             .map(|&j| norm(sub(positions[j], x)))
             .fold(0.0, f64::max);
-        let radius = self.options.fit_radius * longest;
+        let radius = ball * longest;
         let mut out = Vec::new();
-        for (j, &p) in positions.iter().enumerate() {
+        let own = self.surfaces[self.node_surface[i]].clone();
+        for (j, &p) in positions.iter().enumerate().take(own.end).skip(own.start) {
             // at most 8 images (three planes), no allocation per node pair
             let mut seen = [[0.0; 3]; 8];
             let mut distinct = 0;
@@ -265,10 +369,42 @@ impl Triangulated {
                 if (j == i && q == x) || norm(sub(q, x)) > radius {
                     continue;
                 }
-                out.push((q, phi[j]));
+                out.push((q, j, *image));
             }
         }
         out
+    }
+
+    /// Solves the mixed problem `h phi = g psi` with the factorised system `lu`: `phi` is
+    /// given on the bubble and `psi` on the bodies (the other entries are ignored, then
+    /// overwritten by the solution).
+    fn solve_mixed(
+        &self,
+        ops: &operators::Operators,
+        lu: &PartialPivLu<f64>,
+        phi: &mut [f64],
+        psi: &mut [f64],
+    ) {
+        let n = self.mesh.len();
+        let nn = ops.n;
+        for v in &mut psi[..n] {
+            *v = 0.0;
+        }
+        for v in &mut phi[n..] {
+            *v = 0.0;
+        }
+        let mut rhs = Mat::<f64>::from_fn(nn, 1, |i, _| {
+            let (h, g) = (&ops.h[i * nn..(i + 1) * nn], &ops.g[i * nn..(i + 1) * nn]);
+            (0..nn).map(|j| g[j] * psi[j] - h[j] * phi[j]).sum::<f64>()
+        });
+        lu.solve_in_place(&mut rhs);
+        for i in 0..nn {
+            if i < n {
+                psi[i] = rhs[(i, 0)];
+            } else {
+                phi[i] = rhs[(i, 0)];
+            }
+        }
     }
 
     /// The area-weighted normal of the triangles about node `i`, with the components a
@@ -308,10 +444,10 @@ impl Discretisation for Triangulated {
         y
     }
 
-    /// Nodes on a symmetry plane stay on it.
+    /// Bubble nodes on a symmetry plane stay on it.
     fn constrain(&self, y: &mut [f64]) {
         let n = self.mesh.len();
-        for (i, fixed) in self.on_plane.iter().enumerate() {
+        for (i, fixed) in self.on_plane.iter().enumerate().take(n) {
             for (c, v) in fixed.iter().enumerate() {
                 if let Some(v) = v {
                     y[c * n + i] = *v;
@@ -325,33 +461,47 @@ impl Discretisation for Triangulated {
         _: &Scene,
         t: f64,
         y: &[f64],
-        _: &[SurfaceKinematics],
+        bodies: &[SurfaceKinematics],
     ) -> Result<TriangulatedSolution, SimError> {
         let n = self.mesh.len();
-        let positions = self.positions(y);
-        let phi = y[3 * n..4 * n].to_vec();
+        let nn = self.all.len();
+        let positions = self.all_positions(y, bodies);
+        let mut phi = vec![0.0; nn];
+        phi[..n].copy_from_slice(&y[3 * n..4 * n]);
         let (fits, patches) = self
             .geometry(&positions, &phi)
             .map_err(|(node, source)| SimError::SurfaceFit { t, node, source })?;
         let ops = operators::assemble(
-            &self.mesh,
+            &self.all,
             &positions,
             &patches,
             &self.images,
             &self.options.quadrature,
         );
-        let g = Mat::<f64>::from_fn(n, n, |i, j| ops.g[i * n + j]);
-        let lu = g.partial_piv_lu();
-        let mut rhs = Mat::<f64>::from_fn(n, 1, |i, _| {
-            let row = &ops.h[i * n..(i + 1) * n];
-            row.iter().zip(&phi).map(|(a, b)| a * b).sum::<f64>()
-        });
-        lu.solve_in_place(&mut rhs);
-        let psi: Vec<f64> = (0..n).map(|i| rhs[(i, 0)]).collect();
-        if let Some(node) = psi.iter().position(|v| !v.is_finite()) {
-            return Err(SimError::NotFinite { t, node });
+        // the bodies' normal velocity from their nodes' velocities and the fitted normals
+        let mut psi = vec![0.0; nn];
+        for (b, k) in bodies.iter().enumerate() {
+            let range = self.surfaces[b + 1].clone();
+            for (j, i) in range.enumerate() {
+                let v = k.velocity_of(j);
+                psi[i] = dot([v[0], v[1], v[2]], fits[i].normal);
+            }
         }
-        let (volume, area) = operators::volume_and_area(&patches, &self.cutting);
+        // unknowns: psi on the bubble (the column of -G), phi on the bodies (the column of H)
+        let a = Mat::<f64>::from_fn(nn, nn, |i, j| {
+            if j < n {
+                -ops.g[i * nn + j]
+            } else {
+                ops.h[i * nn + j]
+            }
+        });
+        let lu = a.partial_piv_lu();
+        self.solve_mixed(&ops, &lu, &mut phi, &mut psi);
+        if let Some(node) = psi.iter().chain(&phi).position(|v| !v.is_finite()) {
+            return Err(SimError::NotFinite { t, node: node % nn });
+        }
+        let (volume, area) =
+            operators::volume_and_area(&patches[self.surface_triangles[0].clone()], &self.cutting);
         Ok(TriangulatedSolution {
             positions,
             patches,
@@ -360,6 +510,8 @@ impl Discretisation for Triangulated {
             psi,
             volume,
             area,
+            operators: ops,
+            lu,
         })
     }
 
@@ -377,7 +529,7 @@ impl Discretisation for Triangulated {
         let mut velocity = vec![0.0; 3 * n];
         let mut curvature = vec![0.0; n];
         let mut z = vec![0.0; n];
-        for (i, fit) in s.fits.iter().enumerate() {
+        for (i, fit) in s.fits.iter().enumerate().take(n) {
             z[i] = s.positions[i][2];
             curvature[i] = fit.curvature;
             for k in 0..3 {
@@ -396,22 +548,28 @@ impl Discretisation for Triangulated {
         }
     }
 
-    fn pressures(&self, _: &Scene, _: &Snapshot<Self>, _: Vec<f64>) -> Result<Pressures, SimError> {
-        Ok(Pressures::default())
+    fn pressures(
+        &self,
+        scene: &Scene,
+        snap: &Snapshot<Self>,
+        bubble_phi_t: Vec<f64>,
+    ) -> Result<Pressures, SimError> {
+        Ok(self.body_pressures(scene, snap, bubble_phi_t))
     }
 
-    /// The triangulated bubble has no bodies yet.
     fn added_mass_operator(
         &self,
         _: &Scene,
-        _: &Snapshot<Self>,
+        snap: &Snapshot<Self>,
         b: usize,
     ) -> Result<Vec<f64>, SimError> {
-        panic!("the triangulated scene has no body {b}")
+        Ok(self.nodal_added_mass(snap, b))
     }
 
-    fn added_mass_z(&self, _: &Scene, _: &Snapshot<Self>) -> Result<Vec<f64>, SimError> {
-        Ok(Vec::new())
+    fn added_mass_z(&self, scene: &Scene, snap: &Snapshot<Self>) -> Result<Vec<f64>, SimError> {
+        Ok((0..scene.bodies.len())
+            .map(|b| self.rigid_added_mass_column(snap, b, 2, [0.0; 3])[2])
+            .collect())
     }
 
     fn integrals(&self, scene: &Scene, snap: &Snapshot<Self>, _: &[f64]) -> SurfaceIntegrals {
@@ -423,6 +581,27 @@ impl Discretisation for Triangulated {
         let mut flux = 0.0;
         let mut impulse_z = 0.0;
         let mut moment = 0.0;
+        // the bodies' share of the kinetic energy, their volume and its first moment
+        let (mut body_volume, mut body_moment) = (0.0, 0.0);
+        for range in &self.surface_triangles[1..] {
+            for t in range.clone() {
+                let (tri, patch) = (self.all.triangles[t], &s.patches[t]);
+                let phi = tri.map(|v| s.phi[v]);
+                let psi = tri.map(|v| s.psi[v]);
+                let at = |f: [f64; 3], l: [f64; 3]| f[0] * l[0] + f[1] * l[1] + f[2] * l[2];
+                for (p, l, w) in patch.rule() {
+                    let da = w * norm(p.area_vector);
+                    kinetic += -0.5 * da * at(phi, l) * at(psi, l);
+                }
+                for image in &self.part_images {
+                    for (p, _, w) in patch.imaged(image).rule() {
+                        // n into the liquid is out of the body: V = int z n_z dS
+                        body_volume += w * p.area_vector[2] * p.y[2];
+                        body_moment += w * p.area_vector[2] * 0.5 * (p.y[2] - zc).powi(2);
+                    }
+                }
+            }
+        }
         for (tri, patch) in self.mesh.triangles.iter().zip(&s.patches) {
             let phi = tri.map(|v| s.phi[v]);
             let psi = tri.map(|v| s.psi[v]);
@@ -469,8 +648,8 @@ impl Discretisation for Triangulated {
             volume_rate: parts * flux,
             kelvin_impulse_z: impulse_z,
             first_moment: moment,
-            body_volume: 0.0,
-            body_first_moment: 0.0,
+            body_volume,
+            body_first_moment: body_moment,
             top: top.unwrap_or_default(),
             bottom: bottom.unwrap_or_default(),
         }
@@ -483,14 +662,25 @@ impl Discretisation for Triangulated {
             .fold(0.0, f64::max)
     }
 
-    /// Contact with the wall (a node below z = 0). (Jet impact needs the mesh kept good
-    /// through the jet's growth first: docs/BEM3D.md.)
-    fn detect_event(&self, _: &Scene, snap: &Snapshot<Self>, _: &[f64]) -> Option<Event> {
-        if self.wall && snap.solution.positions.iter().any(|p| p[2] < -1e-9) {
+    /// Contact with the wall (a bubble node below z = 0) or a body (a bubble node within
+    /// 1e-3 of a body node's tangent plane, on or inside it). (Jet impact needs the mesh kept
+    /// good through the jet's growth first: docs/BEM3D.md.)
+    fn detect_event(&self, scene: &Scene, snap: &Snapshot<Self>, _: &[f64]) -> Option<Event> {
+        let s = &snap.solution;
+        let bubble = &s.positions[..self.mesh.len()];
+        if self.wall && bubble.iter().any(|p| p[2] < -1e-9) {
             return Some(Event::Contact {
                 time: snap.t,
                 what: "the wall".to_string(),
             });
+        }
+        for (b, body) in scene.bodies.iter().enumerate() {
+            if self.touches_body(s, b) {
+                return Some(Event::Contact {
+                    time: snap.t,
+                    what: format!("body '{}'", body.name),
+                });
+            }
         }
         None
     }
