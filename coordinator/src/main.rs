@@ -94,6 +94,21 @@ enum Command {
         #[arg(long, default_value_t = 8)]
         count: usize,
     },
+    /// Check a structure program against the coupling protocol (docs/PROTOCOL.md, "Checking
+    /// your structure"): starts `PROGRAM ARGS --prefix P --service S` as `run --structure-cmd`
+    /// does, drives it as the fluid through the handshake, the initial loads, coupling windows
+    /// with checkpoints and a rejected window, the added-mass operator if declared, the
+    /// shutdown, an abort and a handshake refusal, and prints one line per check. Exit status 0
+    /// all passed, 1 a check failed, 2 bad command line.
+    ProtocolCheck {
+        /// How long the program may take to serve after its start, to answer one request and
+        /// to exit after the shutdown, s.
+        #[arg(long, default_value_t = 10.0)]
+        timeout_s: f64,
+        /// The structure program and its arguments, after `--`.
+        #[arg(last = true, required = true, value_name = "PROGRAM ARGS")]
+        command: Vec<String>,
+    },
     /// Figures (SVG and PNG) of run directories: bubble contours with the bodies, pressures,
     /// poles, radius, displacements; with several runs, comparison figures and tables too.
     Plot {
@@ -234,6 +249,9 @@ fn main() -> ExitCode {
                 print!("{md}");
                 println!("{}", dir.join("modes.csv").display());
             })
+        }
+        Command::ProtocolCheck { timeout_s, command } => {
+            coordinator::io::protocol_check::protocol_check(&command, timeout_s)
         }
         Command::Plot {
             run_dirs,

@@ -23,6 +23,7 @@
 
 pub mod client;
 pub mod codec;
+pub mod conformance;
 pub mod error;
 pub mod ipc;
 pub mod local;

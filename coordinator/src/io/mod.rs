@@ -5,6 +5,7 @@ pub mod figures;
 pub mod in_process;
 pub mod modes;
 pub mod processes;
+pub mod protocol_check;
 pub mod run;
 pub mod stability;
 pub mod structure;

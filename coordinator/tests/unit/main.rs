@@ -12,3 +12,4 @@ mod coupled;
 mod faults;
 mod limits;
 mod plot;
+mod protocol_check;

@@ -5,8 +5,13 @@
 //! protocol-test-structure --prefix P --service BASE [--nodes N | --sphere LEVELS]
 //!     [--mode echo|hang:STEP|fail:STEP|nan:STEP] [--fixed] [--accelerations] [--slice-ms MS]
 //!     [--spin-us US] [--idle-timeout-s S] [--initial-values N] [--root PATH]
-//!     [--sigterm default|ignore|handle] [STRUCTURE_FILE]
+//!     [--sigterm default|ignore|handle] [--fault size:STEP|step:STEP|exit:STEP]
+//!     [STRUCTURE_FILE]
 //! ```
+//! `--fault` breaks the protocol at step STEP (its first request there), for the conformance
+//! kit's tests (`bubblefsi protocol-check`): `size` replies one value short (header and payload
+//! agree, the fields do not), `step` echoes step STEP + 1, `exit` leaves without a shutdown
+//! (drops its ports and exits with status 0 instead of answering).
 //! `--sigterm ignore` ignores SIGTERM (a structure its driver must SIGKILL); `--sigterm
 //! handle` answers it by saying so on stderr ("SIGTERM: saving state and exiting") and
 //! exiting with status 0 (a structure that saves its state when told to stop).
@@ -23,7 +28,96 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use protocol::testing::{axisymmetric_arc, icosphere, poison_reply, EchoMode, EchoSolver};
-use protocol::{IpcConfig, Kinematics, SolverError, StepInput, StructureSolver, WettedSurface};
+use protocol::wire::{HandshakeHeader, StepFlags, StepReplyHeader, STATUS_OK};
+use protocol::{
+    IpcConfig, IpcServerTransport, Kinematics, ProtocolError, RequestHandler, Responder,
+    ServerTransport, SolverError, StepInput, StructureSolver, WettedSurface,
+};
+
+/// How `--fault` breaks the protocol at its step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Fault {
+    /// An OK reply one value short.
+    Size(u64),
+    /// An OK reply for step STEP + 1.
+    StepEcho(u64),
+    /// No reply: the transport is dropped and the process exits with status 0.
+    Exit(u64),
+}
+
+/// The error `serve_step` returns for `--fault exit:STEP` (main then exits with status 0).
+const LEFT: &str = "leaving without a shutdown (--fault exit)";
+
+/// A server transport that breaks the protocol as `fault` says.
+struct Faulty<T> {
+    inner: T,
+    fault: Option<Fault>,
+}
+
+/// A responder that breaks the OK reply of `fault`'s step.
+struct FaultyResponder<'a> {
+    inner: &'a mut dyn Responder,
+    fault: Option<Fault>,
+    step: u64,
+}
+
+impl Responder for FaultyResponder<'_> {
+    fn reply(
+        &mut self,
+        header: &StepReplyHeader,
+        len: usize,
+        fill: &mut dyn FnMut(&mut [f64]) -> bool,
+    ) -> Result<bool, ProtocolError> {
+        let mut h = *header;
+        match self.fault {
+            Some(Fault::Size(s)) if s == self.step && h.status == STATUS_OK && len > 0 => {
+                h.len -= 1;
+                let mut full = vec![0.0; len];
+                let ok = fill(&mut full);
+                return self.inner.reply(&h, len - 1, &mut |buf| {
+                    buf.copy_from_slice(&full[..len - 1]);
+                    ok
+                });
+            }
+            Some(Fault::StepEcho(s)) if s == self.step && h.status == STATUS_OK => h.step += 1,
+            _ => {}
+        }
+        self.inner.reply(&h, len, fill)
+    }
+}
+
+impl<T: ServerTransport> ServerTransport for Faulty<T> {
+    fn handshake(
+        &mut self,
+        respond: &mut dyn FnMut(&HandshakeHeader) -> (HandshakeHeader, Vec<u8>),
+    ) -> Result<(), ProtocolError> {
+        self.inner.handshake(respond)
+    }
+
+    fn serve_step(&mut self, handle: &mut RequestHandler<'_>) -> Result<(), ProtocolError> {
+        let fault = self.fault;
+        self.inner.serve_step(&mut |h, loads, out| {
+            let advancing = h.flags & (StepFlags::SHUTDOWN.0 | StepFlags::INITIAL_LOADS.0) == 0;
+            if fault == Some(Fault::Exit(h.step)) && advancing {
+                return Err(ProtocolError::Malformed(LEFT.into()));
+            }
+            let mut r = FaultyResponder {
+                inner: out,
+                fault: if advancing { fault } else { None },
+                step: h.step,
+            };
+            handle(h, loads, &mut r)
+        })
+    }
+
+    fn linger(&mut self, max: Duration) -> Result<(), ProtocolError> {
+        self.inner.linger(max)
+    }
+
+    fn peer(&self) -> String {
+        self.inner.peer()
+    }
+}
 
 /// A body held in place: zero kinematics at every step (`--fixed`), hanging or failing as
 /// `--mode` says.
@@ -152,7 +246,7 @@ enum Peer {
     Fixed(FixedSolver),
 }
 
-fn parse() -> Result<(IpcConfig, Peer), String> {
+fn parse() -> Result<(IpcConfig, Peer, Option<Fault>), String> {
     let mut prefix = None;
     let mut service = None;
     let mut nodes = None;
@@ -166,6 +260,7 @@ fn parse() -> Result<(IpcConfig, Peer), String> {
     let mut idle = None;
     let mut initial = None;
     let mut root = None;
+    let mut fault = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or(format!("{a} needs a value"));
@@ -209,6 +304,19 @@ fn parse() -> Result<(IpcConfig, Peer), String> {
                 )
             }
             "--root" => root = Some(val()?.into()),
+            "--fault" => {
+                let v = val()?;
+                let (kind, step) = v
+                    .split_once(':')
+                    .ok_or(format!("--fault {v}: expected KIND:STEP"))?;
+                let step = step.parse().map_err(|e| format!("--fault: {e}"))?;
+                fault = Some(match kind {
+                    "size" => Fault::Size(step),
+                    "step" => Fault::StepEcho(step),
+                    "exit" => Fault::Exit(step),
+                    _ => return Err(format!("--fault: unknown fault '{kind}'")),
+                });
+            }
             "--sigterm" => match val()?.as_str() {
                 "default" => {}
                 "ignore" => on_sigterm(libc::SIG_IGN),
@@ -243,27 +351,35 @@ fn parse() -> Result<(IpcConfig, Peer), String> {
                 accelerations: acc,
                 mode,
             }),
+            fault,
         ));
     }
     let mut solver = EchoSolver::new(surface);
     solver.accelerations = acc;
     solver.mode = mode;
-    Ok((cfg, Peer::Echo(solver)))
+    Ok((cfg, Peer::Echo(solver), fault))
 }
 
 fn main() -> ExitCode {
-    let (cfg, peer) = match parse() {
+    let (cfg, peer, fault) = match parse() {
         Ok(v) => v,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    let served = match peer {
-        Peer::Echo(solver) => protocol::serve(&cfg, solver),
-        Peer::Fixed(solver) => protocol::serve(&cfg, solver),
-    };
+    let served = IpcServerTransport::create(&cfg).and_then(|inner| {
+        let mut transport = Faulty { inner, fault };
+        match peer {
+            Peer::Echo(solver) => protocol::serve_with(&mut transport, solver),
+            Peer::Fixed(solver) => protocol::serve_with(&mut transport, solver),
+        }
+    });
     match served {
+        Err(ProtocolError::Malformed(m)) if m == LEFT => {
+            eprintln!("protocol-test-structure: {LEFT}");
+            ExitCode::SUCCESS
+        }
         Ok(summary) => {
             eprintln!("served {} steps", summary.steps);
             ExitCode::SUCCESS
