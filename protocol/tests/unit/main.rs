@@ -8,6 +8,7 @@
 mod common;
 
 mod added_mass;
+mod conformance;
 mod equivalence;
 mod faults;
 mod handshake;

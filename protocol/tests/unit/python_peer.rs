@@ -24,13 +24,13 @@ use protocol::{
     CAP_TRACTIONS, PROTOCOL_VERSION,
 };
 
-fn script() -> PathBuf {
+pub(crate) fn script() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/mass_spring_structure.py")
 }
 
 /// Whether python3 with iceoryx2 0.10.0 and numpy is available; panics when it is not and
 /// `CI` is set.
-fn python_available() -> bool {
+pub(crate) fn python_available() -> bool {
     let probe = Command::new("python3")
         .args([
             "-c",
