@@ -13,3 +13,4 @@ mod faults;
 mod limits;
 mod plot;
 mod protocol_check;
+mod python_abort;

@@ -11,7 +11,15 @@ Usage::
     mass_spring_structure.py --prefix P --service S [--root PATH] [--node-name NAME]
         [--nodes N] [--radius R] [--mesh FILE] [--mass M] [--stiffness K] [--damping C]
         [--u0 U] [--v0 V] [--initial-force F] [--no-accelerations] [--output FILE]
-        [--fail-at-step K] [--slice-ms MS] [--idle-timeout-s S] [--connect-timeout-s S]
+        [--fail-at-step K] [--bad-reply nan:K|short:K] [--log-requests FILE]
+        [--slice-ms MS] [--idle-timeout-s S] [--connect-timeout-s S]
+
+``--output FILE`` gets one line per committed (CONVERGED) step; ``--log-requests FILE`` one
+line per step request, ``step iteration flags`` (the flags as a number, section 4), so that
+a test can see what the fluid sent, e.g. ``SHUTDOWN`` (8) without ``CONVERGED`` (4) after a
+failure. ``--fail-at-step`` and ``--bad-reply`` are for tests of the fluid: an error reply, or a
+broken OK reply at iteration 0 of step K (``nan``: a NaN velocity, ``short``: one value
+short).
 
 Exit status: 0 after a shutdown request, 1 with the error on stderr otherwise, 2 for bad
 arguments.
@@ -605,6 +613,11 @@ class StructureServer:
         self.last_result = None  # (step, time + dt, u, v, a) of the last advance
         self.steps_served = 0
         self.output = open(args.output, "w", encoding="utf-8") if args.output else None
+        self.requests = open(args.log_requests, "w", encoding="utf-8") if args.log_requests else None
+        self.bad_reply = None
+        if args.bad_reply:
+            kind, _, step = args.bad_reply.partition(":")
+            self.bad_reply = (kind, int(step))
         if self.output:
             self.output.write("# step time_s u_m v_m_per_s a_m_per_s2\n")
         nfields = 3 if self.accelerations else 2
@@ -765,6 +778,9 @@ class StructureServer:
     def handle(self, active):
         """One request, exactly one reply; returns True after a shutdown."""
         h = copy_header(StepRequestHeader, active.user_header_ptr)
+        if self.requests:
+            self.requests.write(f"{h.step} {h.iteration} {h.flags}\n")
+            self.requests.flush()
         # The element count of the payload comes from iceoryx2's own request header
         # (`Slice.len()` counts bytes for f64 in the 0.10.0 bindings, iceoryx2 issue #1533).
         payload_len = active.header.number_of_elements
@@ -818,6 +834,11 @@ class StructureServer:
         rh.fields = FIELD_DISPLACEMENTS | FIELD_VELOCITIES
         if self.accelerations:
             rh.fields |= FIELD_ACCELERATIONS
+        if self.bad_reply is not None and self.bad_reply[1] == h.step and h.iteration == 0 and not initial:
+            if self.bad_reply[0] == "nan":
+                values[block + 1] = math.nan
+            else:
+                values = values[:-1]
         self.t.reply(active, rh, values)
         if initial:
             self.initial_loads_done = True
@@ -838,8 +859,9 @@ class StructureServer:
                 return
 
     def close(self):
-        if self.output:
-            self.output.close()
+        for f in (self.output, self.requests):
+            if f:
+                f.close()
         self.t.close()
 
 
@@ -862,12 +884,18 @@ def parse(argv):
     p.add_argument("--no-accelerations", action="store_true")
     p.add_argument("--output", default=None, help="file of the converged states")
     p.add_argument("--fail-at-step", type=int, default=None, help="testing: fail iteration 0 of this step")
+    p.add_argument("--bad-reply", default=None, help="testing: nan:K or short:K, a broken reply at step K")
+    p.add_argument("--log-requests", default=None, help="file of the step requests: step iteration flags")
     p.add_argument("--slice-ms", type=int, default=20)
     p.add_argument("--idle-timeout-s", type=float, default=None)
     p.add_argument("--connect-timeout-s", type=float, default=60.0)
     a = p.parse_args(argv)
     if not 1 <= a.slice_ms <= 1000:
         p.error("--slice-ms must be within 1 .. 1000")
+    if a.bad_reply is not None:
+        kind, _, step = a.bad_reply.partition(":")
+        if kind not in ("nan", "short") or not step.isdigit():
+            p.error("--bad-reply: expected nan:K or short:K")
     return a
 
 
