@@ -1,7 +1,9 @@
 //! `bubblefsi protocol-check`: struct-fe passes it with the structure files the coordinator
 //! writes for a rigid body (`cases/sphere-1.5-moving.toml`) and for an axisymmetric FE sphere
 //! (`cases/sphere-1.5-flexible.toml`), the added-mass window included; the command line's
-//! errors are exit status 2, a program that cannot be started a failed check (1).
+//! errors are exit status 2, a program that cannot be started a failed check (1), a broken
+//! peer too, with its precise line; a single quoted word after `--` is split as
+//! `--structure-cmd` is.
 //! The broken peers and the Python example are checked in the protocol crate's tests
 //! (`protocol/tests/unit/conformance.rs`), where the test peer binary is built.
 
@@ -150,4 +152,26 @@ fn a_program_that_cannot_start_fails_the_check_naming_it() {
         "{out}"
     );
     assert!(err.contains("checks failed"), "{err}");
+}
+
+#[test]
+fn a_single_quoted_command_is_split_and_a_broken_peer_fails_with_exit_status_1() {
+    let peer = common::built("protocol", "protocol-test-structure");
+    let cmd = format!("{} --nodes 9 --accelerations", peer.display());
+    let (status, out, err) =
+        protocol_check(&["--timeout-s", "5", "--", &cmd], Duration::from_secs(60));
+    assert!(status.success(), "{out}\n{err}");
+    assert!(out.contains("9 wetted nodes (axisymmetric)"), "{out}");
+    let broken = format!("{cmd} --fault step:1");
+    let (status, out, err) = protocol_check(
+        &["--timeout-s", "5", "--", &broken],
+        Duration::from_secs(60),
+    );
+    assert_eq!(status.code(), Some(1), "{out}\n{err}");
+    assert!(
+        out.contains("FAIL main: step 1 iteration 0: next window (CONVERGED | WRITE_CHECKPOINT): the reply is for step 2 iteration 0, the request was step 1 iteration 0"),
+        "{out}"
+    );
+    assert_eq!(out.matches("FAIL ").count(), 1, "{out}");
+    assert!(err.contains("protocol-check: 1 of "), "{err}");
 }

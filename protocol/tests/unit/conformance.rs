@@ -94,7 +94,8 @@ fn a_wrong_step_echo_fails_naming_both_steps() {
 
 #[test]
 fn a_peer_that_never_replies_is_given_up_within_the_timeout_and_killed() {
-    let mut o = test_peer(&["--mode", "hang:1"]);
+    // `--initial-values 777` (a slice capacity, harmless) marks this test's processes
+    let mut o = test_peer(&["--mode", "hang:1", "--initial-values", "777"]);
     o.timeout = Duration::from_millis(1500);
     let started = Instant::now();
     let r = run(&o);
@@ -108,10 +109,9 @@ fn a_peer_that_never_replies_is_given_up_within_the_timeout_and_killed() {
     );
     // the hung session took the timeout, then the kill; the other two are quick
     assert!(took < Duration::from_secs(10), "{took:?}");
-    // killed: no process of the test peer serves a bfsick domain of this process any more
-    let ours = format!("--prefix bfsick{}x", std::process::id());
+    // killed: none of this test's peers is left
     let alive = std::process::Command::new("pgrep")
-        .args(["-f", &ours])
+        .args(["-f", "hang:1 --initial-values 777"])
         .output()
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_default();
