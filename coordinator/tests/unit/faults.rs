@@ -744,3 +744,34 @@ fn a_structure_handling_sigterm_exits_cleanly_and_is_reported() {
         "{last}"
     );
 }
+
+/// A malformed reply (the test peer's `--fault size:STEP`: one value short) stops the run at
+/// that step with a protocol violation; the fluid aborts (`SHUTDOWN` alone), so the step is
+/// not committed, the steps before it are; nothing left behind. (The Python structure's
+/// version, which also sees the flags, is `python_abort.rs`.)
+#[test]
+fn a_malformed_reply_stops_the_run_without_committing_its_step() {
+    const AT: u64 = 6;
+    let peer = test_structure();
+    let dir = temp("short-reply");
+    let cmd = format!(
+        "{} --fixed --accelerations --fault size:{AT} --slice-ms 20 {{structure_file}}",
+        peer.display()
+    );
+    let run = dir.join("run");
+    let case = root().join("cases/sphere-1.5-moving.toml");
+    let (status, stderr) = run_to_end(&case, &cmd, &run, &dir);
+    println!("{}", stderr.lines().last().unwrap_or(""));
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("protocol violation: reply from "),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains(&format!("committed step {}\n", AT - 1))
+            && !stderr.contains(&format!("committed step {AT}\n")),
+        "{stderr}"
+    );
+    assert_eq!(summary_of(&run)["status"], "failed");
+    let _ = std::fs::remove_dir_all(&dir);
+}
