@@ -12,3 +12,5 @@ mod coupled;
 mod faults;
 mod limits;
 mod plot;
+mod protocol_check;
+mod python_abort;
