@@ -129,6 +129,8 @@ pub struct Tracker {
     pub max_energy_drift: f64,
     /// Largest sphericity error seen ([`Diagnostics::sphericity_error`]).
     pub max_sphericity_error: f64,
+    /// Largest speed of the bubble's wall seen at any step ([`wall_speed`]), sqrt(P_o / rho).
+    pub max_wall_speed: f64,
     /// Why the run stopped, once it has.
     pub stop: Option<Stop>,
     /// Diagnostics at the last step.
@@ -174,9 +176,21 @@ pub fn hermite_extremum(t0: f64, f0: f64, d0: f64, t1: f64, f1: f64, d1: f64) ->
     (t0 + s * h, val(s))
 }
 
+/// The speed of the bubble's wall a step shows: the larger of the poles' axial speeds (a jet
+/// is a pole) and the mean radial speed dR_eq/dt = (dV/dt) / (4 pi R_eq^2).
+pub fn wall_speed(d: &Diagnostics) -> f64 {
+    let radial = if d.equivalent_radius > 0.0 {
+        d.volume_rate.abs() / (4.0 * PI * d.equivalent_radius * d.equivalent_radius)
+    } else {
+        0.0
+    };
+    d.uz_top.abs().max(d.uz_bottom.abs()).max(radial)
+}
+
 impl Tracker {
     fn new<S: Discretisation>(sim: &Simulation<S>, d0: &Diagnostics) -> Self {
         Tracker {
+            max_wall_speed: wall_speed(d0),
             min_radius_seen: d0.equivalent_radius,
             max_radius_seen: d0.equivalent_radius,
             probe_peaks: vec![None; sim.scene().probes.len()],
@@ -220,6 +234,7 @@ impl Tracker {
             .max_energy_drift
             .max(((d.total_energy - self.initial_energy) / energy_scale(vapour)).abs());
         self.max_sphericity_error = self.max_sphericity_error.max(d.sphericity_error);
+        self.max_wall_speed = self.max_wall_speed.max(wall_speed(d));
         self.recent.push(d.clone());
         if self.recent.len() > 3 {
             self.recent.remove(0);
@@ -360,6 +375,7 @@ fn drive_with<S: Discretisation>(
     }
     let vapour = sim.scene().bubble.vapour_pressure;
     let end = sim.scene().end_time;
+    let mut steps = 0;
     loop {
         if sim.time() >= end * (1.0 - 1e-12) {
             tracker.stop = Some(Stop::EndTime);
@@ -369,7 +385,9 @@ fn drive_with<S: Discretisation>(
             Ok(ev) => ev,
             Err(e) => return (Err(e), tracker),
         };
-        let d = sim.diagnostics();
+        steps += 1;
+        // the tests' fault injection (debug builds only: `crate::io::fault`)
+        let d = crate::io::fault::inject(sim.diagnostics(), steps);
         tracker.update(&d, vapour);
         if let Err(e) = observer.on_step(sim, &d) {
             return (Err(RunError::Output(e)), tracker);

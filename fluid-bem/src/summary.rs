@@ -78,6 +78,11 @@ pub struct BubbleOut {
     pub kelvin_impulse_z_n_s: f64,
     /// Largest distance of a node from the centroid sphere, relative to R_eq.
     pub max_sphericity_error: f64,
+    /// Largest speed of the bubble's wall at any step, m/s: the poles' axial speeds (the jet)
+    /// and the mean radial speed dR_eq/dt (`driver::wall_speed`); against the liquid's sound
+    /// speed it says how far the incompressible model is stretched.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_wall_speed_m_s: Option<f64>,
 }
 
 /// One probe's entry of the `probes` table.
@@ -262,6 +267,8 @@ pub fn build(outcome: &Result<Stop, RunError>, tr: &Tracker, f: &RunFacts) -> Su
             equivalent_radius_at_impact_m: jt.map(|_| tr.last.equivalent_radius * s.length_m),
             kelvin_impulse_z_n_s: tr.last.kelvin_impulse_z * s.impulse_n_s(),
             max_sphericity_error: tr.max_sphericity_error,
+            max_wall_speed_m_s: Some(tr.max_wall_speed * s.velocity_m_s())
+                .filter(|v| v.is_finite() && *v > 0.0),
         },
         probes,
         energy: EnergyOut {

@@ -5,6 +5,7 @@
 //! coordinator knows this schema: the fluid and the structures read inputs of their own
 //! (`fluid_bem::input`, `struct_fe::config`).
 
+pub mod mach;
 mod participants;
 mod resolve;
 mod resolved;
@@ -215,6 +216,24 @@ pub struct Liquid {
     pub gravity_m_s2: f64,
     /// sigma, N/m.
     pub surface_tension_n_m: f64,
+    /// c, m/s: the liquid's speed of sound, against which `check` and `run` measure the
+    /// bubble's wall and jet speeds (the model is incompressible; a warning above Mach 0.1).
+    /// Default [`WATER_SOUND_SPEED_M_S`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sound_speed_m_s: Option<f64>,
+}
+
+/// The speed of sound in water, m/s (1482 m/s in fresh water at 20 C, 1500 m/s in sea water:
+/// the round 1480 m/s of the underwater-explosion literature, e.g. Cole, Underwater
+/// Explosions, 1948, and the bubble-dynamics codes, e.g. Keller-Miksis' c): the default of
+/// `[liquid] sound_speed_m_s`.
+pub const WATER_SOUND_SPEED_M_S: f64 = 1480.0;
+
+impl Liquid {
+    /// `sound_speed_m_s`, or water's.
+    pub fn sound_speed_or_default(&self) -> f64 {
+        self.sound_speed_m_s.unwrap_or(WATER_SOUND_SPEED_M_S)
+    }
 }
 
 /// `[bubble]`: its initial state, given (R0, P_g0) or from a charge.
@@ -682,10 +701,119 @@ pub fn parse(text: &str) -> Result<CaseFile, CaseError> {
                 (line, column)
             })
             .unwrap_or((0, 0));
+        let message = e.message().replace('\n', " ");
+        // the key whose value is wrong (a number where an integer belongs, ...), named as the
+        // schema's own errors name theirs
+        let key = e.span().and_then(|s| key_at(text, s.start));
         CaseError::Syntax {
             line,
             column,
-            message: e.message().replace('\n', " "),
+            message: match key {
+                Some(k) if !message.contains(&format!("`{k}`")) => format!("{k}: {message}"),
+                _ => message,
+            },
         }
     })
+}
+
+/// The dotted key (`numerics.bubble_segments`, `body[1].structure.mass_kg`) of the value at
+/// byte `offset` of a TOML document: the last table header before it (arrays of tables
+/// numbered from 0) and the keys of its line up to it (inline tables nest). None where the
+/// offset is not in a `key = value` (a header, a syntax error before any key).
+fn key_at(text: &str, offset: usize) -> Option<String> {
+    let offset = offset.min(text.len());
+    let before = text.get(..offset)?;
+    let mut table: Vec<String> = Vec::new();
+    let mut arrays: std::collections::HashMap<String, usize> = Default::default();
+    // the line holding the key: the last one before the offset that starts with `key =`
+    let mut key_line = None;
+    let mut line_start = 0;
+    for line in before.split_inclusive('\n') {
+        let t = line.trim_start();
+        if let Some(h) = t.strip_prefix("[[") {
+            let name = h.split("]]").next().unwrap_or("").trim().to_string();
+            let n = arrays
+                .entry(name.clone())
+                .and_modify(|n| *n += 1)
+                .or_insert(0);
+            table = vec![format!("{name}[{n}]")];
+            key_line = None;
+        } else if let Some(h) = t.strip_prefix('[') {
+            // `[body.structure]`: within the current element of the array of tables `body`
+            let parts: Vec<&str> = h.split(']').next().unwrap_or("").split('.').collect();
+            let parts: Vec<String> = parts.iter().map(|p| p.trim().to_string()).collect();
+            let array = (1..=parts.len()).rev().find_map(|n| {
+                let name = parts[..n].join(".");
+                arrays.get(&name).map(|i| (n, format!("{name}[{i}]")))
+            });
+            table = match array {
+                Some((n, numbered)) => std::iter::once(numbered)
+                    .chain(parts[n..].iter().cloned())
+                    .collect(),
+                None => parts,
+            };
+            key_line = None;
+        } else if t
+            .split('=')
+            .next()
+            .is_some_and(|k| t.contains('=') && is_bare_key(k.trim()))
+        {
+            key_line = Some(line_start + (line.len() - t.len()));
+        }
+        line_start += line.len();
+    }
+    // an offset at the start of a line's text is a key itself (an unknown one): TOML names it
+    if before
+        .rsplit('\n')
+        .next()
+        .is_some_and(|l| l.trim().is_empty())
+    {
+        return None;
+    }
+    let start = key_line?;
+    // the keys from the key's start to the offset, nested by inline tables
+    let mut keys: Vec<(usize, String)> = Vec::new();
+    let (mut depth, mut word, mut in_string) = (0usize, String::new(), None::<char>);
+    for c in text.get(start..offset)?.chars() {
+        match (in_string, c) {
+            (Some(q), c) if c == q => in_string = None,
+            (Some(_), _) => {}
+            (None, '"' | '\'') => in_string = Some(c),
+            (None, '{') => {
+                depth += 1;
+                word.clear();
+            }
+            (None, '}') => {
+                depth = depth.saturating_sub(1);
+                keys.retain(|(d, _)| *d <= depth);
+            }
+            (None, '=') => {
+                let k = word.trim().to_string();
+                if is_bare_key(&k) {
+                    keys.retain(|(d, _)| *d < depth);
+                    keys.push((depth, k));
+                }
+                word.clear();
+            }
+            (None, ',' | '[' | ']') => word.clear(),
+            (None, c) => word.push(c),
+        }
+    }
+    if keys.is_empty() {
+        return None;
+    }
+    Some(
+        table
+            .into_iter()
+            .chain(keys.into_iter().map(|(_, k)| k))
+            .collect::<Vec<_>>()
+            .join("."),
+    )
+}
+
+/// A TOML bare key (or a dotted one): letters, digits, `_`, `-`, `.`.
+fn is_bare_key(k: &str) -> bool {
+    !k.is_empty()
+        && k.chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
 }

@@ -552,3 +552,37 @@ fn fe_sphere_errors_name_the_key() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A value of the wrong type (a float or a negative number where a count belongs) is named by
+/// its key, as the schema's own errors name theirs: the table (arrays of tables numbered), the
+/// key, nested inline tables.
+#[test]
+fn a_value_of_the_wrong_type_is_named_by_its_key() {
+    let base = "name = \"k\"\ngeometry = \"axisymmetric\"\n\n[numerics]\nbubble_segments = VALUE\n";
+    for (value, what) in [("nan", "floating point `NaN`"), ("-1", "integer `-1`")] {
+        let text = base.replace("VALUE", value);
+        match crate::case::parse(&text) {
+            Err(CaseError::Syntax { line, message, .. }) => {
+                assert_eq!(line, 5);
+                assert!(
+                    message.starts_with("numerics.bubble_segments: invalid")
+                        && message.contains(what),
+                    "{message}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+    assert_eq!(
+        super::key_at(
+            "[[body]]\n[[body]]\n[body.structure]\nscheme = { hht_alpha = x }",
+            58
+        ),
+        Some("body[1].structure.scheme.hht_alpha".into())
+    );
+    // an unknown key is named by TOML's own message, not by the key before it
+    assert_eq!(
+        super::key_at("[liquid]\ndensity_kg_m3 = 1.0\nfoo = 2", 29),
+        None
+    );
+}

@@ -120,6 +120,11 @@ pub fn describe(r: &Resolved, source: &str) -> String {
         sc.end_time * s.time_s,
         sc.end_time
     );
+    let (speed, warning) = crate::case::mach::check_lines(r);
+    let _ = writeln!(o, "{speed}");
+    if let Some(w) = warning {
+        let _ = writeln!(o, "warning: {w}");
+    }
     o
 }
 

@@ -104,14 +104,22 @@ struct RunSummary<'a> {
     summary: &'a Summary,
     stage: &'static str,
     processes: &'a [ProcessEnd],
+    /// What the run's numbers warn of (a peak wall or jet speed above Mach 0.1).
+    #[serde(skip_serializing_if = "<[String]>::is_empty")]
+    warnings: &'a [String],
 }
 
 /// Writes `summary.json` with the coordinator's keys, atomically (temporary file, rename).
-fn write_run_summary(dir: &Path, outcome: &Outcome) -> Result<(), std::io::Error> {
+fn write_run_summary(
+    dir: &Path,
+    outcome: &Outcome,
+    warnings: &[String],
+) -> Result<(), std::io::Error> {
     let text = serde_json::to_string_pretty(&RunSummary {
         summary: &outcome.summary,
         stage: outcome.stage.name(),
         processes: &outcome.processes,
+        warnings,
     })
     .map_err(std::io::Error::other)?;
     super::write_atomically(dir.join("summary.json"), text + "\n")
@@ -140,6 +148,10 @@ pub fn run_resolved(
         );
     }
     let name = resolved.case.name.clone();
+    let sound_speed = resolved.case.liquid.sound_speed_or_default();
+    if let (_, Some(w)) = crate::case::mach::check_lines(&resolved) {
+        tracing::warn!("{w}");
+    }
     // a previous run's results must not pass for this run's
     for stale in ["summary.json", "history.csv", "contours.csv"] {
         let _ = std::fs::remove_file(dir.join(stale));
@@ -149,7 +161,15 @@ pub fn run_resolved(
     } else {
         run_processes(resolved, dir, quiet, mode, fluid)?
     };
-    let summary_written = write_run_summary(dir, &outcome);
+    let b = &outcome.summary.bubble;
+    let warnings: Vec<String> =
+        crate::case::mach::run_warning(b.max_wall_speed_m_s, b.jet_velocity_m_s, sound_speed)
+            .into_iter()
+            .collect();
+    for w in &warnings {
+        tracing::warn!("{w}");
+    }
+    let summary_written = write_run_summary(dir, &outcome, &warnings);
     if outcome.summary.run.steps == 0 && outcome.summary.status != RunStatus::Completed {
         // nothing to draw
     } else if outcome.process_lost || outcome.interrupted {

@@ -40,8 +40,124 @@ impl TempDir {
 }
 
 impl Drop for TempDir {
+    /// Removes the directory, after checking that no output file in it holds a NaN or an
+    /// infinity ([`non_finite_in_outputs`]; not while the test is already failing).
     fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        remove_outputs(&self.0);
+    }
+}
+
+/// Whether `name` is a result file the commands write (`history.csv`, `contours.csv`,
+/// `summary.json`, `.vtp`, `.pvd`, figures, tables, `case.resolved.toml`), not a case file a
+/// test wrote. Not the inputs the coordinator writes for its processes (`fluid.toml`,
+/// `structure-*.toml`): the fluid's input says "no cap" of `numerics.max_node_density` as
+/// TOML's own `inf`, which it reads back exactly.
+pub fn is_output_file(name: &str) -> bool {
+    !name.starts_with('.')
+        && ([".csv", ".json", ".vtp", ".pvd", ".svg", ".md"]
+            .iter()
+            .any(|e| name.ends_with(e))
+            || name == "case.resolved.toml")
+}
+
+/// Every NaN or infinity in the output files under `dir` (recursively), as
+/// `file:line:column: value`: a CSV or Markdown-table field, or a number of the other files
+/// (outside the strings of JSON and TOML, so that an error message that names a NaN is not
+/// one), that reads as a non-finite f64 (`NaN`, `inf`, `-inf`, `1e999`).
+pub fn non_finite_in_outputs(dir: &std::path::Path) -> Vec<String> {
+    let mut found = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return found;
+    };
+    for e in entries.flatten() {
+        let path = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if path.is_dir() {
+            found.extend(non_finite_in_outputs(&path));
+        } else if is_output_file(&name) {
+            let Ok(text) = std::fs::read_to_string(&path) else {
+                continue;
+            };
+            for (line, column, value) in non_finite_in_text(&name, &text) {
+                found.push(format!("{}:{line}:{column}: {value}", path.display()));
+            }
+        }
+    }
+    found
+}
+
+/// (line, column, value) of each non-finite number of the text of file `name` (see
+/// [`non_finite_in_outputs`]); lines and columns from 1, columns in characters.
+pub fn non_finite_in_text(name: &str, text: &str) -> Vec<(usize, usize, String)> {
+    let non_finite = |s: &str| s.parse::<f64>().is_ok_and(|v| !v.is_finite());
+    let mut found = Vec::new();
+    let fields = name.ends_with(".csv") || name.ends_with(".md");
+    let strings = name.ends_with(".json") || name.ends_with(".toml");
+    for (l, line) in text.lines().enumerate() {
+        let chars: Vec<char> = line.chars().collect();
+        let mut token = String::new();
+        let mut start = 0;
+        let mut in_string = None::<char>;
+        for (c, &ch) in chars.iter().chain(std::iter::once(&'\n')).enumerate() {
+            let separator = if fields {
+                ch == ',' || ch == '|' || ch == '\n'
+            } else {
+                if strings {
+                    match in_string {
+                        Some(q) if ch == q && (c == 0 || chars[c - 1] != '\\') => {
+                            in_string = None;
+                            token.clear();
+                            start = c + 1;
+                            continue;
+                        }
+                        Some(_) => continue,
+                        None if ch == '"' || ch == '\'' => {
+                            in_string = Some(ch);
+                            token.clear();
+                            continue;
+                        }
+                        None => {}
+                    }
+                }
+                !(ch.is_ascii_alphanumeric() || ch == '.' || ch == '+' || ch == '-')
+            };
+            if separator {
+                let t = token.trim();
+                if non_finite(t) {
+                    let lead = token.len() - token.trim_start().len();
+                    found.push((l + 1, start + lead + 1, t.to_string()));
+                }
+                token.clear();
+                start = c + 1;
+            } else {
+                token.push(ch);
+            }
+        }
+    }
+    found
+}
+
+/// Panics naming every NaN or infinity in the output files under `dir`.
+pub fn assert_outputs_finite(dir: &std::path::Path) {
+    let found = non_finite_in_outputs(dir);
+    assert!(
+        found.is_empty(),
+        "NaN or inf in the outputs:\n{}",
+        found.join("\n")
+    );
+}
+
+/// Removes a test's directory of run outputs, after [`assert_outputs_finite`] (unless the test
+/// is already failing).
+pub fn remove_outputs(dir: &std::path::Path) {
+    let found = non_finite_in_outputs(dir);
+    let _ = std::fs::remove_dir_all(dir);
+    if !std::thread::panicking() {
+        assert!(
+            found.is_empty(),
+            "NaN or inf in the outputs:\n{}",
+            found.join("\n")
+        );
     }
 }
 

@@ -177,7 +177,7 @@ fn moving_sphere_in_one_two_and_three_processes_agree_bitwise() {
     );
     let left: Vec<String> = prefixes.iter().flat_map(|p| shm_entries_of(p)).collect();
     assert!(left.is_empty(), "left in /dev/shm: {left:?}");
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 #[test]
@@ -210,7 +210,7 @@ fn killing_the_structure_process_stops_the_run_with_a_clear_error() {
             .unwrap();
     assert_eq!(summary["status"], "failed");
     assert!(!history(&dir.join("run")).is_empty());
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// Sends `signal` (a `kill` flag) to process `pid` and waits, at most 10 s, for the
@@ -278,7 +278,7 @@ fn two_coupled_runs_at_the_same_time_do_not_interfere() {
     let (ha, hb) = (history(&dir.join("a")), history(&dir.join("b")));
     assert!(ha.len() > 10);
     assert_eq!(ha, hb);
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// Ctrl-C (SIGINT) stops the coordinator and its structure process cleanly, the outputs
@@ -303,7 +303,7 @@ fn sigint_stops_the_run_and_the_structure_cleanly() {
     assert!(!status.success());
     assert!(stderr.contains("interrupted"), "{stderr}");
     stopped_cleanly(&dir, &structure_pid, &run_prefix);
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// A structure written in Python: the moving sphere with the structure written from
@@ -381,7 +381,7 @@ fn python_structure_agrees_with_struct_fe_on_the_moving_sphere() {
         a.len()
     );
     assert!(worst <= 1e-8);
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// The added-mass-aware mode through the struct-fe process (`[coupling] added_mass = true`: the
@@ -470,7 +470,7 @@ fn added_mass_coupling_through_struct_fe_agrees_with_iqn_ils() {
     assert_eq!(its("added-mass-explicit"), 1.0);
     assert!(d_implicit < 1e-4);
     assert!(d_explicit < 2e-3);
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// The fluid is a process of its own (the coordinator's child beside the structure); SIGKILLed
@@ -502,7 +502,7 @@ fn a_killed_fluid_process_stops_the_run_and_its_structure() {
     assert!(stderr.contains("SIGKILL"), "{stderr}");
     let summary = stopped_cleanly(&dir, &structure_pid, &run_prefix);
     assert!(summary["error"].as_str().unwrap().contains("fluid process"));
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// `--fluid-cmd` swaps the fluid program (here a wrapper script that records its arguments and
@@ -539,5 +539,5 @@ fn fluid_cmd_swaps_the_fluid_program() {
         "{args}"
     );
     assert!(history(&dir.join("run")).len() > 3);
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }

@@ -208,7 +208,7 @@ fn a_hung_structure_stops_the_run_at_the_step_timeout_with_a_clear_error() {
         "the structure process is still running: {}",
         String::from_utf8_lossy(&out.stdout)
     );
-    let _ = std::fs::remove_dir_all(&r.dir);
+    crate::common::remove_outputs(&r.dir);
 }
 
 /// After a hung structure, nothing of the run's iceoryx2 domain stays in /dev/shm or under
@@ -219,7 +219,7 @@ fn a_hung_structure_leaves_nothing_of_its_run_behind() {
     assert!(!r.success);
     let left = leftovers_of_run(r.pid);
     assert!(left.is_empty(), "left behind: {left:?}");
-    let _ = std::fs::remove_dir_all(&r.dir);
+    crate::common::remove_outputs(&r.dir);
 }
 
 const NAN_AT: u64 = 20;
@@ -281,7 +281,7 @@ fn a_non_finite_reply_stops_the_run_at_its_step_naming_the_field_and_node() {
     assert!(rows <= NAN_AT as usize + 1, "{rows} rows of history");
     let left = leftovers_of_run(pid);
     assert!(left.is_empty(), "left behind: {left:?}");
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// The pid of the structure process of the `bubblefsi` run `pid` (the only process whose
@@ -411,7 +411,7 @@ fn assert_stopped_within_a_second(r: &InterruptedRun) {
     assert_eq!(structure_pid(r.pid), None, "the structure is still running");
     let left = leftovers_of_run(r.pid);
     assert!(left.is_empty(), "left behind: {left:?}");
-    let _ = std::fs::remove_dir_all(&r.dir);
+    crate::common::remove_outputs(&r.dir);
 }
 
 #[test]
@@ -524,7 +524,7 @@ fn a_second_run_into_a_directory_in_use_is_refused_naming_the_first() {
         !run.join(".bubblefsi.lock").exists(),
         "the lock outlived its run"
     );
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// A lock file left by a run that no longer exists (killed: its pid is dead and the kernel
@@ -551,7 +551,7 @@ fn a_stale_lock_of_a_dead_run_is_taken_over() {
         "{log}"
     );
     assert_eq!(summary_of(&run)["stage"], "start");
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// Every way a run can fail to get going writes summary.json (status failed, the stage, the
@@ -622,7 +622,7 @@ fn every_start_up_failure_writes_summary_json_and_a_final_run_log_line() {
             "{log}"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// `--structure-cmd` is split as a shell splits words: a quoted program path with spaces
@@ -652,7 +652,7 @@ fn a_quoted_structure_program_path_with_spaces_runs() {
             .is_some_and(|e| e.contains("sent a wetted surface of 7 nodes")),
         "{s}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// A structure that hangs in step 5 (step timeout 1 s) and handles SIGTERM as `how` says, with
@@ -679,7 +679,7 @@ fn run_with_hung_structure_on_sigterm(
     assert_eq!(status.code(), Some(1), "{stderr}");
     let summary = summary_of(&run);
     let log = std::fs::read_to_string(run.join("run.log")).unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
     (summary, log, took)
 }
 

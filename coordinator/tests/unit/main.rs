@@ -7,8 +7,12 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod bad_values;
 mod cli;
 mod coupled;
 mod faults;
 mod limits;
+mod nan_guard;
 mod plot;
+mod signals;
+mod sound_speed;

@@ -96,7 +96,7 @@ fn flexible_sphere_in_process_and_in_struct_fe_agree_bit_for_bit() {
         assert!(file.contains(needle), "{needle} not in\n{file}");
     }
     assert!(!file.contains("supports"), "{file}");
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 /// The seed paper's plate (`kind = "fe"` on a disk): struct-fe serves the plate's wetted face
@@ -141,7 +141,7 @@ fn fe_plate_in_process_and_in_struct_fe_agree_bit_for_bit() {
         .parse()
         .unwrap();
     assert!(last > 1e-4, "plate centre displacement {last} m");
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }
 
 #[test]
@@ -181,5 +181,5 @@ thickness_elements = 1
         stderr.contains("wetted node 0") && stderr.contains("body 'sphere'"),
         "{stderr}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }

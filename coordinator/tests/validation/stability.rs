@@ -72,7 +72,7 @@ fn light_sphere_is_unstable_explicitly_and_stable_with_iqn_ils() {
     assert!(windows > 0.0 && mean >= 1.0, "{csv}");
     assert!((end - 0.04 * 0.0365).abs() < 1e-12, "{csv}");
     assert!((reached - end).abs() < 1e-9 * end.max(1.0), "{csv}");
-    let _ = std::fs::remove_dir_all(&out);
+    crate::common::remove_outputs(&out);
 }
 
 #[test]

@@ -28,5 +28,5 @@ fn free_field_study_converges_at_a_measured_order() {
     assert!(last_order > 3.0, "measured order {last_order}");
     let svg = std::fs::read_to_string(out.join("study_error_vs_time.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("R_RP"));
-    let _ = std::fs::remove_dir_all(&out);
+    crate::common::remove_outputs(&out);
 }

@@ -98,7 +98,7 @@ fn coupled_study_writes_the_table_and_names_a_level() {
         let p = dir.join(format!("study_error_vs_time.{ext}"));
         assert!(std::fs::metadata(&p).unwrap().len() > 0, "{}", p.display());
     }
-    let _ = std::fs::remove_dir_all(&out);
+    crate::common::remove_outputs(&out);
 }
 
 /// The same study on the plate: with its high modes damped (`cases/plate-flexible-damped.toml`,
@@ -136,5 +136,5 @@ fn damped_plate_study_resolves_its_peak_pressures_at_the_case_resolution() {
         assert!(e < 1e-3, "level {level}: touchdown error {e}");
     }
     assert_eq!(table.text(1, "recommended"), "true");
-    let _ = std::fs::remove_dir_all(&dir);
+    crate::common::remove_outputs(&dir);
 }

@@ -141,9 +141,15 @@ fn disk(
         Some(v) => Some(positive(&key("axis_spacing_m"), v)? / length),
         None => None,
     };
-    if n < 4 || ne < 1 {
+    if n < 4 {
         return Err(invalid(
             &key("segments"),
+            "a disk needs at least 4 face segments and 1 edge segment",
+        ));
+    }
+    if ne < 1 {
+        return Err(invalid(
+            &key("edge_segments"),
             "a disk needs at least 4 face segments and 1 edge segment",
         ));
     }
@@ -263,7 +269,7 @@ fn placement(
         })
         .fold(f64::MAX, f64::min);
     if point_in_outline((0.0, zb), geometry) {
-        return Err(invalid(&key("name"), format!("the bubble lies inside body \"{}\" (its centre z = {} m is enclosed by the body's outline)", bi.name, frame.bubble.centre_z_m)));
+        return Err(invalid(&key("name"), format!("the bubble lies inside body \"{}\" (its centre z = {} m, bubble.center_m, is enclosed by the body's outline)", bi.name, frame.bubble.centre_z_m)));
     }
     if dmin <= rb {
         return Err(invalid(&key("name"), format!("the bubble overlaps body \"{}\" (clearance {:.4} m from the bubble centre, radius {r0_m} m)", bi.name, dmin * length)));

@@ -27,6 +27,9 @@ pub(super) fn liquid(l: &Liquid) -> Result<LiquidProperties, CaseError> {
             "must be below the ambient pressure",
         ));
     }
+    if let Some(c) = l.sound_speed_m_s {
+        positive("liquid.sound_speed_m_s", c)?;
+    }
     Ok(LiquidProperties {
         density_kg_m3,
         ambient_pressure_pa,

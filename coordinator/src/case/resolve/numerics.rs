@@ -74,10 +74,13 @@ pub(super) fn numerics(n_in: &NumericsInput, end_time: f64) -> Result<Numerics, 
             "must lie between 2 and 24",
         ));
     }
-    if n_in.redistribute_ratio.is_nan() || n_in.redistribute_ratio <= 1.0 {
+    if !n_in.redistribute_ratio.is_finite() || n_in.redistribute_ratio <= 1.0 {
         return Err(invalid(
             "numerics.redistribute_ratio",
-            "must be greater than 1",
+            format!(
+                "must be a finite number greater than 1 (got {}; a large one redistributes never)",
+                n_in.redistribute_ratio
+            ),
         ));
     }
     Ok(Numerics {
