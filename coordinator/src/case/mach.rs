@@ -94,7 +94,9 @@ pub fn check_lines(r: &Resolved) -> (String, Option<String>) {
             if u.is_finite() {
                 format!("{u:.4e} m/s (Mach {:.3})", u / c)
             } else {
-                "(unbounded: an empty cavity's collapse)".into()
+                "(unbounded: an empty cavity's free-field collapse; near a wall or a body the \
+                 run ends at the jet's impact, whose speed summary.json gives)"
+                    .into()
             }
         )
     });

@@ -302,8 +302,9 @@ impl Observer for RunWriter {
         if let Some((column, v)) = first_non_finite(&line, &self.columns) {
             // no NaN or infinity reaches an output file: the run stops at this step
             let message = format!(
-                "non-finite value {v} of {column} at step {step} (t = {} T): the run stops before writing it",
-                d.t
+                "non-finite value {v} of {column} at step {step} (t = {:.6} T = {:.6e} s): the run stops before writing it",
+                d.t,
+                d.t * s.time_s
             );
             self.flush_history()?;
             return Err(ObserverError::from(message));
