@@ -7,10 +7,14 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod bad_values;
 mod cli;
 mod coupled;
 mod faults;
 mod limits;
+mod nan_guard;
 mod plot;
 mod protocol_check;
 mod python_abort;
+mod signals;
+mod sound_speed;
