@@ -206,8 +206,6 @@ fn python_structure_is_aborted_after_a_sigint() {
     let seen = finish(child, dir, Duration::from_secs(60));
     assert_eq!(seen.status.code(), Some(1), "{}", seen.stderr);
     assert!(seen.stderr.contains("interrupted"), "{}", seen.stderr);
-    seen.assert_aborted();
-    // the window in progress (the last advanced) was not committed; those before it were
     let last_advanced = seen
         .requests
         .iter()
@@ -216,9 +214,30 @@ fn python_structure_is_aborted_after_a_sigint() {
         .max()
         .unwrap();
     assert!(seen.committed.len() >= 3, "{:?}", seen.committed);
+    // The signal lands at a random instant. Inside a window the structure is aborted
+    // (SHUTDOWN alone) and the window in progress is not committed; between a window the
+    // fluid accepted and the next one, the shutdown confirms that accepted window
+    // (SHUTDOWN | CONVERGED, docs/PROTOCOL.md) and it is committed. Either way the structure
+    // commits exactly the windows the fluid accepted.
+    let last = seen.requests.last().copied().unwrap();
+    let accepted_last = last.2 & CONVERGED != 0;
+    if accepted_last {
+        assert_eq!(last.2, SHUTDOWN | CONVERGED, "{:?}", seen.requests);
+        let shutdowns = seen.requests.iter().filter(|r| r.2 & SHUTDOWN != 0).count();
+        assert_eq!(shutdowns, 1, "{:?}", seen.requests);
+        let left = common::shm_entries_of(&format!("bfsi{}x", seen.pid));
+        assert!(left.is_empty(), "left behind: {left:?}");
+    } else {
+        seen.assert_aborted();
+    }
+    let end = if accepted_last {
+        last_advanced + 1
+    } else {
+        last_advanced
+    };
     assert_eq!(
         seen.committed,
-        (0..last_advanced).collect::<Vec<_>>(),
+        (0..end).collect::<Vec<_>>(),
         "{:?}",
         seen.requests
     );

@@ -211,6 +211,36 @@ impl TriangleMesh {
     }
 }
 
+impl TriangleMesh {
+    /// The nodes of a sphere about `center` moved along their meridians toward the top pole:
+    /// the polar angle `theta` from the top becomes `pi g(theta / pi)`, `g(s) = s (c + (1 - c)
+    /// s)`, so the spacing at the top is `c` times the uniform one and at the bottom `2 - c`
+    /// times (0 < c <= 1). The azimuth is kept: nodes on a vertical symmetry plane stay on it.
+    ///
+    /// # Panics
+    /// If `c` is not in (0, 1].
+    pub fn graded_toward_top(mut self, center: Vec3, c: f64) -> Self {
+        assert!(c > 0.0 && c <= 1.0, "the top spacing ratio is in (0, 1]");
+        for p in &mut self.nodes {
+            let d = sub(*p, center);
+            let r = norm(d);
+            let horizontal = d[0].hypot(d[1]);
+            let theta = horizontal.atan2(d[2]);
+            let s = theta / std::f64::consts::PI;
+            let mapped = std::f64::consts::PI * s * (c + (1.0 - c) * s);
+            let (sin, cos) = mapped.sin_cos();
+            let scale_h = if horizontal > 0.0 {
+                r * sin / horizontal
+            } else {
+                0.0
+            };
+            // exact zeros stay zeros (a node on a symmetry plane keeps its zero coordinate)
+            *p = add(center, [d[0] * scale_h, d[1] * scale_h, r * cos]);
+        }
+        self
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::operators::{flat_patches, volume_and_area};

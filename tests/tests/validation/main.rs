@@ -13,6 +13,7 @@ mod plate_flexible;
 mod seed_cases;
 mod seed_scenes;
 mod sphere_modes;
+mod sphere_3d;
 mod sphere_trends;
 mod walls;
 mod wetted_plate;
