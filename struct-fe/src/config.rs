@@ -110,6 +110,8 @@ string_key! {
     }
 }
 
+pub mod shell;
+
 string_key! {
     /// `surface.geometry`: how a rigid body's wetted surface is given.
     SurfaceGeometry, "surface.geometry" {
@@ -375,7 +377,12 @@ impl Structure {
 
 /// Parses the TOML text (syntax errors and unknown keys with line and column).
 pub fn parse(text: &str) -> Result<StructureFile, ConfigError> {
-    toml::from_str::<StructureFile>(text).map_err(|e| {
+    parse_as(text)
+}
+
+/// Parses TOML text into `T` (syntax errors and unknown keys with line and column).
+fn parse_as<T: serde::de::DeserializeOwned>(text: &str) -> Result<T, ConfigError> {
+    toml::from_str::<T>(text).map_err(|e| {
         let at = e
             .span()
             .map(|s| {
@@ -396,6 +403,51 @@ pub fn load(path: &Path) -> Result<Structure, ConfigError> {
     let file = parse(&text).map_err(|e| ConfigError(format!("{name}: {}", e.0)))?;
     let dir = path.parent().unwrap_or(Path::new("."));
     build(file, dir).map_err(|e| ConfigError(format!("{name}: {}", e.0)))
+}
+
+/// What `struct-fe serve` serves: a structure of [`load`] (`kind = "rigid"` or `"fe"`), or a
+/// shell model (`kind = "shell"`, [`shell`]). Kept apart from [`Structure`] so that the
+/// in-process users of [`Structure`] and [`StructureFile`] are unchanged.
+#[allow(clippy::large_enum_variant)]
+pub enum Served {
+    /// A rigid body or an axisymmetric finite-element model.
+    Structure(Structure),
+    /// A shell model.
+    Shell(crate::shell::serve::ShellServer),
+}
+
+impl Served {
+    /// One-line description for logs.
+    pub fn describe(&self) -> String {
+        use protocol::StructureSolver as _;
+        match self {
+            Served::Structure(s) => s.describe(),
+            Served::Shell(s) => format!(
+                "shell model: {} equations, {} wetted nodes",
+                s.solver().equations(),
+                s.wetted_surface().node_count()
+            ),
+        }
+    }
+}
+
+/// Reads a structure file of any kind: `kind = "shell"` files by [`shell::parse`] and
+/// [`shell::build`], the others by [`load`].
+pub fn load_served(path: &Path) -> Result<Served, ConfigError> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path).map_err(|e| ConfigError(format!("{name}: {e}")))?;
+    let is_shell = toml::from_str::<toml::Table>(&text)
+        .ok()
+        .and_then(|t| t.get("kind").and_then(|k| k.as_str().map(|k| k == "shell")))
+        .unwrap_or(false);
+    if !is_shell {
+        return load(path).map(Served::Structure);
+    }
+    let file = shell::parse(&text).map_err(|e| ConfigError(format!("{name}: {}", e.0)))?;
+    let dir = path.parent().unwrap_or(Path::new("."));
+    shell::build(file.shell, dir)
+        .map(Served::Shell)
+        .map_err(|e| ConfigError(format!("{name}: {}", e.0)))
 }
 
 /// Builds the structure (`dir`: where relative file names start).
@@ -682,6 +734,11 @@ fn material(key: &str, m: &MaterialTable) -> Result<Material, ConfigError> {
 }
 
 fn scheme(v: Option<&toml::Value>) -> Result<TimeScheme, ConfigError> {
+    scheme_at("fe.scheme", v)
+}
+
+/// The `scheme` key of a table (`key` names it in messages).
+fn scheme_at(key: &str, v: Option<&toml::Value>) -> Result<TimeScheme, ConfigError> {
     let s = match v {
         None => return Ok(TimeScheme::AverageAcceleration),
         Some(toml::Value::String(s)) if s == "average-acceleration" => {
@@ -689,7 +746,7 @@ fn scheme(v: Option<&toml::Value>) -> Result<TimeScheme, ConfigError> {
         }
         Some(toml::Value::Table(t)) if t.len() == 1 && t.contains_key("hht_alpha") => {
             TimeScheme::Hht {
-                alpha: number("fe.scheme.hht_alpha", &t["hht_alpha"])?,
+                alpha: number(&format!("{key}.hht_alpha"), &t["hht_alpha"])?,
             }
         }
         Some(toml::Value::Table(t))
@@ -697,19 +754,19 @@ fn scheme(v: Option<&toml::Value>) -> Result<TimeScheme, ConfigError> {
         {
             TimeScheme::GeneralizedAlpha {
                 rho_inf: number(
-                    "fe.scheme.generalized_alpha_rho_inf",
+                    &format!("{key}.generalized_alpha_rho_inf"),
                     &t["generalized_alpha_rho_inf"],
                 )?,
             }
         }
         Some(other) => {
             return err(format!(
-                "fe.scheme = {other}: expected \"average-acceleration\", {{ hht_alpha = .. }} or {{ generalized_alpha_rho_inf = .. }}"
+                "{key} = {other}: expected \"average-acceleration\", {{ hht_alpha = .. }} or {{ generalized_alpha_rho_inf = .. }}"
             ))
         }
     };
     s.parameters()
-        .map_err(|e| ConfigError(format!("fe.scheme: {e}")))?;
+        .map_err(|e| ConfigError(format!("{key}: {e}")))?;
     Ok(s)
 }
 

@@ -163,7 +163,7 @@ fn serve(
     }
     cfg.slice = Duration::from_millis(slice_ms);
     cfg.root_path = root;
-    let structure = match struct_fe::config::load(config) {
+    let structure = match struct_fe::config::load_served(config) {
         Ok(s) => s,
         Err(e) => return bad(e.to_string()),
     };
@@ -174,12 +174,16 @@ fn serve(
         prefix
     );
     let result = match structure {
-        struct_fe::config::Structure::Rigid(s) => {
+        struct_fe::config::Served::Structure(struct_fe::config::Structure::Rigid(s)) => {
             cfg.initial_max_values = 3 * 2 * protocol_nodes(&s);
             protocol::serve(&cfg, s)
         }
-        struct_fe::config::Structure::Fe(s) => {
+        struct_fe::config::Served::Structure(struct_fe::config::Structure::Fe(s)) => {
             cfg.initial_max_values = 3 * 2 * protocol_nodes(&s);
+            protocol::serve(&cfg, s)
+        }
+        struct_fe::config::Served::Shell(s) => {
+            cfg.initial_max_values = 3 * 3 * protocol_nodes(&s);
             protocol::serve(&cfg, s)
         }
     };

@@ -25,7 +25,7 @@ use crate::rigid::{RigidBody, RigidSurface};
 use crate::CoupledStructure as _;
 
 /// The pressures of a request (pressures only: tractions are refused).
-fn pressures<'a>(input: &StepInput<'a>) -> Result<&'a [f64], SolverError> {
+pub(crate) fn pressures<'a>(input: &StepInput<'a>) -> Result<&'a [f64], SolverError> {
     if input.load_kind != LoadKind::Pressure {
         return Err(format!(
             "this structure takes nodal pressures only, not {:?} loads",
@@ -37,7 +37,7 @@ fn pressures<'a>(input: &StepInput<'a>) -> Result<&'a [f64], SolverError> {
 }
 
 /// Refuses a step that does not start where the structure is (to round-off of the step).
-fn check_time(input: &StepInput<'_>, now_s: f64) -> Result<(), SolverError> {
+pub(crate) fn check_time(input: &StepInput<'_>, now_s: f64) -> Result<(), SolverError> {
     let tol = 1e-6 * input.dt + 1e-12 * now_s.abs().max(input.time.abs());
     if (input.time - now_s).abs() > tol {
         return Err(format!(

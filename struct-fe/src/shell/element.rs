@@ -818,6 +818,55 @@ pub fn element_surface_load(
     Ok(f)
 }
 
+/// Consistent nodal forces of a pressure interpolated from its nodal values `p_j` with the
+/// shape functions, acting against the element normal `g_r x g_s`: the force on node `i` is
+/// `sum_j P[i][j] p_j` with `P[i][j] = -integral h_i h_j n dA` (N per Pa, global components;
+/// moments zero, the load acts on the mid-surface). Exact for flat cells (2 x 2 Gauss on
+/// quadrilaterals, the 3-point rule of degree 2 on triangles).
+pub fn element_pressure_load_matrix(geom: &ElementGeometry) -> ShellResult<Vec<Vec<V3>>> {
+    let n = geom.coords.len();
+    if n != 3 && n != 4 {
+        return Err(ShellError::BadElement {
+            element: geom.element,
+            detail: format!("{n} nodes; MITC3 has 3 and MITC4 has 4"),
+        });
+    }
+    let p = Prepared {
+        n,
+        x: geom.coords.to_vec(),
+        v: vec![[0.0, 0.0, 1.0]; n],
+        a: 0.0,
+        element: geom.element,
+        plus: false,
+        v4: [0.0; 3],
+        bubble_axes: [[0.0; 3]; 2],
+    };
+    let mut out = vec![vec![[0.0; 3]; n]; n];
+    for &(r, s, w) in &plane_rule(n) {
+        let sh = shape(n, r, s);
+        let [gr, gs, _] = p.base(&sh, 0.0);
+        let nn = cross(gr, gs);
+        let da = norm(nn);
+        if !(da.is_finite() && da > 0.0) {
+            return Err(ShellError::DegenerateElement {
+                element: geom.element,
+                relative_det: 0.0,
+                r,
+                s,
+                t: 0.0,
+            });
+        }
+        for i in 0..n {
+            for j in 0..n {
+                for d in 0..3 {
+                    out[i][j][d] -= w * sh.h[i] * sh.h[j] * nn[d];
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

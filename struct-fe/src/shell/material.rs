@@ -194,13 +194,18 @@ impl ShellMaterial {
     }
 }
 
-/// A shell section: a uniform thickness and its material.
+/// A shell section: a uniform thickness, its material and the material's Rayleigh damping
+/// (`C_e = alpha M_e + beta K_e` for every element of the section, assembled per element).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ShellSection {
     /// Thickness, m.
     pub thickness_m: f64,
     /// Material.
     pub material: ShellMaterial,
+    /// Mass-proportional Rayleigh coefficient alpha, 1/s (0: none).
+    pub rayleigh_alpha_per_s: f64,
+    /// Stiffness-proportional Rayleigh coefficient beta, s (0: none).
+    pub rayleigh_beta_s: f64,
 }
 
 impl ShellSection {
@@ -209,7 +214,23 @@ impl ShellSection {
         ShellSection {
             thickness_m,
             material,
+            rayleigh_alpha_per_s: 0.0,
+            rayleigh_beta_s: 0.0,
         }
+    }
+
+    /// The section with Rayleigh damping `alpha M + beta K` (alpha in 1/s, beta in s): a
+    /// mode of angular frequency omega gets the damping ratio `alpha / (2 omega) + beta omega
+    /// / 2`.
+    pub fn with_rayleigh(mut self, alpha_per_s: f64, beta_s: f64) -> Self {
+        self.rayleigh_alpha_per_s = alpha_per_s;
+        self.rayleigh_beta_s = beta_s;
+        self
+    }
+
+    /// Whether the section has Rayleigh damping.
+    pub fn is_damped(&self) -> bool {
+        self.rayleigh_alpha_per_s != 0.0 || self.rayleigh_beta_s != 0.0
     }
 
     /// Checks the thickness (positive, finite) and the material.
@@ -220,6 +241,18 @@ impl ShellSection {
                 value: self.thickness_m,
                 requirement: "a positive finite number",
             });
+        }
+        for (property, value) in [
+            ("rayleigh_alpha_per_s", self.rayleigh_alpha_per_s),
+            ("rayleigh_beta_s", self.rayleigh_beta_s),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ShellError::InvalidProperty {
+                    property,
+                    value,
+                    requirement: "a non-negative finite number",
+                });
+            }
         }
         self.material.validate()
     }

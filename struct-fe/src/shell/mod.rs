@@ -9,20 +9,30 @@
 //! Units are SI throughout (m, Pa, kg/m^3, N). The formulation and the verification are in
 //! `docs/SHELLS.md`.
 //!
-//! Not done yet: Rayleigh damping per material, geometric nonlinearity, stress recovery.
+//! Per-material Rayleigh damping and the implicit integrators of [`crate::dynamics`] are in
+//! [`transient`]; with the `server` feature, [`serve`] puts a shell model behind the coupling
+//! protocol (`struct-fe serve`, `kind = "shell"` structure files).
+//!
+//! Not done yet: geometric nonlinearity, stress recovery.
 
 pub mod element;
 pub mod material;
 pub mod mesh;
 pub mod model;
+#[cfg(feature = "server")]
+pub mod serve;
+pub mod transient;
 
+pub use element::element_pressure_load_matrix;
 pub use element::{
     element_mass, element_stiffness, element_stiffness_with, element_surface_load, ElementGeometry,
     MassKind, TriangleKind, DEFAULT_DRILLING_FACTOR,
 };
 pub use material::{ShellMaterial, ShellSection};
 pub use mesh::{ShellCell, ShellMesh, SplitKind};
-pub use model::{Dof, ShellLoads, ShellMode, ShellModel, ShellOptions, ShellSolution, Supports};
+pub use model::{
+    Assembled, Dof, ShellLoads, ShellMode, ShellModel, ShellOptions, ShellSolution, Supports,
+};
 
 use thiserror::Error;
 
@@ -135,6 +145,9 @@ pub enum ShellError {
     /// Every degree of freedom is constrained.
     #[error("every degree of freedom is constrained: nothing to solve")]
     NoFreeDofs,
+    /// A transient (time-stepping) request that cannot be honoured.
+    #[error("shell transient run: {0}")]
+    Transient(String),
     /// The eigen solver did not converge.
     #[error("natural modes: {0}")]
     Eigen(String),

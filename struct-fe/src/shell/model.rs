@@ -214,12 +214,20 @@ pub struct ShellModel {
     mass: Vec<DMatrix<f64>>,
 }
 
-/// Free-equation numbering and the assembled free-free matrices.
-struct Assembled {
-    free: Vec<Option<usize>>,
-    pattern: SymmetricPattern,
-    k: Vec<f64>,
-    m: Vec<f64>,
+/// Free-equation numbering and the assembled free-free matrices (lower triangles on one
+/// pattern): what the transient solver ([`super::transient`]) steps.
+pub struct Assembled {
+    /// Equation of each global DOF (`6 node + dof`), `None` when prescribed.
+    pub free: Vec<Option<usize>>,
+    /// The common sparsity pattern (symbolic Cholesky done).
+    pub pattern: SymmetricPattern,
+    /// Stiffness values.
+    pub k: Vec<f64>,
+    /// Mass values.
+    pub m: Vec<f64>,
+    /// Rayleigh damping values, `sum_e alpha_s M_e + beta_s K_e` with the coefficients of
+    /// each element's section.
+    pub c: Vec<f64>,
 }
 
 impl ShellModel {
@@ -414,6 +422,26 @@ impl ShellModel {
         Ok(pres)
     }
 
+    /// The free-free stiffness, mass and Rayleigh damping with `supports` (every prescribed
+    /// DOF removed; prescribed values other than zero are refused).
+    pub fn assemble_free(&self, supports: &Supports) -> ShellResult<Assembled> {
+        let pres = self.prescribed(supports)?;
+        if let Some(g) = pres.iter().position(|p| matches!(p, Some(v) if *v != 0.0)) {
+            return Err(ShellError::Transient(format!(
+                "supports are fixed at zero in a transient run, but DOF {} of node {} is prescribed to {}",
+                g % DOFS_PER_NODE,
+                g / DOFS_PER_NODE,
+                pres[g].unwrap_or(0.0)
+            )));
+        }
+        self.assemble(&pres)
+    }
+
+    /// The global DOFs of cell `e` (6 per node, in the cell's node order).
+    pub fn cell_dofs(&self, e: usize) -> Vec<usize> {
+        self.element_dofs(e)
+    }
+
     fn assemble(&self, pres: &[Option<f64>]) -> ShellResult<Assembled> {
         let mut free = vec![None; pres.len()];
         let mut count = 0;
@@ -429,7 +457,10 @@ impl ShellModel {
         let mut pairs = Vec::new();
         let mut kv = Vec::new();
         let mut mv = Vec::new();
+        let mut cv = Vec::new();
         for e in 0..self.mesh.cells.len() {
+            let sec = &self.sections[self.mesh.cell_sections[e]];
+            let (alpha, beta) = (sec.rayleigh_alpha_per_s, sec.rayleigh_beta_s);
             let d = self.element_dofs(e);
             for (i, &gi) in d.iter().enumerate() {
                 let Some(fi) = free[gi] else { continue };
@@ -439,6 +470,7 @@ impl ShellModel {
                         pairs.push((fi, fj));
                         kv.push(self.stiffness[e][(i, j)]);
                         mv.push(self.mass[e][(i, j)]);
+                        cv.push(alpha * self.mass[e][(i, j)] + beta * self.stiffness[e][(i, j)]);
                     }
                 }
             }
@@ -446,11 +478,13 @@ impl ShellModel {
         let pattern = SymmetricPattern::new(count, &pairs)?;
         let k = pattern.assemble(&kv)?;
         let m = pattern.assemble(&mv)?;
+        let c = pattern.assemble(&cv)?;
         Ok(Assembled {
             free,
             pattern,
             k,
             m,
+            c,
         })
     }
 

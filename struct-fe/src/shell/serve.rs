@@ -1,0 +1,119 @@
+//! A shell model behind the coupling protocol: [`ShellServer`] wraps a [`ShellTransient`].
+//!
+//! The handshake is three-dimensional ([`GeometryKind::ThreeDimensional`]): the wetted nodes'
+//! reference coordinates, the wetted triangles and quadrilaterals (counter-clockwise seen
+//! from the liquid), the symmetry planes the fluid mirrors across, and the structure node id
+//! of each wetted node (mesh index + 1). Loads are nodal pressures (tractions are refused);
+//! replies carry three components per wetted node: the displacement, velocity and
+//! acceleration of the mid-surface at the end of the step.
+//!
+//! Capabilities: `accelerations` and `checkpoint`. The liquid's added-mass operator
+//! (`added-mass`, `n x 3n` in 3D) is **not** offered for shells yet: the fluid must couple by
+//! iterating on the pressures (the axisymmetric [`crate::server::FeServer`] takes it).
+
+use protocol::{
+    GeometryKind, Kinematics, SolverError, StepInput, StructureSolver, SymmetryPlane,
+    WettedSurface, CAP_CHECKPOINT,
+};
+
+use super::transient::{ShellStepState, ShellTransient};
+use crate::server::{check_time, pressures};
+
+/// A [`ShellTransient`] as a protocol structure.
+pub struct ShellServer {
+    solver: ShellTransient,
+    surface: WettedSurface,
+}
+
+impl ShellServer {
+    /// Wraps a solver (its current state is the initial state) with the symmetry planes the
+    /// fluid must mirror the wetted surface across.
+    pub fn new(solver: ShellTransient, symmetry_planes: Vec<SymmetryPlane>) -> Self {
+        let w = solver.wetted();
+        let surface = WettedSurface {
+            geometry: GeometryKind::ThreeDimensional,
+            symmetry_planes,
+            node_coordinates_m: w.coordinates_m.iter().flatten().copied().collect(),
+            segments: vec![],
+            triangles: w.triangles.iter().flatten().map(|&i| i as u32).collect(),
+            quads: w.quads.iter().flatten().map(|&i| i as u32).collect(),
+            structure_node: w.nodes.iter().map(|&n| n as u64 + 1).collect(),
+        };
+        ShellServer { solver, surface }
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &ShellTransient {
+        &self.solver
+    }
+
+    /// Gives the solver back.
+    pub fn into_solver(self) -> ShellTransient {
+        self.solver
+    }
+}
+
+fn write_state(s: &ShellStepState, out: &mut Kinematics<'_>) {
+    for (j, (d, v)) in s.displacement_m.iter().zip(&s.velocity_m_s).enumerate() {
+        out.displacements[3 * j..3 * j + 3].copy_from_slice(d);
+        out.velocities[3 * j..3 * j + 3].copy_from_slice(v);
+    }
+    if let Some(a) = out.accelerations.as_deref_mut() {
+        for (j, x) in s.acceleration_m_s2.iter().enumerate() {
+            a[3 * j..3 * j + 3].copy_from_slice(x);
+        }
+    }
+}
+
+impl StructureSolver for ShellServer {
+    fn wetted_surface(&self) -> WettedSurface {
+        self.surface.clone()
+    }
+
+    fn provides_accelerations(&self) -> bool {
+        true
+    }
+
+    fn capabilities(&self) -> Vec<String> {
+        vec![CAP_CHECKPOINT.to_string()]
+    }
+
+    fn advance(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        let p = pressures(input)?;
+        check_time(input, self.solver.time_s())?;
+        if input.added_mass.is_some() {
+            return Err("shell structures do not take the added-mass operator".into());
+        }
+        let s = self.solver.advance(input.dt, p)?;
+        write_state(&s, out);
+        Ok(())
+    }
+
+    fn initial_loads(
+        &mut self,
+        input: &StepInput<'_>,
+        out: &mut Kinematics<'_>,
+    ) -> Result<(), SolverError> {
+        let p = pressures(input)?;
+        if input.added_mass.is_some() {
+            return Err("shell structures do not take the added-mass operator".into());
+        }
+        self.solver.set_initial_loads(input.time, p)?;
+        write_state(&self.solver.wetted_state(), out);
+        Ok(())
+    }
+
+    fn checkpoint(&mut self) -> Result<(), SolverError> {
+        self.solver.checkpoint();
+        Ok(())
+    }
+
+    fn restore(&mut self) -> Result<(), SolverError> {
+        self.solver.restore()?;
+        Ok(())
+    }
+}
