@@ -6,3 +6,4 @@
 
 mod commands;
 mod serve;
+mod shell_serve;
