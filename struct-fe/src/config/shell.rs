@@ -3,6 +3,7 @@
 //! wetted face and the time scheme, built into a [`ShellServer`]. Every key is documented in
 //! `docs/STRUCTURE.md` ("Shell structure files").
 
+use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::Path;
 
@@ -32,6 +33,8 @@ string_key! {
         Sphere = "sphere",
         /// `[shell.cylinder]` (open ends).
         Cylinder = "cylinder",
+        /// Read from `shell.gmsh_file` (triangles and quadrangles in space).
+        Gmsh = "gmsh",
     }
 }
 
@@ -152,6 +155,9 @@ pub struct ShellTable {
     /// `[shell.cylinder]`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cylinder: Option<ShellCylinderTable>,
+    /// Gmsh surface mesh (relative paths from the structure file's folder).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gmsh_file: Option<std::path::PathBuf>,
 }
 
 /// One entry of `shell.supports`.
@@ -266,7 +272,10 @@ fn table<T>(key: &str, t: Option<T>, mesh: ShellMeshKind) -> Result<T, ConfigErr
     })
 }
 
-fn generate(s: &mut ShellTable, split: SplitKind) -> Result<ShellMesh, ConfigError> {
+/// The mesh, its cell groups (Gmsh dimension-2 physical groups) and node ids (Gmsh tags).
+type Built = (ShellMesh, BTreeMap<String, Vec<usize>>, Option<Vec<u64>>);
+
+fn generate(s: &mut ShellTable, split: SplitKind, dir: &Path) -> Result<Built, ConfigError> {
     let present = [
         (
             "rectangular_plate",
@@ -281,6 +290,26 @@ fn generate(s: &mut ShellTable, split: SplitKind) -> Result<ShellMesh, ConfigErr
         ("sphere", s.sphere.is_some(), ShellMeshKind::Sphere),
         ("cylinder", s.cylinder.is_some(), ShellMeshKind::Cylinder),
     ];
+    if s.gmsh_file.is_some() && s.mesh != ShellMeshKind::Gmsh {
+        return err(format!(
+            "shell.gmsh_file is not used with shell.mesh = \"{}\"",
+            s.mesh.as_str()
+        ));
+    }
+    if s.mesh == ShellMeshKind::Gmsh {
+        if s.cells.is_some() {
+            return err(
+                "shell.cells is not used with shell.mesh = \"gmsh\" (the file's cells are used)",
+            );
+        }
+        let Some(f) = &s.gmsh_file else {
+            return err("shell.mesh = \"gmsh\" needs shell.gmsh_file");
+        };
+        let g = crate::io::gmsh::read_shell(&dir.join(f))
+            .map_err(|e| ConfigError(format!("shell.gmsh_file: {e}")))?;
+        let ids = g.node_tags.iter().map(|&t| t as u64).collect();
+        return Ok((g.mesh, g.cell_groups, Some(ids)));
+    }
     for (key, here, kind) in present {
         if here && kind != s.mesh {
             return err(format!(
@@ -290,7 +319,8 @@ fn generate(s: &mut ShellTable, split: SplitKind) -> Result<ShellMesh, ConfigErr
         }
     }
     let gen = |key: &str, r: crate::shell::ShellResult<ShellMesh>| {
-        r.map_err(|e| ConfigError(format!("shell.{key}: {e}")))
+        r.map(|m| (m, BTreeMap::new(), None))
+            .map_err(|e| ConfigError(format!("shell.{key}: {e}")))
     };
     match s.mesh {
         ShellMeshKind::RectangularPlate => {
@@ -353,16 +383,17 @@ fn generate(s: &mut ShellTable, split: SplitKind) -> Result<ShellMesh, ConfigErr
             };
             gen("cylinder", cylinder(&spec, split))
         }
+        ShellMeshKind::Gmsh => unreachable!("read above"),
     }
 }
 
 /// Builds the shell server of a `[shell]` table.
-pub fn build(mut s: ShellTable, _dir: &Path) -> Result<ShellServer, ConfigError> {
+pub fn build(mut s: ShellTable, dir: &Path) -> Result<ShellServer, ConfigError> {
     let split = match s.cells {
         None | Some(ShellCells::Quads) => SplitKind::Quads,
         Some(ShellCells::Triangles) => SplitKind::Triangles,
     };
-    let mesh = generate(&mut s, split)?;
+    let (mesh, cell_groups, node_ids) = generate(&mut s, split, dir)?;
     let m = &s.material;
     let section = ShellSection::new(
         s.thickness_m,
@@ -413,6 +444,7 @@ pub fn build(mut s: ShellTable, _dir: &Path) -> Result<ShellServer, ConfigError>
     }
     let cells: Vec<usize> = match &s.wetted_group {
         None => (0..mesh.cells.len()).collect(),
+        Some(g) if cell_groups.contains_key(g) => cell_groups[g].clone(),
         Some(g) => {
             let nodes = mesh
                 .group(g)
@@ -454,5 +486,9 @@ pub fn build(mut s: ShellTable, _dir: &Path) -> Result<ShellServer, ConfigError>
             "setting up the shell transient run (initial wetted pressures 0 Pa until the fluid's initial loads): {e}"
         ))
     })?;
-    Ok(ShellServer::new(solver, planes))
+    let server = ShellServer::new(solver, planes);
+    Ok(match node_ids {
+        Some(ids) => server.with_node_ids(&ids),
+        None => server,
+    })
 }

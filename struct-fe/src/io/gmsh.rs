@@ -3,6 +3,8 @@
 //! quadrangle) and 15 (point). Physical groups become named groups: dimension 0 node groups,
 //! dimension 1 edge groups (wetted surface, loads, supports), dimension 2 element groups
 //! (materials, rigid regions). Unnamed physical groups are named by their number.
+//!
+//! [`parse_shell`] reads the same files as three-dimensional shell surface meshes.
 
 use crate::error::{Result, StructError};
 use crate::mesh::{Element, Mesh};
@@ -85,199 +87,56 @@ fn need<T: Copy>(r: &Reader, v: &[T], n: usize, what: &str) -> Result<()> {
 }
 
 /// Raw element read from either format.
-struct RawElement {
-    tag: usize,
-    kind: usize,
+pub(crate) struct RawElement {
+    /// Element tag.
+    pub tag: usize,
+    /// Gmsh element type.
+    pub kind: usize,
     /// Physical group tags (2.2: one per element; 4.1: those of the entity).
-    physicals: Vec<i64>,
-    nodes: Vec<usize>,
-    line: usize,
+    pub physicals: Vec<i64>,
+    /// Node tags.
+    pub nodes: Vec<usize>,
+    /// Line of the file.
+    pub line: usize,
+}
+
+/// What either format holds, before it becomes a mesh: nodes (x, y, z) with their tags,
+/// elements with their dimension and physical tags, physical names.
+pub(crate) struct RawMesh {
+    /// Node coordinates, file order.
+    pub nodes: Vec<[f64; 3]>,
+    /// Node tags, file order.
+    pub node_tags: Vec<usize>,
+    /// The line of each node.
+    pub node_lines: Vec<usize>,
+    /// Node index of each tag.
+    pub node_tag_index: HashMap<usize, usize>,
+    /// (dimension, element).
+    pub elements: Vec<(usize, RawElement)>,
+    /// Physical names by (dimension, tag).
+    pub names: HashMap<(usize, i64), String>,
+}
+
+impl RawMesh {
+    /// The name of a physical group (its number when unnamed).
+    pub fn group_name(&self, dim: usize, tag: i64) -> String {
+        self.names
+            .get(&(dim, tag))
+            .cloned()
+            .unwrap_or_else(|| tag.to_string())
+    }
 }
 
 /// Parses MSH text. `file` is used in error messages.
 pub fn parse(file: &str, text: &str) -> Result<Mesh> {
-    let mut r = Reader::new(file, text);
-    r.expect("$MeshFormat")?;
-    let fmt = r.next("format line")?;
-    let mut parts = fmt.split_whitespace();
-    let version = parts.next().unwrap_or("");
-    let binary = parts.next().unwrap_or("0");
-    if binary != "0" {
-        return Err(r.err("binary MSH files are not supported: export ASCII (Mesh.Binary = 0)"));
-    }
-    let v4 = match version {
-        "4.1" => true,
-        "2.2" | "2.1" | "2" => false,
-        other => {
-            return Err(r.err(format!(
-                "MSH version {other} is not supported (use 4.1 or 2.2)"
-            )))
-        }
-    };
-    r.expect("$EndMeshFormat")?;
-    let mut names: HashMap<(usize, i64), String> = HashMap::new();
-    let mut entity_physicals: HashMap<(usize, i64), Vec<i64>> = HashMap::new();
-    let mut node_tag_index: HashMap<usize, usize> = HashMap::new();
-    let mut nodes: Vec<[f64; 2]> = Vec::new();
-    let mut node_tags: Vec<usize> = Vec::new();
-    let mut raw: Vec<(usize, RawElement)> = Vec::new(); // (dim, element)
-    let mut saw_nodes = false;
-    let mut saw_elements = false;
+    let raw_mesh = parse_raw(file, text)?;
     let mut max_abs = 0.0f64;
     let mut z_off: Option<(usize, f64, usize)> = None;
-    while r.pos < r.lines.len() {
-        let section = r.next("a section")?;
-        match section {
-            "$PhysicalNames" => {
-                let n: Vec<usize> = r.numbers("number of physical names")?;
-                need(&r, &n, 1, "$PhysicalNames")?;
-                for _ in 0..n[0] {
-                    let l = r.next("physical name")?;
-                    let mut it = l.splitn(3, char::is_whitespace);
-                    let dim = it.next().and_then(|t| t.parse::<usize>().ok());
-                    let tag = it.next().and_then(|t| t.trim().parse::<i64>().ok());
-                    let name = it.next().map(|t| t.trim().trim_matches('"').to_string());
-                    match (dim, tag, name) {
-                        (Some(d), Some(t), Some(nm)) => {
-                            names.insert((d, t), nm);
-                        }
-                        _ => return Err(r.err(format!("malformed physical name \"{l}\""))),
-                    }
-                }
-                r.expect("$EndPhysicalNames")?;
-            }
-            "$Entities" if v4 => {
-                let c: Vec<usize> = r.numbers("entity counts")?;
-                need(&r, &c, 4, "$Entities")?;
-                for (dim, &count) in c.iter().enumerate().take(4) {
-                    for _ in 0..count {
-                        let v: Vec<f64> = r.numbers("entity")?;
-                        let offset = if dim == 0 { 4 } else { 7 };
-                        need(&r, &v, offset + 1, "entity")?;
-                        let np = v[offset] as usize;
-                        need(&r, &v, offset + 1 + np, "entity physical tags")?;
-                        let phys = v[offset + 1..offset + 1 + np]
-                            .iter()
-                            .map(|&x| x as i64)
-                            .collect();
-                        entity_physicals.insert((dim, v[0] as i64), phys);
-                    }
-                }
-                r.expect("$EndEntities")?;
-            }
-            "$Nodes" => {
-                saw_nodes = true;
-                let mut push = |r: &Reader, tag: usize, x: f64, y: f64, z: f64| -> Result<()> {
-                    if node_tag_index.insert(tag, nodes.len()).is_some() {
-                        return Err(r.err(format!("node tag {tag} appears twice")));
-                    }
-                    max_abs = max_abs.max(x.abs()).max(y.abs());
-                    if z != 0.0 && z_off.is_none() {
-                        z_off = Some((tag, z, r.line_no()));
-                    }
-                    nodes.push([x, y]);
-                    node_tags.push(tag);
-                    Ok(())
-                };
-                if v4 {
-                    let h: Vec<usize> = r.numbers("$Nodes header")?;
-                    need(&r, &h, 4, "$Nodes header")?;
-                    for _ in 0..h[0] {
-                        let b: Vec<usize> = r.numbers("node block header")?;
-                        need(&r, &b, 4, "node block header")?;
-                        if b[2] != 0 {
-                            return Err(r.err("parametric node coordinates are not supported"));
-                        }
-                        let mut tags = Vec::with_capacity(b[3]);
-                        for _ in 0..b[3] {
-                            let t: Vec<usize> = r.numbers("node tag")?;
-                            need(&r, &t, 1, "node tag")?;
-                            tags.push(t[0]);
-                        }
-                        for tag in tags {
-                            let x: Vec<f64> = r.numbers("node coordinates")?;
-                            need(&r, &x, 3, "node coordinates")?;
-                            push(&r, tag, x[0], x[1], x[2])?;
-                        }
-                    }
-                } else {
-                    let h: Vec<usize> = r.numbers("number of nodes")?;
-                    need(&r, &h, 1, "$Nodes")?;
-                    for _ in 0..h[0] {
-                        let x: Vec<f64> = r.numbers("node")?;
-                        need(&r, &x, 4, "node")?;
-                        push(&r, x[0] as usize, x[1], x[2], x[3])?;
-                    }
-                }
-                r.expect("$EndNodes")?;
-            }
-            "$Elements" => {
-                saw_elements = true;
-                if v4 {
-                    let h: Vec<usize> = r.numbers("$Elements header")?;
-                    need(&r, &h, 4, "$Elements header")?;
-                    for _ in 0..h[0] {
-                        let b: Vec<i64> = r.numbers("element block header")?;
-                        need(&r, &b, 4, "element block header")?;
-                        let (dim, ent, kind) = (b[0] as usize, b[1], b[2] as usize);
-                        let phys = entity_physicals
-                            .get(&(dim, ent))
-                            .cloned()
-                            .unwrap_or_default();
-                        for _ in 0..b[3] {
-                            let v: Vec<usize> = r.numbers("element")?;
-                            need(&r, &v, 2, "element")?;
-                            raw.push((
-                                dim,
-                                RawElement {
-                                    tag: v[0],
-                                    kind,
-                                    physicals: phys.clone(),
-                                    nodes: v[1..].to_vec(),
-                                    line: r.line_no(),
-                                },
-                            ));
-                        }
-                    }
-                } else {
-                    let h: Vec<usize> = r.numbers("number of elements")?;
-                    need(&r, &h, 1, "$Elements")?;
-                    for _ in 0..h[0] {
-                        let v: Vec<i64> = r.numbers("element")?;
-                        need(&r, &v, 3, "element")?;
-                        let ntags = v[2] as usize;
-                        need(&r, &v, 3 + ntags, "element tags")?;
-                        let kind = v[1] as usize;
-                        let dim = match kind {
-                            15 => 0,
-                            1 => 1,
-                            2 | 3 => 2,
-                            _ => 9,
-                        };
-                        raw.push((
-                            dim,
-                            RawElement {
-                                tag: v[0] as usize,
-                                kind,
-                                physicals: if ntags > 0 && v[3] != 0 {
-                                    vec![v[3]]
-                                } else {
-                                    vec![]
-                                },
-                                nodes: v[3 + ntags..].iter().map(|&x| x as usize).collect(),
-                                line: r.line_no(),
-                            },
-                        ));
-                    }
-                }
-                r.expect("$EndElements")?;
-            }
-            s if s.starts_with('$') && !s.starts_with("$End") => r.skip_section(s)?,
-            s => return Err(r.err(format!("unexpected line \"{s}\" outside a section"))),
+    for (i, x) in raw_mesh.nodes.iter().enumerate() {
+        max_abs = max_abs.max(x[0].abs()).max(x[1].abs());
+        if x[2] != 0.0 && z_off.is_none() {
+            z_off = Some((raw_mesh.node_tags[i], x[2], raw_mesh.node_lines[i]));
         }
-    }
-    if !saw_nodes || !saw_elements {
-        return Err(r.err("the file has no $Nodes or no $Elements section"));
     }
     if let Some((tag, z, line)) = z_off {
         if z.abs() > 1e-9 * max_abs.max(1e-300) {
@@ -288,19 +147,17 @@ pub fn parse(file: &str, text: &str) -> Result<Mesh> {
             });
         }
     }
-    let group_name = |dim: usize, tag: i64| {
-        names
-            .get(&(dim, tag))
-            .cloned()
-            .unwrap_or_else(|| tag.to_string())
-    };
+    let group_name = |dim: usize, tag: i64| raw_mesh.group_name(dim, tag);
+    let node_tag_index = &raw_mesh.node_tag_index;
     let mut mesh = Mesh {
-        nodes_rz_m: nodes,
-        node_tags,
+        nodes_rz_m: raw_mesh.nodes.iter().map(|x| [x[0], x[1]]).collect(),
+        node_tags: raw_mesh.node_tags.clone(),
         ..Default::default()
     };
+    let raw = &raw_mesh.elements;
     let mut node_groups: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     for (dim, e) in raw {
+        let dim = *dim;
         let expected = match e.kind {
             15 => 1,
             1 => 2,
@@ -444,6 +301,199 @@ pub fn parse(file: &str, text: &str) -> Result<Mesh> {
     mesh.validate()?;
     Ok(mesh)
 }
+
+/// Reads the sections of MSH 4.1 or 2.2 ASCII text (no check of the dimension of the nodes).
+pub(crate) fn parse_raw(file: &str, text: &str) -> Result<RawMesh> {
+    let mut r = Reader::new(file, text);
+    r.expect("$MeshFormat")?;
+    let fmt = r.next("format line")?;
+    let mut parts = fmt.split_whitespace();
+    let version = parts.next().unwrap_or("");
+    let binary = parts.next().unwrap_or("0");
+    if binary != "0" {
+        return Err(r.err("binary MSH files are not supported: export ASCII (Mesh.Binary = 0)"));
+    }
+    let v4 = match version {
+        "4.1" => true,
+        "2.2" | "2.1" | "2" => false,
+        other => {
+            return Err(r.err(format!(
+                "MSH version {other} is not supported (use 4.1 or 2.2)"
+            )))
+        }
+    };
+    r.expect("$EndMeshFormat")?;
+    let mut names: HashMap<(usize, i64), String> = HashMap::new();
+    let mut entity_physicals: HashMap<(usize, i64), Vec<i64>> = HashMap::new();
+    let mut node_tag_index: HashMap<usize, usize> = HashMap::new();
+    let mut nodes: Vec<[f64; 3]> = Vec::new();
+    let mut node_lines: Vec<usize> = Vec::new();
+    let mut node_tags: Vec<usize> = Vec::new();
+    let mut raw: Vec<(usize, RawElement)> = Vec::new(); // (dim, element)
+    let mut saw_nodes = false;
+    let mut saw_elements = false;
+    while r.pos < r.lines.len() {
+        let section = r.next("a section")?;
+        match section {
+            "$PhysicalNames" => {
+                let n: Vec<usize> = r.numbers("number of physical names")?;
+                need(&r, &n, 1, "$PhysicalNames")?;
+                for _ in 0..n[0] {
+                    let l = r.next("physical name")?;
+                    let mut it = l.splitn(3, char::is_whitespace);
+                    let dim = it.next().and_then(|t| t.parse::<usize>().ok());
+                    let tag = it.next().and_then(|t| t.trim().parse::<i64>().ok());
+                    let name = it.next().map(|t| t.trim().trim_matches('"').to_string());
+                    match (dim, tag, name) {
+                        (Some(d), Some(t), Some(nm)) => {
+                            names.insert((d, t), nm);
+                        }
+                        _ => return Err(r.err(format!("malformed physical name \"{l}\""))),
+                    }
+                }
+                r.expect("$EndPhysicalNames")?;
+            }
+            "$Entities" if v4 => {
+                let c: Vec<usize> = r.numbers("entity counts")?;
+                need(&r, &c, 4, "$Entities")?;
+                for (dim, &count) in c.iter().enumerate().take(4) {
+                    for _ in 0..count {
+                        let v: Vec<f64> = r.numbers("entity")?;
+                        let offset = if dim == 0 { 4 } else { 7 };
+                        need(&r, &v, offset + 1, "entity")?;
+                        let np = v[offset] as usize;
+                        need(&r, &v, offset + 1 + np, "entity physical tags")?;
+                        let phys = v[offset + 1..offset + 1 + np]
+                            .iter()
+                            .map(|&x| x as i64)
+                            .collect();
+                        entity_physicals.insert((dim, v[0] as i64), phys);
+                    }
+                }
+                r.expect("$EndEntities")?;
+            }
+            "$Nodes" => {
+                saw_nodes = true;
+                let mut push = |r: &Reader, tag: usize, x: f64, y: f64, z: f64| -> Result<()> {
+                    if node_tag_index.insert(tag, nodes.len()).is_some() {
+                        return Err(r.err(format!("node tag {tag} appears twice")));
+                    }
+                    nodes.push([x, y, z]);
+                    node_lines.push(r.line_no());
+                    node_tags.push(tag);
+                    Ok(())
+                };
+                if v4 {
+                    let h: Vec<usize> = r.numbers("$Nodes header")?;
+                    need(&r, &h, 4, "$Nodes header")?;
+                    for _ in 0..h[0] {
+                        let b: Vec<usize> = r.numbers("node block header")?;
+                        need(&r, &b, 4, "node block header")?;
+                        if b[2] != 0 {
+                            return Err(r.err("parametric node coordinates are not supported"));
+                        }
+                        let mut tags = Vec::with_capacity(b[3]);
+                        for _ in 0..b[3] {
+                            let t: Vec<usize> = r.numbers("node tag")?;
+                            need(&r, &t, 1, "node tag")?;
+                            tags.push(t[0]);
+                        }
+                        for tag in tags {
+                            let x: Vec<f64> = r.numbers("node coordinates")?;
+                            need(&r, &x, 3, "node coordinates")?;
+                            push(&r, tag, x[0], x[1], x[2])?;
+                        }
+                    }
+                } else {
+                    let h: Vec<usize> = r.numbers("number of nodes")?;
+                    need(&r, &h, 1, "$Nodes")?;
+                    for _ in 0..h[0] {
+                        let x: Vec<f64> = r.numbers("node")?;
+                        need(&r, &x, 4, "node")?;
+                        push(&r, x[0] as usize, x[1], x[2], x[3])?;
+                    }
+                }
+                r.expect("$EndNodes")?;
+            }
+            "$Elements" => {
+                saw_elements = true;
+                if v4 {
+                    let h: Vec<usize> = r.numbers("$Elements header")?;
+                    need(&r, &h, 4, "$Elements header")?;
+                    for _ in 0..h[0] {
+                        let b: Vec<i64> = r.numbers("element block header")?;
+                        need(&r, &b, 4, "element block header")?;
+                        let (dim, ent, kind) = (b[0] as usize, b[1], b[2] as usize);
+                        let phys = entity_physicals
+                            .get(&(dim, ent))
+                            .cloned()
+                            .unwrap_or_default();
+                        for _ in 0..b[3] {
+                            let v: Vec<usize> = r.numbers("element")?;
+                            need(&r, &v, 2, "element")?;
+                            raw.push((
+                                dim,
+                                RawElement {
+                                    tag: v[0],
+                                    kind,
+                                    physicals: phys.clone(),
+                                    nodes: v[1..].to_vec(),
+                                    line: r.line_no(),
+                                },
+                            ));
+                        }
+                    }
+                } else {
+                    let h: Vec<usize> = r.numbers("number of elements")?;
+                    need(&r, &h, 1, "$Elements")?;
+                    for _ in 0..h[0] {
+                        let v: Vec<i64> = r.numbers("element")?;
+                        need(&r, &v, 3, "element")?;
+                        let ntags = v[2] as usize;
+                        need(&r, &v, 3 + ntags, "element tags")?;
+                        let kind = v[1] as usize;
+                        let dim = match kind {
+                            15 => 0,
+                            1 => 1,
+                            2 | 3 => 2,
+                            _ => 9,
+                        };
+                        raw.push((
+                            dim,
+                            RawElement {
+                                tag: v[0] as usize,
+                                kind,
+                                physicals: if ntags > 0 && v[3] != 0 {
+                                    vec![v[3]]
+                                } else {
+                                    vec![]
+                                },
+                                nodes: v[3 + ntags..].iter().map(|&x| x as usize).collect(),
+                                line: r.line_no(),
+                            },
+                        ));
+                    }
+                }
+                r.expect("$EndElements")?;
+            }
+            s if s.starts_with('$') && !s.starts_with("$End") => r.skip_section(s)?,
+            s => return Err(r.err(format!("unexpected line \"{s}\" outside a section"))),
+        }
+    }
+    if !saw_nodes || !saw_elements {
+        return Err(r.err("the file has no $Nodes or no $Elements section"));
+    }
+    Ok(RawMesh {
+        nodes,
+        node_tags,
+        node_lines,
+        node_tag_index,
+        elements: raw,
+        names,
+    })
+}
+
+pub use super::gmsh_shell::{parse_shell, read_shell, ShellGmsh};
 
 /// Reads a Gmsh file.
 pub fn read(path: &std::path::Path) -> Result<Mesh> {

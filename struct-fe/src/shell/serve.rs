@@ -3,7 +3,7 @@
 //! The handshake is three-dimensional ([`GeometryKind::ThreeDimensional`]): the wetted nodes'
 //! reference coordinates, the wetted triangles and quadrilaterals (counter-clockwise seen
 //! from the liquid), the symmetry planes the fluid mirrors across, and the structure node id
-//! of each wetted node (mesh index + 1). Loads are nodal pressures (tractions are refused);
+//! of each wetted node (mesh index + 1, or the Gmsh node tag). Loads are nodal pressures (tractions are refused);
 //! replies carry three components per wetted node: the displacement, velocity and
 //! acceleration of the mid-surface at the end of the step.
 //!
@@ -40,6 +40,22 @@ impl ShellServer {
             structure_node: w.nodes.iter().map(|&n| n as u64 + 1).collect(),
         };
         ShellServer { solver, surface }
+    }
+
+    /// The server with the structure node id of every mesh node (`ids[k]` for node `k`, for
+    /// instance Gmsh node tags) in the handshake instead of index + 1.
+    pub fn with_node_ids(mut self, ids: &[u64]) -> Self {
+        for (s, &k) in self
+            .surface
+            .structure_node
+            .iter_mut()
+            .zip(&self.solver.wetted().nodes)
+        {
+            if let Some(&id) = ids.get(k) {
+                *s = id;
+            }
+        }
+        self
     }
 
     /// The solver.

@@ -343,3 +343,93 @@ fn bad_shell_files_name_the_key() {
     assert!(matches!(config::load_served(&path), Ok(Served::Shell(_))));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The quarter plate of the symmetry test written as a Gmsh 2.2 file (node tags from 101, the
+/// quadrangles in the physical surface "wet", the clamped edges' nodes as physical points
+/// "clamped") and served with `mesh = "gmsh"`: the same deflections as the generated mesh (to
+/// round-off: the averaged normals of a flat mesh are the generator's +z) and the Gmsh node
+/// tags as structure node ids.
+#[test]
+fn a_gmsh_shell_mesh_serves_as_the_generated_one() {
+    use struct_fe::shell::mesh::rectangular_plate;
+    let mesh = rectangular_plate(0.5, 0.5, 8, 8, SplitKind::Quads).unwrap();
+    let mut clamped: Vec<usize> = mesh.group("x1").unwrap().to_vec();
+    clamped.extend(mesh.group("y1").unwrap());
+    clamped.sort_unstable();
+    clamped.dedup();
+    let mut msh = String::from(
+        "$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$PhysicalNames\n2\n0 1 \"clamped\"\n2 2 \"wet\"\n$EndPhysicalNames\n",
+    );
+    msh += &format!("$Nodes\n{}\n", mesh.nodes.len());
+    for (k, x) in mesh.nodes.iter().enumerate() {
+        msh += &format!("{} {:e} {:e} {:e}\n", k + 101, x[0], x[1], x[2]);
+    }
+    msh += &format!(
+        "$EndNodes\n$Elements\n{}\n",
+        clamped.len() + mesh.cells.len()
+    );
+    let mut tag = 1;
+    for &n in &clamped {
+        msh += &format!("{tag} 15 2 1 1 {}\n", n + 101);
+        tag += 1;
+    }
+    for c in &mesh.cells {
+        let ids: Vec<String> = c.nodes().iter().map(|n| (n + 101).to_string()).collect();
+        msh += &format!("{tag} 3 2 2 1 {}\n", ids.join(" "));
+        tag += 1;
+    }
+    msh += "$EndElements\n";
+    let dir = std::env::temp_dir().join(format!("struct-fe-shell-gmsh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("quarter.msh"), msh).unwrap();
+    let common = r#"
+thickness_m = 0.01
+wetted_side = "negative"
+initial_state = "static-equilibrium"
+symmetry_planes = ["x", "y"]
+[shell.material]
+youngs_modulus_pa = 200e9
+poisson_ratio = 0.3
+density_kg_m3 = 7850
+"#;
+    let from_gmsh = format!(
+        "kind = \"shell\"\n[shell]\nmesh = \"gmsh\"\ngmsh_file = \"quarter.msh\"\nwetted_group = \"wet\"\nsupports = [{{ group = \"clamped\", condition = \"clamped\" }}]\n{common}"
+    );
+    let generated = format!(
+        "kind = \"shell\"\n[shell]\nmesh = \"rectangular-plate\"\nsupports = [{{ group = \"x1\", condition = \"clamped\" }}, {{ group = \"y1\", condition = \"clamped\" }}]\n{common}[shell.rectangular_plate]\nlx_m = 0.5\nly_m = 0.5\nnx = 8\nny = 8\n"
+    );
+    let path = dir.join("gmsh.toml");
+    std::fs::write(&path, from_gmsh).unwrap();
+    let Ok(Served::Shell(g)) = config::load_served(&path) else {
+        panic!("a shell")
+    };
+    let mut replies = Vec::new();
+    for server in [g, shell(&generated).unwrap()] {
+        let mut client = connect(server);
+        let hs = client.handshake().clone();
+        let p = vec![P_PA; client.nodes()];
+        let r = client
+            .step(&StepRequest {
+                step: 0,
+                time: 0.0,
+                dt: 1e-4,
+                iteration: 0,
+                flags: StepFlags::INITIAL_LOADS,
+                load_kind: LoadKind::Pressure,
+                loads: &p,
+            })
+            .unwrap();
+        client.shutdown().unwrap();
+        replies.push((hs, r));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    let ((hg, rg), (hm, rm)) = (&replies[0], &replies[1]);
+    assert_eq!(hg.surface.node_coordinates_m, hm.surface.node_coordinates_m);
+    assert_eq!(hg.surface.quads, hm.surface.quads);
+    assert_eq!(hg.surface.structure_node[0], 101);
+    assert_eq!(hm.surface.structure_node[0], 1);
+    let scale = rm.displacements.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    for (a, b) in rg.displacements.iter().zip(&rm.displacements) {
+        assert!((a - b).abs() < 1e-12 * scale, "{a} vs {b}");
+    }
+}
