@@ -709,8 +709,15 @@ fn the_examples_of_docs_structure_md_build() {
         .skip(1)
         .map(|b| b.split("```").next().unwrap())
         .collect();
-    assert_eq!(blocks.len(), 3);
+    assert_eq!(blocks.len(), 4);
     for b in blocks {
+        if b.starts_with("kind = \"shell\"") {
+            let f = config::shell::parse(b).unwrap();
+            let s = config::shell::build(f.shell, std::path::Path::new("."))
+                .unwrap_or_else(|e| panic!("{e}\n{b}"));
+            initial_loads_reply(s);
+            continue;
+        }
         let s = config::build(config::parse(b).unwrap(), std::path::Path::new("."))
             .unwrap_or_else(|e| panic!("{e}\n{b}"));
         println!("docs example: {}", s.describe());
