@@ -15,6 +15,7 @@
 //!
 //! Not done yet: geometric nonlinearity, stress recovery.
 
+mod added_mass;
 pub mod element;
 pub mod material;
 pub mod mesh;

@@ -7,13 +7,14 @@
 //! replies carry three components per wetted node: the displacement, velocity and
 //! acceleration of the mid-surface at the end of the step.
 //!
-//! Capabilities: `accelerations` and `checkpoint`. The liquid's added-mass operator
-//! (`added-mass`, `n x 3n` in 3D) is **not** offered for shells yet: the fluid must couple by
-//! iterating on the pressures (the axisymmetric [`crate::server::FeServer`] takes it).
+//! Capabilities: `accelerations`, `checkpoint` and `added-mass`: with
+//! [`protocol::StepFlags::ADDED_MASS`] the step (and the initial loads) take the liquid's
+//! operator (`n x 3n` in 3D) implicitly ([`ShellTransient::advance_with_added_mass`]): the
+//! reply is the step under the pressures `loads - S a`, `a` the accelerations it replies.
 
 use protocol::{
     GeometryKind, Kinematics, SolverError, StepInput, StructureSolver, SymmetryPlane,
-    WettedSurface, CAP_CHECKPOINT,
+    WettedSurface, CAP_ADDED_MASS, CAP_CHECKPOINT,
 };
 
 use super::transient::{ShellStepState, ShellTransient};
@@ -91,7 +92,7 @@ impl StructureSolver for ShellServer {
     }
 
     fn capabilities(&self) -> Vec<String> {
-        vec![CAP_CHECKPOINT.to_string()]
+        vec![CAP_CHECKPOINT.to_string(), CAP_ADDED_MASS.to_string()]
     }
 
     fn advance(
@@ -101,10 +102,9 @@ impl StructureSolver for ShellServer {
     ) -> Result<(), SolverError> {
         let p = pressures(input)?;
         check_time(input, self.solver.time_s())?;
-        if input.added_mass.is_some() {
-            return Err("shell structures do not take the added-mass operator".into());
-        }
-        let s = self.solver.advance(input.dt, p)?;
+        let s = self
+            .solver
+            .advance_with_added_mass(input.dt, p, input.added_mass)?;
         write_state(&s, out);
         Ok(())
     }
@@ -115,10 +115,8 @@ impl StructureSolver for ShellServer {
         out: &mut Kinematics<'_>,
     ) -> Result<(), SolverError> {
         let p = pressures(input)?;
-        if input.added_mass.is_some() {
-            return Err("shell structures do not take the added-mass operator".into());
-        }
-        self.solver.set_initial_loads(input.time, p)?;
+        self.solver
+            .set_initial_loads_with_added_mass(input.time, p, input.added_mass)?;
         write_state(&self.solver.wetted_state(), out);
         Ok(())
     }

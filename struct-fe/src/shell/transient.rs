@@ -10,8 +10,11 @@
 //! The wetted face ([`WettedFace`]) is a set of cells and the side the liquid touches: a
 //! pressure `p` (interpolated from its nodal values with the shape functions) pushes the
 //! shell away from the liquid, force `-p n dA` with `n` the normal into the liquid
-//! (consistent nodal loads, [`super::element_pressure_load_matrix`]).
+//! (consistent nodal loads, [`super::element_pressure_load_matrix`]). The liquid's added-mass
+//! operator of a coupled step ([`ShellTransient::advance_with_added_mass`]) is taken
+//! implicitly, as for the axisymmetric model (`super::added_mass`).
 
+use super::added_mass::{columns, AddedTerm, Woodbury};
 use super::element::{element_pressure_load_matrix, ElementGeometry};
 use super::mesh::ShellCell;
 use super::model::{Assembled, ShellModel, Supports, DOFS_PER_NODE};
@@ -54,6 +57,8 @@ pub struct ShellWetted {
     pub quads: Vec<[usize; 4]>,
     /// For each wetted node, the equations its unit pressure loads (N per Pa).
     load: Vec<Vec<(usize, f64)>>,
+    /// For each wetted node, the equations of its three translations (if free).
+    translation: Vec<[Option<usize>; 3]>,
 }
 
 /// How the transient run starts.
@@ -85,12 +90,104 @@ pub struct ShellStepState {
     pub acceleration_m_s2: Vec<[f64; 3]>,
 }
 
-/// The assembled free-free system with its cached effective factorisation.
+/// The assembled free-free system with its cached effective factorisation and, in a coupled
+/// step, the liquid's added mass.
 struct ShellSystem {
     asm: Assembled,
     damped: bool,
     cache: Option<(f64, [f64; 3], Factorisation)>,
     refactorisations: usize,
+    /// The last operator received.
+    added: Option<AddedTerm>,
+    /// Whether the current step takes it.
+    added_active: bool,
+    /// `B^-1 E` for the cached factor and the current operator's equations.
+    wet_columns: Option<Vec<Vec<f64>>>,
+    /// The capacitance LU for (dt, c_a, operator version).
+    correction: Option<(f64, f64, u64, Woodbury)>,
+}
+
+impl ShellSystem {
+    fn ensure_factor(&mut self, dt: f64, c: [f64; 3]) -> crate::Result<()> {
+        let fresh = matches!(&self.cache, Some((d, cc, _)) if *d == dt && *cc == c);
+        if !fresh {
+            let a = &self.asm;
+            let vals: Vec<f64> = (0..a.k.len())
+                .map(|p| c[0] * a.m[p] + c[1] * a.c[p] + c[2] * a.k[p])
+                .collect();
+            let f = a.pattern.factorise(&vals, "shell effective matrix")?;
+            self.cache = Some((dt, c, f));
+            self.refactorisations += 1;
+            self.wet_columns = None;
+            self.correction = None;
+        }
+        Ok(())
+    }
+
+    fn prepare_added(&mut self, dt: f64, c_a: f64) {
+        let (Some(term), Some((_, _, f))) = (&self.added, &self.cache) else {
+            return;
+        };
+        if self.wet_columns.is_none() {
+            let n = self.asm.pattern.n();
+            self.wet_columns = Some(columns(n, &term.eqs, |x| f.solve_in_place(x)));
+        }
+        let fresh = matches!(&self.correction, Some((d, c, v, _)) if *d == dt && *c == c_a && *v == term.version);
+        if !fresh {
+            let y = self.wet_columns.as_deref().expect("computed above");
+            self.correction = Some((dt, c_a, term.version, Woodbury::new(term, c_a, y)));
+        }
+    }
+
+    fn apply_inverse(&self, x: &mut [f64], with_added: bool) -> crate::Result<()> {
+        self.cache
+            .as_ref()
+            .expect("factorised before use")
+            .2
+            .solve_in_place(x);
+        if with_added {
+            if let (Some(term), Some(y), Some((_, _, _, w))) =
+                (&self.added, &self.wet_columns, &self.correction)
+            {
+                w.apply(term, y, x)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// `(c_m M + c_c C + c_k K + c_a M_a) x = rhs`, then one step of iterative refinement
+    /// (the energy identity of average acceleration holds to round-off only if the step
+    /// equations are solved to round-off).
+    fn solve_full(&mut self, dt: f64, c: [f64; 3], c_a: f64, rhs: &mut [f64]) -> crate::Result<()> {
+        self.ensure_factor(dt, c)?;
+        let with_added = self.added_active && c_a != 0.0 && self.added.is_some();
+        if with_added {
+            self.prepare_added(dt, c_a);
+        }
+        let b = rhs.to_vec();
+        self.apply_inverse(rhs, with_added)?;
+        let n = b.len();
+        let mut r = b;
+        let mut t = vec![0.0; n];
+        for (vals, coef) in [
+            (&self.asm.m, c[0]),
+            (&self.asm.c, c[1]),
+            (&self.asm.k, c[2]),
+        ] {
+            if coef != 0.0 {
+                self.asm.pattern.mul(vals, rhs, &mut t);
+                r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= coef * ti);
+            }
+        }
+        if with_added {
+            if let Some(term) = &self.added {
+                term.mul_add(-c_a, rhs, &mut r);
+            }
+        }
+        self.apply_inverse(&mut r, with_added)?;
+        rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
+        Ok(())
+    }
 }
 
 impl SecondOrderSystem for ShellSystem {
@@ -111,37 +208,15 @@ impl SecondOrderSystem for ShellSystem {
         self.asm.pattern.mul(&self.asm.k, x, y)
     }
     fn solve_effective(&mut self, dt: f64, c: [f64; 3], rhs: &mut [f64]) -> crate::Result<()> {
-        let fresh = matches!(&self.cache, Some((d, cc, _)) if *d == dt && *cc == c);
-        if !fresh {
-            let a = &self.asm;
-            let vals: Vec<f64> = (0..a.k.len())
-                .map(|p| c[0] * a.m[p] + c[1] * a.c[p] + c[2] * a.k[p])
-                .collect();
-            let f = a.pattern.factorise(&vals, "shell effective matrix")?;
-            self.cache = Some((dt, c, f));
-            self.refactorisations += 1;
-        }
-        let f = &self.cache.as_ref().expect("factorised above").2;
-        let b = rhs.to_vec();
-        f.solve_in_place(rhs);
-        // one step of iterative refinement: the energy identity of average acceleration holds
-        // to round-off only if the step equations are solved to round-off.
-        let n = b.len();
-        let mut r = b;
-        let mut t = vec![0.0; n];
-        for (vals, coef) in [
-            (&self.asm.m, c[0]),
-            (&self.asm.c, c[1]),
-            (&self.asm.k, c[2]),
-        ] {
-            if coef != 0.0 {
-                self.asm.pattern.mul(vals, rhs, &mut t);
-                r.iter_mut().zip(&t).for_each(|(ri, ti)| *ri -= coef * ti);
-            }
-        }
-        f.solve_in_place(&mut r);
-        rhs.iter_mut().zip(&r).for_each(|(x, d)| *x += d);
-        Ok(())
+        self.solve_full(dt, c, 0.0, rhs)
+    }
+    fn solve_effective_with_added_mass(
+        &mut self,
+        dt: f64,
+        c: [f64; 4],
+        rhs: &mut [f64],
+    ) -> crate::Result<()> {
+        self.solve_full(dt, [c[0], c[1], c[2]], c[3], rhs)
     }
 }
 
@@ -186,6 +261,10 @@ impl ShellTransient {
             damped,
             cache: None,
             refactorisations: 0,
+            added: None,
+            added_active: false,
+            wet_columns: None,
+            correction: None,
         };
         let node_count = model.mesh.nodes.len();
         let f0 = load(&sys, &wetted, initial_pressures_pa)?;
@@ -301,6 +380,64 @@ impl ShellTransient {
         Ok(self.wetted_state())
     }
 
+    /// Takes the operator `s` (`n x 3n`, row-major) as the current added mass (rebuilt only
+    /// when it differs from the last one).
+    fn set_added_mass(&mut self, s: &[f64]) -> ShellResult<()> {
+        if self.sys.added.as_ref().is_some_and(|t| t.is(s)) {
+            return Ok(());
+        }
+        let version = self.sys.added.as_ref().map_or(0, |t| t.version + 1);
+        let term = AddedTerm::new(&self.wetted.load, &self.wetted.translation, s, version)?;
+        if self.sys.added.as_ref().is_none_or(|t| t.eqs != term.eqs) {
+            self.sys.wet_columns = None;
+        }
+        self.sys.added = Some(term);
+        self.sys.correction = None;
+        Ok(())
+    }
+
+    /// Advances by `dt` with the wetted pressures `loads - S a1` at the end of the step, `S`
+    /// the liquid's added-mass operator (`n` by `3 n`, row-major, Pa per m/s^2) and `a1` the
+    /// wetted nodes' end-of-step accelerations, taken implicitly (`super::added_mass`); the
+    /// end-of-step force `f1 - M_a a1` is the next step's start force. Without an operator,
+    /// [`ShellTransient::advance`].
+    pub fn advance_with_added_mass(
+        &mut self,
+        dt: f64,
+        nodal_pressures_pa: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> ShellResult<ShellStepState> {
+        let Some(s) = added_mass else {
+            return self.advance(dt, nodal_pressures_pa);
+        };
+        let f1 = self.load(nodal_pressures_pa)?;
+        self.set_added_mass(s)?;
+        self.sys.added_active = true;
+        let r = self.advance_with_load(dt, f1);
+        self.sys.added_active = false;
+        r?;
+        Ok(self.wetted_state())
+    }
+
+    /// [`ShellTransient::set_initial_loads`] with the liquid's added-mass operator: the
+    /// initial acceleration solves `(M + M_a) a0 = f0 - C v0 - K u0` and the initial force is
+    /// `f0 - M_a a0`.
+    pub fn set_initial_loads_with_added_mass(
+        &mut self,
+        time_s: f64,
+        initial_pressures_pa: &[f64],
+        added_mass: Option<&[f64]>,
+    ) -> ShellResult<()> {
+        let Some(s) = added_mass else {
+            return self.set_initial_loads(time_s, initial_pressures_pa);
+        };
+        self.set_added_mass(s)?;
+        self.sys.added_active = true;
+        let r = self.set_initial_loads(time_s, initial_pressures_pa);
+        self.sys.added_active = false;
+        r
+    }
+
     /// Advances by `dt` with the load `f1` (equation space) at the end of the step.
     pub fn advance_with_load(&mut self, dt: f64, f1: Vec<f64>) -> ShellResult<()> {
         if !(dt > 0.0 && dt.is_finite()) {
@@ -315,6 +452,10 @@ impl ShellTransient {
         }
         let s0 = &self.state;
         let k1 = step(&mut self.sys, &self.params, dt, &s0.kin, &s0.force, &f1)?;
+        let mut f1 = f1;
+        if let (true, Some(term)) = (self.sys.added_active, &self.sys.added) {
+            term.mul_add(-1.0, &k1.a, &mut f1);
+        }
         let n = k1.u.len();
         let du: Vec<f64> = (0..n).map(|i| k1.u[i] - s0.kin.u[i]).collect();
         let fbar: Vec<f64> = (0..n).map(|i| 0.5 * (s0.force[i] + f1[i])).collect();
@@ -433,11 +574,22 @@ fn wetted_surface(
             (ShellCell::Quad(_), WettedSide::Negative) => quads.push([w[0], w[3], w[2], w[1]]),
         }
     }
+    let translation = nodes
+        .iter()
+        .map(|&k| {
+            let mut t = [None; 3];
+            for (d, e) in t.iter_mut().enumerate() {
+                *e = asm.free[DOFS_PER_NODE * k + d];
+            }
+            t
+        })
+        .collect();
     Ok(ShellWetted {
         coordinates_m: nodes.iter().map(|&k| mesh.nodes[k]).collect(),
         nodes,
         triangles,
         quads,
+        translation,
         load: acc.into_iter().map(|m| m.into_iter().collect()).collect(),
     })
 }
@@ -517,7 +669,30 @@ fn initial_state(
     sys.mul_damping(&v, &mut t);
     a.iter_mut().zip(&t).for_each(|(x, y)| *x -= y);
     let mf = sys.asm.pattern.factorise(&sys.asm.m, "shell mass")?;
-    mf.solve_in_place(&mut a);
+    let mut f0 = f0;
+    let added = sys.added.as_ref().filter(|_| sys.added_active);
+    match added {
+        None => mf.solve_in_place(&mut a),
+        Some(term) => {
+            // (M + M_a) a0 = r by Woodbury on the mass factor, one step of refinement
+            let y = columns(n, &term.eqs, |x| mf.solve_in_place(x));
+            let w = Woodbury::new(term, 1.0, &y);
+            let solve = |x: &mut [f64]| -> ShellResult<()> {
+                mf.solve_in_place(x);
+                w.apply(term, &y, x)?;
+                Ok(())
+            };
+            let r = a.clone();
+            solve(&mut a)?;
+            let mut res = r;
+            sys.mul_mass(&a, &mut t);
+            res.iter_mut().zip(&t).for_each(|(x, y)| *x -= y);
+            term.mul_add(-1.0, &a, &mut res);
+            solve(&mut res)?;
+            a.iter_mut().zip(&res).for_each(|(x, d)| *x += d);
+            term.mul_add(-1.0, &a, &mut f0);
+        }
+    }
     let kin = EquationKinematics { u, v, a };
     let (ke, se) = energies(sys, &kin);
     let energy = EnergyBalance {

@@ -1,7 +1,8 @@
 //! A shell structure (`kind = "shell"`) served in process through the protocol
 //! (`LocalTransport`): the 3D handshake, a clamped circular plate under a suddenly applied
 //! uniform pressure against Kirchhoff's static deflection, the energy balance, rejected
-//! coupling windows, symmetry planes, and bad shell files.
+//! coupling windows, symmetry planes, a Gmsh surface mesh, the added-mass operator, and bad
+//! shell files.
 
 use std::f64::consts::PI;
 use std::path::Path;
@@ -170,7 +171,7 @@ fn clamped_circular_shell_plate_served_in_process_oscillates_about_kirchhoffs_de
     assert!(hs.surface.triangles.is_empty() && hs.surface.symmetry_planes.is_empty());
     assert!(hs.has_capability(protocol::CAP_CHECKPOINT));
     assert!(hs.has_capability(protocol::CAP_ACCELERATIONS));
-    assert!(!hs.has_capability(protocol::CAP_ADDED_MASS));
+    assert!(hs.has_capability(protocol::CAP_ADDED_MASS));
     let xyz = |j: usize| &hs.surface.node_coordinates_m[3 * j..3 * j + 3];
     let centre = (0..node_count)
         .find(|&j| xyz(j).iter().all(|x| x.abs() < 1e-12))
@@ -432,4 +433,107 @@ density_kg_m3 = 7850
     for (a, b) in rg.displacements.iter().zip(&rm.displacements) {
         assert!((a - b).abs() < 1e-12 * scale, "{a} vs {b}");
     }
+}
+
+/// The added-mass operator on a shell (`added-mass`, `n x 3n`): a dense, non-symmetric
+/// operator of a heavy liquid above the clamped circular plate (about 300 kg/m^2 of added
+/// mass on the deflection, four times the plate's 78.5, coupled between nodes), with the
+/// initial loads and 10 windows of generalised-alpha: every reply is the step without
+/// operator under the pressures `loads - S a`, `a` the replied accelerations (a second
+/// server stepped with those pressures replies the same: measured 1.0e-11 of the largest
+/// value, asserted 1e-9), the fixed point of the partitioned iterations reached in one solve;
+/// the liquid's inertia pressures `S a` reach 2.2 times the load, so the operator matters.
+#[test]
+fn the_added_mass_operator_on_a_shell_is_the_fixed_point_of_the_pressure_iterations() {
+    let text = CIRCULAR.replace(
+        "wetted_side = \"positive\"",
+        "wetted_side = \"positive\"\nscheme = { generalized_alpha_rho_inf = 0.8 }",
+    );
+    let mut with = connect(shell(&text).unwrap());
+    let mut without = connect(shell(&text).unwrap());
+    assert!(with.accepts_added_mass());
+    let n = with.nodes();
+    let x = with.handshake().surface.node_coordinates_m.clone();
+    let mut s = vec![0.0; 3 * n * n];
+    for j in 0..n {
+        for k in 0..n {
+            let d = ((x[3 * j] - x[3 * k]).powi(2) + (x[3 * j + 1] - x[3 * k + 1]).powi(2)).sqrt();
+            let coupling = 30.0 * (-d / 0.3).exp() * (1.0 + 0.1 * x[3 * j]);
+            s[j * 3 * n + 3 * k + 2] = -(if j == k { 300.0 } else { 0.0 }) - coupling;
+            s[j * 3 * n + 3 * k] = 5.0 * coupling;
+        }
+    }
+    let p = vec![P_PA; n];
+    let with_operator = |loads: &[f64]| -> Vec<f64> { [loads, &s].concat() };
+    let fixed_point = |a: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|j| P_PA - (0..3 * n).map(|c| s[j * 3 * n + c] * a[c]).sum::<f64>())
+            .collect()
+    };
+    let dt = 1e-3;
+    let send = |c: &mut Client<LocalTransport<ShellServer>>, k: usize, flags, loads: &[f64]| {
+        c.step(&StepRequest {
+            step: k as u64,
+            time: k as f64 * dt,
+            dt,
+            iteration: 0,
+            flags,
+            load_kind: LoadKind::Pressure,
+            loads,
+        })
+        .unwrap()
+    };
+    let worst_seen = std::cell::Cell::new(0.0f64);
+    let compare = |k: usize, a: &StepReply, b: &StepReply| {
+        for (what, u, v) in [
+            ("displacements", &a.displacements, &b.displacements),
+            ("velocities", &a.velocities, &b.velocities),
+            (
+                "accelerations",
+                a.accelerations.as_ref().unwrap(),
+                b.accelerations.as_ref().unwrap(),
+            ),
+        ] {
+            let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let worst = u
+                .iter()
+                .zip(v)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            worst_seen.set(worst_seen.get().max(worst / scale));
+            assert!(
+                worst <= 1e-9 * scale,
+                "window {k}: {what} differ by {worst:e} of {scale:e}"
+            );
+        }
+    };
+    let a = send(
+        &mut with,
+        0,
+        StepFlags::INITIAL_LOADS | StepFlags::ADDED_MASS,
+        &with_operator(&p),
+    );
+    let b = send(
+        &mut without,
+        0,
+        StepFlags::INITIAL_LOADS,
+        &fixed_point(a.accelerations.as_ref().unwrap()),
+    );
+    compare(0, &a, &b);
+    let mut liquid = 0.0f64;
+    for k in 0..10 {
+        let a = send(&mut with, k, StepFlags::ADDED_MASS, &with_operator(&p));
+        let q = fixed_point(a.accelerations.as_ref().unwrap());
+        let b = send(&mut without, k, StepFlags::NONE, &q);
+        compare(k + 1, &a, &b);
+        liquid = liquid.max(q.iter().fold(0.0f64, |m, x| m.max((x - P_PA).abs())));
+    }
+    println!(
+        "shell with added mass: replies = the fixed point within {:.1e}; the liquid's inertia pressure reaches {:.2} of the load",
+        worst_seen.get(),
+        liquid / P_PA
+    );
+    // the operator matters: the inertia pressures are a good part of the load
+    assert!(liquid > 0.1 * P_PA, "{liquid}");
+    with.shutdown().unwrap();
+    without.shutdown().unwrap();
 }
