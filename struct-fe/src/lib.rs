@@ -12,7 +12,9 @@
 //! The entry point for a coupling server is [`CoupledStructure`], implemented by
 //! [`dynamics::TransientSolver`]; with the `server` feature, `server` adapts it and
 //! [`rigid::RigidBody`] to the coupling protocol, and `config` builds either from a structure
-//! file (`docs/STRUCTURE.md`).
+//! file (`docs/STRUCTURE.md`). Three-dimensional shells are in [`shell`]: their transient
+//! solver `shell::transient::ShellTransient` and, with `server`, `shell::serve::ShellServer`
+//! (`kind = "shell"` files, `config::load_served`).
 
 #![warn(missing_docs)]
 // Index loops over DOF components and equations mirror the formulas; iterator chains would not.
