@@ -19,6 +19,8 @@ use fluid_bem::triangulated::{Triangulated, TriangulatedOptions};
 use fluid_bem::Simulation;
 use std::f64::consts::PI;
 
+use super::body_pressure::Pulsating;
+
 fn scene(body: Body, end_time: f64) -> Scene {
     Scene {
         bubble: BubbleSpec {
@@ -134,37 +136,6 @@ fn a_spheres_rigid_body_added_mass_matrix_is_half_its_displaced_mass_on_the_tran
     }
     let symmetric = (0..6).all(|i| (0..6).all(|j| (m[i][j] - m[j][i]).abs() < 1e-2 * expected));
     assert!(symmetric, "the added-mass matrix is symmetric: {m:?}");
-}
-
-/// Sphere of reference radius 1 at the origin with radius R(t) = 1 + A sin(w t).
-#[derive(Debug)]
-struct Pulsating {
-    amplitude: f64,
-    omega: f64,
-}
-
-impl Pulsating {
-    fn radius(&self, t: f64) -> (f64, f64, f64) {
-        let (a, w) = (self.amplitude, self.omega);
-        (
-            1.0 + a * (w * t).sin(),
-            a * w * (w * t).cos(),
-            -a * w * w * (w * t).sin(),
-        )
-    }
-}
-
-impl BodyMotion for Pulsating {
-    fn kinematics(&self, t: f64, g: &BodyShape) -> SurfaceKinematics {
-        let (r, rd, rdd) = self.radius(t);
-        let x = g.coordinates();
-        SurfaceKinematics {
-            dimension: g.dimension(),
-            position: x.iter().map(|x| x * r).collect(),
-            velocity: x.iter().map(|x| x * rd).collect(),
-            acceleration: x.iter().map(|x| x * rdd).collect(),
-        }
-    }
 }
 
 #[test]

@@ -69,15 +69,16 @@ fn accelerating_sphere_feels_half_its_displaced_mass() {
     assert!((m / (2.0 * PI / 3.0) - 1.0).abs() < 5e-3, "added mass {m}");
 }
 
-/// Sphere of reference radius 1 at the origin with radius R(t) = 1 + A sin(w t).
+/// Sphere of reference radius 1 at the origin with radius R(t) = 1 + A sin(w t), on a meridian
+/// or a triangulated surface (`bodies_3d` uses it too).
 #[derive(Debug)]
-struct Pulsating {
-    amplitude: f64,
-    omega: f64,
+pub(crate) struct Pulsating {
+    pub(crate) amplitude: f64,
+    pub(crate) omega: f64,
 }
 
 impl Pulsating {
-    fn radius(&self, t: f64) -> (f64, f64, f64) {
+    pub(crate) fn radius(&self, t: f64) -> (f64, f64, f64) {
         let (a, w) = (self.amplitude, self.omega);
         (
             1.0 + a * (w * t).sin(),
