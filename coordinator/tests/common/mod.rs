@@ -119,7 +119,8 @@ pub fn non_finite_in_text(name: &str, text: &str) -> Vec<(usize, usize, String)>
                         None => {}
                     }
                 }
-                !(ch.is_ascii_alphanumeric() || ch == '.' || ch == '+' || ch == '-')
+                // '_' joins a key's words: `generalized_alpha_rho_inf` is one token, not `inf`
+                !(ch.is_ascii_alphanumeric() || matches!(ch, '.' | '+' | '-' | '_'))
             };
             if separator {
                 let t = token.trim();

@@ -748,7 +748,7 @@ fn a_structure_handling_sigterm_exits_cleanly_and_is_reported() {
 /// A malformed reply (the test peer's `--fault size:STEP`: one value short) stops the run at
 /// that step with a protocol violation; the fluid aborts (`SHUTDOWN` alone), so the step is
 /// not committed, the steps before it are; nothing left behind. (The Python structure's
-/// version, which also sees the flags, is `python_abort.rs`.)
+/// version, which also sees the flags, is `abort.rs`, for the Rust peer too.)
 #[test]
 fn a_malformed_reply_stops_the_run_without_committing_its_step() {
     const AT: u64 = 6;

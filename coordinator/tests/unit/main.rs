@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod abort;
 mod bad_values;
 mod cli;
 mod coupled;
@@ -15,6 +16,5 @@ mod limits;
 mod nan_guard;
 mod plot;
 mod protocol_check;
-mod python_abort;
 mod signals;
 mod sound_speed;

@@ -149,7 +149,8 @@ fn the_output_scan_names_file_line_and_column_of_each_nan_and_inf() {
         non_finite_in_text("f.svg", svg),
         vec![(1, 18, "inf".into())]
     );
-    let toml = "name = \"nan\"\nmax = inf\n";
+    // a key that ends in a word that reads as a number is not one (`rho_inf`)
+    let toml = "name = \"nan\"\nmax = inf\ngeneralized_alpha_rho_inf = 0.8\n";
     assert_eq!(
         non_finite_in_text("case.resolved.toml", toml),
         vec![(2, 7, "inf".into())]

@@ -6,8 +6,11 @@
 //!     [--mode echo|hang:STEP|fail:STEP|nan:STEP] [--fixed] [--accelerations] [--slice-ms MS]
 //!     [--spin-us US] [--idle-timeout-s S] [--initial-values N] [--root PATH]
 //!     [--sigterm default|ignore|handle] [--fault size:STEP|step:STEP|exit:STEP]
-//!     [STRUCTURE_FILE]
+//!     [--log-requests FILE] [--committed FILE] [STRUCTURE_FILE]
 //! ```
+//! `--log-requests FILE` appends `step iteration flags` for every request it is sent (the
+//! Python example's format), `--committed FILE` the steps a `--fixed` body commits, a line
+//! each: what the abort tests read.
 //! `--fault` breaks the protocol at step STEP (its first request there), for the conformance
 //! kit's tests (`bubblefsi protocol-check`): `size` replies one value short (header and payload
 //! agree, the fields do not), `step` echoes step STEP + 1, `exit` leaves without a shutdown
@@ -48,10 +51,20 @@ enum Fault {
 /// The error `serve_step` returns for `--fault exit:STEP` (main then exits with status 0).
 const LEFT: &str = "leaving without a shutdown (--fault exit)";
 
-/// A server transport that breaks the protocol as `fault` says.
+/// A server transport that breaks the protocol as `fault` says, and logs the requests.
 struct Faulty<T> {
     inner: T,
     fault: Option<Fault>,
+    requests: Option<std::fs::File>,
+}
+
+/// Appends a line to a log file (written through at once: a killed peer's log is complete).
+fn log_line(file: &mut Option<std::fs::File>, line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    if let Some(f) = file {
+        // a test log: a failed write must not change what the peer answers
+        let _ = writeln!(f, "{line}");
+    }
 }
 
 /// A responder that breaks the OK reply of `fault`'s step.
@@ -96,7 +109,12 @@ impl<T: ServerTransport> ServerTransport for Faulty<T> {
 
     fn serve_step(&mut self, handle: &mut RequestHandler<'_>) -> Result<(), ProtocolError> {
         let fault = self.fault;
+        let requests = &mut self.requests;
         self.inner.serve_step(&mut |h, loads, out| {
+            log_line(
+                requests,
+                format_args!("{} {} {}", h.step, h.iteration, h.flags),
+            );
             let advancing = h.flags & (StepFlags::SHUTDOWN.0 | StepFlags::INITIAL_LOADS.0) == 0;
             if fault == Some(Fault::Exit(h.step)) && advancing {
                 return Err(ProtocolError::Malformed(LEFT.into()));
@@ -125,6 +143,7 @@ struct FixedSolver {
     surface: WettedSurface,
     accelerations: bool,
     mode: EchoMode,
+    committed: Option<std::fs::File>,
 }
 
 impl FixedSolver {
@@ -193,6 +212,7 @@ impl StructureSolver for FixedSolver {
 
     fn converged(&mut self, step: u64) -> Result<(), SolverError> {
         eprintln!("protocol-test-structure: committed step {step}");
+        log_line(&mut self.committed, format_args!("{step}"));
         Ok(())
     }
 }
@@ -246,7 +266,15 @@ enum Peer {
     Fixed(FixedSolver),
 }
 
-fn parse() -> Result<(IpcConfig, Peer, Option<Fault>), String> {
+/// What `parse` gives: the transport settings, the peer, its fault and its request log.
+type Parsed = (IpcConfig, Peer, Option<Fault>, Option<std::fs::File>);
+
+/// A log file, created empty.
+fn log_file(path: &str) -> Result<std::fs::File, String> {
+    std::fs::File::create(path).map_err(|e| format!("{path}: {e}"))
+}
+
+fn parse() -> Result<Parsed, String> {
     let mut prefix = None;
     let mut service = None;
     let mut nodes = None;
@@ -261,6 +289,8 @@ fn parse() -> Result<(IpcConfig, Peer, Option<Fault>), String> {
     let mut initial = None;
     let mut root = None;
     let mut fault = None;
+    let mut requests = None;
+    let mut committed = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().ok_or(format!("{a} needs a value"));
@@ -304,6 +334,8 @@ fn parse() -> Result<(IpcConfig, Peer, Option<Fault>), String> {
                 )
             }
             "--root" => root = Some(val()?.into()),
+            "--log-requests" => requests = Some(log_file(&val()?)?),
+            "--committed" => committed = Some(log_file(&val()?)?),
             "--fault" => {
                 let v = val()?;
                 let (kind, step) = v
@@ -350,18 +382,20 @@ fn parse() -> Result<(IpcConfig, Peer, Option<Fault>), String> {
                 surface,
                 accelerations: acc,
                 mode,
+                committed,
             }),
             fault,
+            requests,
         ));
     }
     let mut solver = EchoSolver::new(surface);
     solver.accelerations = acc;
     solver.mode = mode;
-    Ok((cfg, Peer::Echo(solver), fault))
+    Ok((cfg, Peer::Echo(solver), fault, requests))
 }
 
 fn main() -> ExitCode {
-    let (cfg, peer, fault) = match parse() {
+    let (cfg, peer, fault, requests) = match parse() {
         Ok(v) => v,
         Err(e) => {
             eprintln!("error: {e}");
@@ -369,7 +403,11 @@ fn main() -> ExitCode {
         }
     };
     let served = IpcServerTransport::create(&cfg).and_then(|inner| {
-        let mut transport = Faulty { inner, fault };
+        let mut transport = Faulty {
+            inner,
+            fault,
+            requests,
+        };
         match peer {
             Peer::Echo(solver) => protocol::serve_with(&mut transport, solver),
             Peer::Fixed(solver) => protocol::serve_with(&mut transport, solver),

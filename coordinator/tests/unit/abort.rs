@@ -1,10 +1,11 @@
 //! Abort means abort, seen from a structure written in Python
-//! (`protocol/examples/python/mass_spring_structure.py`, `--log-requests` and `--output`): after
-//! a non-finite reply, a malformed reply (one value short), a SIGINT to `bubblefsi run` and a
-//! refusal of its mesh, the last request the structure gets is `SHUTDOWN` without `CONVERGED`,
-//! and the step the fluid did not accept is never committed (the steps before it are). The same
-//! for the Rust test peer is in `faults.rs` (its `committed step S` lines). Fails in CI (CI
-//! set) if Python's iceoryx2 is missing, skips otherwise.
+//! (`protocol/examples/python/mass_spring_structure.py`, `--log-requests` and `--output`) and
+//! from the Rust test peer (`protocol-test-structure --fixed`, `--log-requests` and
+//! `--committed`): after a non-finite reply, a malformed reply (one value short), a SIGINT to
+//! `bubblefsi run` and a refusal of its mesh, the last request the structure gets is `SHUTDOWN`
+//! without `CONVERGED`, and the step the fluid did not accept is never committed (the steps
+//! before it are). The Python tests fail in CI (CI set) if Python's iceoryx2 is missing, and
+//! skip otherwise.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -61,18 +62,61 @@ impl Seen {
     }
 }
 
-fn python_cmd(dir: &Path, nodes: usize, extra: &str) -> String {
-    format!(
-        "python3 {} --nodes={nodes} --radius=1.774289 --mass=82251 --stiffness=0 --gravity=9.81 --output {} --log-requests {} {extra}",
-        root().join("protocol/examples/python/mass_spring_structure.py").display(),
-        dir.join("committed.txt").display(),
-        dir.join("requests.txt").display()
-    )
+/// The structure program of a test.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Peer {
+    /// The Python example, a mass-spring rigid body.
+    Python,
+    /// The protocol's Rust test peer, a body held in place.
+    Rust,
 }
 
-/// `bubblefsi run` of the moving sphere up to `end_s` with the Python structure.
-fn start(name: &str, end_s: f64, nodes: usize, extra: &str) -> (Child, PathBuf) {
-    let dir = common::temp("python-abort", name);
+impl Peer {
+    /// Whether the peer can run here (the Python one needs its packages).
+    fn ready(self) -> bool {
+        self == Peer::Rust || python_ready()
+    }
+
+    /// The `--structure-cmd` of a run: `nodes` wetted nodes served, and the bad reply
+    /// `fault` (`nan` or `short`) at step `BAD_AT`.
+    fn command(self, dir: &Path, nodes: usize, fault: Option<&str>) -> String {
+        let (committed, requests) = (dir.join("committed.txt"), dir.join("requests.txt"));
+        match self {
+            Peer::Python => format!(
+                "python3 {} --nodes={nodes} --radius=1.774289 --mass=82251 --stiffness=0 --gravity=9.81 --output {} --log-requests {} {}",
+                root().join("protocol/examples/python/mass_spring_structure.py").display(),
+                committed.display(),
+                requests.display(),
+                fault.map_or(String::new(), |f| format!("--bad-reply {f}:{BAD_AT}"))
+            ),
+            // the body's own nodes from `{structure_file}` (65 of them); `--nodes` gives an
+            // arc of that many (the mesh refusal's 64) instead
+            Peer::Rust => format!(
+                "{} --fixed --accelerations --slice-ms 20 {} --committed {} --log-requests {} {} {{structure_file}}",
+                common::built("protocol", "protocol-test-structure").display(),
+                if nodes == 65 { String::new() } else { format!("--nodes {nodes}") },
+                committed.display(),
+                requests.display(),
+                match fault {
+                    Some("nan") => format!("--mode nan:{BAD_AT}"),
+                    // "short": one value short
+                    Some(_) => format!("--fault size:{BAD_AT}"),
+                    None => String::new(),
+                }
+            ),
+        }
+    }
+}
+
+/// `bubblefsi run` of the moving sphere up to `end_s` with the structure `peer`.
+fn start(
+    peer: Peer,
+    name: &str,
+    end_s: f64,
+    nodes: usize,
+    fault: Option<&str>,
+) -> (Child, PathBuf) {
+    let dir = common::temp("abort", &format!("{peer:?}-{name}"));
     let case = dir.join("case.toml");
     let text = std::fs::read_to_string(root().join("cases/sphere-1.5-moving.toml"))
         .unwrap()
@@ -84,7 +128,7 @@ fn start(name: &str, end_s: f64, nodes: usize, extra: &str) -> (Child, PathBuf) 
         .args([
             "--quiet",
             "--structure-cmd",
-            &python_cmd(&dir, nodes, extra),
+            &peer.command(&dir, nodes, fault),
             "--out",
         ])
         .arg(dir.join("run"))
@@ -144,11 +188,11 @@ const BAD_AT: u64 = 5;
 
 /// A broken reply at step `BAD_AT`: the run fails there naming `needle`; the structure is
 /// aborted; steps 0 .. BAD_AT - 1 committed, BAD_AT not.
-fn assert_bad_reply_aborts(kind: &str, needle: &str) {
-    if !python_ready() {
+fn assert_bad_reply_aborts(peer: Peer, kind: &str, needle: &str) {
+    if !peer.ready() {
         return;
     }
-    let (child, dir) = start(kind, 0.002, 65, &format!("--bad-reply {kind}:{BAD_AT}"));
+    let (child, dir) = start(peer, kind, 0.002, 65, Some(kind));
     let seen = finish(child, dir, Duration::from_secs(120));
     println!("{}", seen.stderr.lines().last().unwrap_or(""));
     assert_eq!(seen.status.code(), Some(1), "{}", seen.stderr);
@@ -172,7 +216,17 @@ fn assert_bad_reply_aborts(kind: &str, needle: &str) {
 
 #[test]
 fn python_structure_is_aborted_after_its_non_finite_reply() {
+    non_finite_reply_aborts(Peer::Python);
+}
+
+#[test]
+fn rust_structure_is_aborted_after_its_non_finite_reply() {
+    non_finite_reply_aborts(Peer::Rust);
+}
+
+fn non_finite_reply_aborts(peer: Peer) {
     assert_bad_reply_aborts(
+        peer,
         "nan",
         &format!("replied to step {BAD_AT} iteration 0 with a non-finite velocity (NaN)"),
     );
@@ -180,15 +234,29 @@ fn python_structure_is_aborted_after_its_non_finite_reply() {
 
 #[test]
 fn python_structure_is_aborted_after_its_malformed_reply() {
-    assert_bad_reply_aborts("short", "protocol violation: reply from ");
+    assert_bad_reply_aborts(Peer::Python, "short", "protocol violation: reply from ");
+}
+
+#[test]
+fn rust_structure_is_aborted_after_its_malformed_reply() {
+    assert_bad_reply_aborts(Peer::Rust, "short", "protocol violation: reply from ");
 }
 
 #[test]
 fn python_structure_is_aborted_after_a_sigint() {
-    if !python_ready() {
+    sigint_aborts(Peer::Python);
+}
+
+#[test]
+fn rust_structure_is_aborted_after_a_sigint() {
+    sigint_aborts(Peer::Rust);
+}
+
+fn sigint_aborts(peer: Peer) {
+    if !peer.ready() {
         return;
     }
-    let (child, dir) = start("sigint", 0.0365, 65, "");
+    let (child, dir) = start(peer, "sigint", 0.0365, 65, None);
     let started = Instant::now();
     while committed(&dir).len() < 3 {
         assert!(
@@ -246,10 +314,19 @@ fn python_structure_is_aborted_after_a_sigint() {
 
 #[test]
 fn python_structure_is_aborted_after_its_mesh_is_refused() {
-    if !python_ready() {
+    mesh_refusal_aborts(Peer::Python);
+}
+
+#[test]
+fn rust_structure_is_aborted_after_its_mesh_is_refused() {
+    mesh_refusal_aborts(Peer::Rust);
+}
+
+fn mesh_refusal_aborts(peer: Peer) {
+    if !peer.ready() {
         return;
     }
-    let (child, dir) = start("mesh", 0.002, 64, "");
+    let (child, dir) = start(peer, "mesh", 0.002, 64, None);
     let seen = finish(child, dir, Duration::from_secs(120));
     println!("{}", seen.stderr.lines().last().unwrap_or(""));
     assert_ne!(seen.status.code(), Some(0), "{}", seen.stderr);
