@@ -9,6 +9,7 @@ mod common;
 
 mod added_mass;
 mod conformance;
+mod doc_recipes;
 mod equivalence;
 mod faults;
 mod handshake;
