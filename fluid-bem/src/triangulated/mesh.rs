@@ -283,6 +283,36 @@ mod tests {
     }
 
     #[test]
+    fn a_sphere_graded_toward_its_top_stays_on_the_sphere_and_its_planes() {
+        let center = [0.0, 0.0, -2.0];
+        let x = Mirror {
+            axis: Axis::X,
+            offset: 0.0,
+        };
+        let y = Mirror {
+            axis: Axis::Y,
+            offset: 0.0,
+        };
+        let uniform = TriangleMesh::octahedral_sphere(8, 3.0, center, &[x, y]);
+        let graded = uniform.clone().graded_toward_top(center, 0.3);
+        let polar = |p: Vec3| {
+            let d = sub(p, center);
+            d[0].hypot(d[1]).atan2(d[2])
+        };
+        for (u, g) in uniform.nodes.iter().zip(&graded.nodes) {
+            assert_relative_eq!(norm(sub(*g, center)), 3.0, max_relative = 1e-12);
+            // the azimuth is kept, so the nodes on the planes stay on them, exactly
+            for c in 0..2 {
+                assert!(u[c] != 0.0 || g[c] == 0.0);
+            }
+            let s = polar(*u) / PI;
+            assert_relative_eq!(polar(*g), PI * s * (0.3 + 0.7 * s), epsilon = 1e-12);
+        }
+        // so the spacing along a meridian is g'(s) = 0.3 + 1.4 s of the uniform one: 0.3 at
+        // the top, 1.7 at the bottom
+    }
+
+    #[test]
     fn the_parts_of_the_sphere_are_the_full_spheres_own_triangles_and_give_its_volume() {
         let center = [0.0, 0.0, 0.3];
         let full = TriangleMesh::octahedral_sphere(6, 0.7, center, &[]);

@@ -11,7 +11,6 @@
 //! The bubble (radius 0.1) is held in equilibrium (P_g0 = P_o, no surface tension) 200 sphere
 //! radii away, so that its response to the body's field is below 1e-6 P_o at the body.
 
-use fluid_bem::bem::Wall;
 use fluid_bem::scene::*;
 use fluid_bem::triangulated::mesh::TriangleMesh;
 use fluid_bem::triangulated::symmetry::{Axis, Mirror};
@@ -19,31 +18,7 @@ use fluid_bem::triangulated::{Triangulated, TriangulatedOptions};
 use fluid_bem::Simulation;
 use std::f64::consts::PI;
 
-use super::body_pressure::Pulsating;
-
-fn scene(body: Body, end_time: f64) -> Scene {
-    Scene {
-        bubble: BubbleSpec {
-            initial_radius: 0.1,
-            center_z: 200.0,
-            strength: 1.0,
-            polytropic_index: 1.4,
-            vapour_pressure: 0.0,
-            surface_tension: 0.0,
-            segments: 0,
-            initial_potential: 0.0,
-        },
-        gravity: 0.0,
-        wall: Wall::None,
-        bodies: vec![body],
-        probes: vec![],
-        numerics: Numerics {
-            dt_max: 0.02,
-            ..Default::default()
-        },
-        end_time,
-    }
-}
+use super::body_pressure::{scene, Pulsating};
 
 /// The unit sphere about the origin, as the part the symmetry planes `symmetry` keep.
 fn unit_sphere(level: usize, symmetry: &[Axis]) -> BodyShape {

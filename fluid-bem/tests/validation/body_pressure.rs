@@ -13,7 +13,9 @@ use fluid_bem::dynamics::Simulation;
 use fluid_bem::scene::*;
 use std::f64::consts::PI;
 
-fn scene(body: Body, end_time: f64) -> Scene {
+/// The body alone in still liquid (the bubble in equilibrium far away), without gravity;
+/// `bodies_3d` uses it too (the 3D method ignores the meridian's `segments`).
+pub(crate) fn scene(body: Body, end_time: f64) -> Scene {
     Scene {
         bubble: BubbleSpec {
             initial_radius: 0.1,
