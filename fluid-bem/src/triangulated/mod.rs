@@ -257,7 +257,16 @@ impl Triangulated {
         let zero = vec![0.0; surface.all.len()];
         let (_, patches) = surface
             .geometry(&surface.all.nodes, &zero)
-            .map_err(|_| NotTriangulable::TooCoarse(surface.options.level))?;
+            .map_err(|(node, why)| match surface.node_surface[node] {
+                0 => NotTriangulable::TooCoarse(surface.options.level),
+                k => NotTriangulable::BodyMesh(
+                    scene.bodies[k - 1].name.clone(),
+                    format!(
+                        "node {}: {why} (a local fit needs at least five neighbours)",
+                        node - surface.surfaces[k].start
+                    ),
+                ),
+            })?;
         let (v_discrete, _) = operators::volume_and_area(
             &patches[surface.surface_triangles[0].clone()],
             &surface.cutting,

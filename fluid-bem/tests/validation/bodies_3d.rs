@@ -146,14 +146,31 @@ fn a_pulsating_sphere_feels_the_rayleigh_pressure_in_3d() {
 }
 
 #[test]
-fn a_body_mesh_that_is_open_or_inside_out_is_refused_naming_the_body() {
+fn a_body_mesh_that_is_open_inside_out_or_too_coarse_to_fit_is_refused_naming_the_body() {
     let mut open = TriangleMesh::octahedral_sphere(4, 1.0, [0.0; 3], &[]);
     open.triangles.pop();
     let mut inside_out = TriangleMesh::octahedral_sphere(4, 1.0, [0.0; 3], &[]);
     for t in &mut inside_out.triangles {
         t.swap(1, 2);
     }
-    for (mesh, why) in [(open, "not closed"), (inside_out, "counter-clockwise")] {
+    // closed and oriented, but each node has three neighbours: too few to fit
+    let tetrahedron = TriangleMesh {
+        nodes: vec![
+            [0.0, 0.0, 1.0],
+            [0.94, 0.0, -0.33],
+            [-0.47, 0.82, -0.33],
+            [-0.47, -0.82, -0.33],
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]],
+    };
+    for (mesh, why) in [
+        (open, "not closed"),
+        (inside_out, "counter-clockwise"),
+        (
+            tetrahedron,
+            "node 0: the nodes about it do not determine a quadratic surface",
+        ),
+    ] {
         let body = Body {
             name: "hull".into(),
             geometry: BodyShape::Surface(mesh),
