@@ -274,14 +274,6 @@ impl BodyShape {
             BodyShape::Surface(_) => panic!("an axisymmetric meridian was expected, not a surface"),
         }
     }
-
-    /// The triangulated surface of a three-dimensional body, if it is one.
-    pub fn surface(&self) -> Option<&TriangleMesh> {
-        match self {
-            BodyShape::Surface(m) => Some(m),
-            BodyShape::Meridian(_) => None,
-        }
-    }
 }
 
 /// Positions, velocities and accelerations of a body's wetted-surface nodes, `dimension`

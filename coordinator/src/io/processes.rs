@@ -77,25 +77,8 @@ pub enum ProcessError {
 /// How long a structure may take to start serving, s (the fluid's connect timeout).
 pub const CONNECT_TIMEOUT_S: f64 = 60.0;
 
-/// An exit status in words: "exit status 1", "killed by signal 9 (SIGKILL)".
-pub fn describe_status(status: ExitStatus) -> String {
-    match (status.code(), status.signal()) {
-        (Some(c), _) => format!("exit status {c}"),
-        (None, Some(sig)) => {
-            let name = match sig {
-                1 => " (SIGHUP)",
-                2 => " (SIGINT)",
-                6 => " (SIGABRT)",
-                9 => " (SIGKILL)",
-                11 => " (SIGSEGV)",
-                15 => " (SIGTERM)",
-                _ => "",
-            };
-            format!("killed by signal {sig}{name}")
-        }
-        _ => format!("{status}"),
-    }
-}
+/// An exit status in words (the protocol's conformance kit says it the same way).
+pub use protocol::conformance::describe_status;
 
 /// Splits a `--structure-cmd` / `--fluid-cmd` value into the program and its arguments, as a
 /// POSIX shell splits words (`'...'`, `"..."`, `\ `), without running a shell.

@@ -200,8 +200,17 @@ pub fn fit_jet(
             }
         }
     }
-    let chol = normal_matrix.cholesky().ok_or(FitError::Degenerate)?;
-    let c = chol.solve(&rhs);
+    // the quadratic's normal equations are the quartic's leading 5 x 5 block: where the
+    // quartic's are singular (points on a few lines), the quadratic fit of the same points
+    let c = match normal_matrix.clone().cholesky() {
+        Some(chol) => chol.solve(&rhs),
+        None if terms > 5 => {
+            let quadratic = normal_matrix.view((0, 0), (5, 5)).into_owned();
+            let chol = quadratic.cholesky().ok_or(FitError::Degenerate)?;
+            chol.solve(&rhs.rows(0, 5).into_owned())
+        }
+        None => return Err(FitError::Degenerate),
+    };
     let derivatives = |k: usize| -> [f64; 5] {
         [
             c[(0, k)] / h,

@@ -201,24 +201,20 @@ impl Triangulated {
                 offset: 0.0,
             });
         }
-        let build = |mesh: &TriangleMesh| {
-            let mut all = mesh.clone();
-            // the bubble's ranges first
-            let mut surfaces: Vec<Range<usize>> = Vec::new();
-            surfaces.push(0..mesh.len());
-            let mut surface_triangles: Vec<Range<usize>> = Vec::new();
-            surface_triangles.push(0..mesh.triangles.len());
-            for m in &body_meshes {
-                let (n0, t0) = (all.len(), all.triangles.len());
-                all.nodes.extend_from_slice(&m.nodes);
-                all.triangles
-                    .extend(m.triangles.iter().map(|t| t.map(|v| v + n0)));
-                surfaces.push(n0..all.len());
-                surface_triangles.push(t0..all.triangles.len());
-            }
-            (all, surfaces, surface_triangles)
-        };
-        let (all, surfaces, surface_triangles) = build(&mesh);
+        // the bubble's nodes and triangles first, then each body's
+        let mut all = mesh.clone();
+        let mut surfaces: Vec<Range<usize>> = Vec::new();
+        surfaces.push(0..mesh.len());
+        let mut surface_triangles: Vec<Range<usize>> = Vec::new();
+        surface_triangles.push(0..mesh.triangles.len());
+        for m in &body_meshes {
+            let (n0, t0) = (all.len(), all.triangles.len());
+            all.nodes.extend_from_slice(&m.nodes);
+            all.triangles
+                .extend(m.triangles.iter().map(|t| t.map(|v| v + n0)));
+            surfaces.push(n0..all.len());
+            surface_triangles.push(t0..all.triangles.len());
+        }
         let on_plane = all
             .nodes
             .iter()
@@ -281,16 +277,6 @@ impl Triangulated {
         surface.all.nodes[..mesh.len()].copy_from_slice(&mesh.nodes);
         surface.mesh = mesh;
         Ok(surface)
-    }
-
-    /// Number of nodes of every surface.
-    pub fn total_nodes(&self) -> usize {
-        self.all.len()
-    }
-
-    /// Global id of node `j` of body `b`.
-    pub fn body_node(&self, b: usize, j: usize) -> usize {
-        self.surfaces[b + 1].start + j
     }
 
     /// The fits and the patches of the surface at `positions` with potential

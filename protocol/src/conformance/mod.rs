@@ -154,6 +154,7 @@ pub fn describe_status(status: ExitStatus) -> String {
         (Some(c), _) => format!("exit status {c}"),
         (None, Some(sig)) => {
             let name = match sig {
+                1 => " (SIGHUP)",
                 2 => " (SIGINT)",
                 6 => " (SIGABRT)",
                 9 => " (SIGKILL)",
@@ -163,7 +164,7 @@ pub fn describe_status(status: ExitStatus) -> String {
             };
             format!("killed by signal {sig}{name}")
         }
-        _ => "an unknown status".into(),
+        _ => format!("{status}"),
     }
 }
 
